@@ -1,0 +1,225 @@
+//! The accuracy measures: EAF = sqrt(det(E E^T)) at a pose (paper eq. 26) and GEAF, its mean
+//! over the central region (eq. 27).
+//!
+//! ## The determinant shortcut
+//! Write E = J K with K = [I6 M N1 N2]. Row i of K is non-zero only in the columns of chain i,
+//! so K K^T is diagonal with
+//! `D_ii = 1 + 1/c_i^2 + |R^T n_i|^2/c_i^2 + |n_i|^2/c_i^2 = 1 + 3/c_i^2` (n_i is a unit
+//! vector and R is orthogonal). Hence E E^T = J D J^T and
+//! `det(E E^T) = det(J)^2 prod(1 + 3/c_i^2)`. With J^-1 = diag(1/c_i) G, where G has rows
+//! `[n_i^T, (n_i x B_iC)^T]`, `det(J) = prod(c_i) / det(G)`, so
+//!
+//! `EAF = prod_i sqrt(c_i^2 + 3) / |det G|`,
+//!
+//! a 6x6 determinant and no SVD. [`eaf_determinant`] uses it; [`eaf_svd`] takes the product of
+//! the singular values of E, and the tests check that the two agree.
+
+use crate::error_model::{error_matrix, is_singular, plucker_matrix};
+use crate::geometry::Geometry;
+use crate::kinematics::{inverse, IkSolution, Pose};
+use crate::math::{Real, CHAINS};
+use crate::region::Region;
+use serde::Serialize;
+
+/// What a pose is for a design.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PoseStatus {
+    /// Reachable, within stroke, not singular.
+    Ok,
+    /// Reachable but some slider is outside [0, lambda_max] (EAF is still defined).
+    OutOfStroke,
+    /// Some loop equation has no real root.
+    Unreachable,
+    /// Reachable but singular (EAF infinite).
+    Singular,
+}
+
+impl PoseStatus {
+    /// Stable numeric code (shared with the GPU shaders).
+    pub fn code(self) -> u32 {
+        match self {
+            PoseStatus::Ok => 0,
+            PoseStatus::OutOfStroke => 1,
+            PoseStatus::Unreachable => 2,
+            PoseStatus::Singular => 3,
+        }
+    }
+
+    /// Inverse of [`PoseStatus::code`].
+    pub fn from_code(c: u32) -> Option<PoseStatus> {
+        Some(match c {
+            0 => PoseStatus::Ok,
+            1 => PoseStatus::OutOfStroke,
+            2 => PoseStatus::Unreachable,
+            3 => PoseStatus::Singular,
+            _ => return None,
+        })
+    }
+
+    /// Name as written in tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            PoseStatus::Ok => "ok",
+            PoseStatus::OutOfStroke => "out_of_stroke",
+            PoseStatus::Unreachable => "unreachable",
+            PoseStatus::Singular => "singular",
+        }
+    }
+
+    /// Whether the IK has a solution.
+    pub fn reachable(self) -> bool {
+        !matches!(self, PoseStatus::Unreachable)
+    }
+}
+
+/// EAF at one pose, with what the inverse kinematics found.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EafSample {
+    pub status: PoseStatus,
+    /// EAF; +infinity when unreachable or singular, never NaN.
+    pub eaf: Real,
+    /// Slider positions when reachable.
+    pub lambda: Option<[Real; CHAINS]>,
+    /// Whether every slider is within stroke (false when unreachable).
+    pub in_stroke: bool,
+}
+
+/// How EAF is computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EafMethod {
+    /// Product of the singular values of the full 6x48 E (the reference).
+    Svd,
+    /// prod sqrt(c_i^2 + 3) / |det G| (see the module docs).
+    Determinant,
+}
+
+fn classify(sol: &IkSolution, singular: bool) -> PoseStatus {
+    if singular {
+        PoseStatus::Singular
+    } else if sol.in_stroke {
+        PoseStatus::Ok
+    } else {
+        PoseStatus::OutOfStroke
+    }
+}
+
+/// EAF at `pose` by the chosen method.
+pub fn eaf(g: &Geometry, pose: &Pose, method: EafMethod) -> EafSample {
+    let sol = match inverse(g, pose) {
+        Ok(s) => s,
+        Err(_) => {
+            return EafSample {
+                status: PoseStatus::Unreachable,
+                eaf: Real::INFINITY,
+                lambda: None,
+                in_stroke: false,
+            }
+        }
+    };
+    let value = match method {
+        EafMethod::Svd => {
+            let r = pose.rotation();
+            error_matrix(&sol, &pose.position, &r)
+                .map(|e| e.svd(false, false).singular_values.product())
+        }
+        EafMethod::Determinant => {
+            let gm = plucker_matrix(&sol, &pose.position);
+            (!is_singular(&sol, &gm)).then(|| {
+                let num: Real = sol.c.iter().map(|c| (c * c + 3.0).sqrt()).product();
+                num / gm.determinant().abs()
+            })
+        }
+    };
+    let status = classify(&sol, value.is_none());
+    EafSample {
+        status,
+        eaf: value.filter(|v| v.is_finite()).unwrap_or(Real::INFINITY),
+        lambda: Some(sol.lambda),
+        in_stroke: sol.in_stroke,
+    }
+}
+
+/// EAF by the SVD of E (the reference).
+pub fn eaf_svd(g: &Geometry, pose: &Pose) -> EafSample {
+    eaf(g, pose, EafMethod::Svd)
+}
+
+/// EAF by the determinant shortcut.
+pub fn eaf_determinant(g: &Geometry, pose: &Pose) -> EafSample {
+    eaf(g, pose, EafMethod::Determinant)
+}
+
+/// GEAF over a region, with the workspace census of its poses.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct GeafResult {
+    /// Mean EAF over the region; +infinity when some pose is unreachable or singular.
+    pub geaf: Real,
+    /// Number of region poses.
+    pub poses: usize,
+    /// Poses with no inverse kinematics.
+    pub unreachable: usize,
+    /// Reachable poses with a slider outside [0, lambda_max] (singular ones included).
+    pub out_of_stroke: usize,
+    /// Reachable poses at a singular configuration.
+    pub singular: usize,
+    /// Largest slider travel beyond [0, lambda_max] over reachable poses (mm, 0 if none).
+    pub stroke_excess: Real,
+}
+
+impl GeafResult {
+    /// Accumulate one pose.
+    pub fn add(&mut self, s: &EafSample, lambda_max: Real) {
+        self.poses += 1;
+        match s.status {
+            PoseStatus::Unreachable => self.unreachable += 1,
+            PoseStatus::Singular => self.singular += 1,
+            PoseStatus::OutOfStroke | PoseStatus::Ok => {}
+        }
+        if s.status.reachable() && !s.in_stroke {
+            self.out_of_stroke += 1;
+        }
+        if let Some(l) = s.lambda {
+            for v in l {
+                self.stroke_excess = self.stroke_excess.max(-v).max(v - lambda_max);
+            }
+        }
+        self.geaf += s.eaf;
+    }
+
+    /// An empty accumulator.
+    pub fn empty() -> GeafResult {
+        GeafResult {
+            geaf: 0.0,
+            poses: 0,
+            unreachable: 0,
+            out_of_stroke: 0,
+            singular: 0,
+            stroke_excess: 0.0,
+        }
+    }
+
+    /// Turn the accumulated sum into the mean.
+    pub fn finish(mut self) -> GeafResult {
+        self.geaf = if self.poses == 0 || self.unreachable + self.singular > 0 {
+            Real::INFINITY
+        } else {
+            self.geaf / self.poses as Real
+        };
+        self
+    }
+
+    /// Whether every region pose is in the workspace.
+    pub fn all_in_workspace(&self) -> bool {
+        self.poses > 0 && self.unreachable == 0 && self.out_of_stroke == 0
+    }
+}
+
+/// GEAF of a geometry over its region, by the chosen EAF method.
+pub fn geaf(g: &Geometry, region: &Region, method: EafMethod) -> GeafResult {
+    let mut acc = GeafResult::empty();
+    for p in &region.poses {
+        acc.add(&eaf(g, p, method), g.lambda_max);
+    }
+    acc.finish()
+}

@@ -1,0 +1,113 @@
+//! Typed errors of the library.
+
+use thiserror::Error;
+
+/// A design file or design value that cannot be used.
+#[derive(Debug, Clone, Error, PartialEq)]
+pub enum DesignError {
+    /// The file could not be read.
+    #[error("cannot read {file}: {message}")]
+    Io { file: String, message: String },
+    /// The file is not valid TOML for a design (unknown key, missing field, wrong type).
+    #[error("{file}: {message}")]
+    Parse { file: String, message: String },
+    /// A field has a value that describes no buildable HexaSlide.
+    #[error("field `{field}` = {value}: {reason}")]
+    Invalid {
+        field: String,
+        value: f64,
+        reason: String,
+    },
+    /// As [`DesignError::Invalid`], with the file it came from.
+    #[error("{file}: field `{field}` = {value}: {reason}")]
+    InvalidInFile {
+        file: String,
+        field: String,
+        value: f64,
+        reason: String,
+    },
+}
+
+impl DesignError {
+    /// Attach the file name to a validation error.
+    pub fn in_file(self, file: &str) -> DesignError {
+        match self {
+            DesignError::Invalid {
+                field,
+                value,
+                reason,
+            } => DesignError::InvalidInFile {
+                file: file.to_string(),
+                field,
+                value,
+                reason,
+            },
+            other => other,
+        }
+    }
+}
+
+/// A malformed row or field of an input table (CSV).
+#[derive(Debug, Clone, Error, PartialEq)]
+pub enum TableError {
+    #[error("{file}: cannot read: {message}")]
+    Io { file: String, message: String },
+    #[error("{file}: header is missing column `{column}` (expected {expected})")]
+    MissingColumn {
+        file: String,
+        column: String,
+        expected: String,
+    },
+    #[error("{file}: header has unknown column `{column}` (expected {expected})")]
+    UnknownColumn {
+        file: String,
+        column: String,
+        expected: String,
+    },
+    #[error("{file}: row {row}, column `{column}`: {reason}")]
+    BadField {
+        file: String,
+        row: usize,
+        column: String,
+        reason: String,
+    },
+    #[error("{file}: row {row}: {reason}")]
+    BadRow {
+        file: String,
+        row: usize,
+        reason: String,
+    },
+}
+
+/// Why the forward kinematics found no pose.
+#[derive(Debug, Clone, Error, PartialEq)]
+pub enum ForwardError {
+    #[error("forward kinematics did not converge in {iterations} Newton iterations (residual {residual:e} mm^2)")]
+    NoConvergence { iterations: usize, residual: f64 },
+    #[error("forward kinematics met a singular Jacobian at iteration {iteration}")]
+    Singular { iteration: usize },
+}
+
+/// A failure of an engine (GPU adapter, device, allocation).
+#[derive(Debug, Clone, Error, PartialEq)]
+pub enum EngineError {
+    #[error("no GPU adapter available: {0}")]
+    NoAdapter(String),
+    #[error("GPU device error: {0}")]
+    Device(String),
+    #[error("the {engine} engine does not support {what}")]
+    Unsupported { engine: String, what: String },
+    #[error("bad input: {0}")]
+    Input(String),
+}
+
+/// An analysis that needs every region pose usable met one that is not.
+#[derive(Debug, Clone, Error, PartialEq)]
+pub enum AnalysisError {
+    #[error("the design has no central region: a link cannot reach the centred level pose at one end of the stroke")]
+    NoRegion,
+    #[error("region pose {index} is {status}: the error model is not defined there")]
+    PoseNotUsable { index: usize, status: String },
+    #[error("{field}: {reason}")]
+    Input { field: String, reason: String },
+}

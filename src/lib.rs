@@ -1,0 +1,23 @@
+//! hsm-gpu: accuracy analysis and optimal architecture design of HexaSlide (6-PUS) parallel
+//! manipulators, after Ryu & Cha, "Optimal Architecture Design of Parallel Manipulators for
+//! Best Accuracy". See `../shared/spec/MODEL.md` (summarised in the README) for the model.
+//!
+//! The reference path ([`accuracy`], [`error_model`], f64 nalgebra, full SVD) is the judge of the
+//! throughput engines ([`engine`]).
+
+pub mod accuracy;
+pub mod constraints;
+pub mod design;
+pub mod error;
+pub mod error_model;
+pub mod geometry;
+pub mod kinematics;
+pub mod math;
+pub mod montecarlo;
+pub mod philox;
+pub mod region;
+
+pub use accuracy::{EafMethod, EafSample, GeafResult, PoseStatus};
+pub use design::{Design, Problem, Var};
+pub use geometry::Geometry;
+pub use kinematics::Pose;

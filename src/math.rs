@@ -1,0 +1,52 @@
+//! Scalar and linear-algebra types used throughout the crate (a small facade, as parry's `math`).
+//!
+//! The reference path works in `f64` with nalgebra; the throughput paths use plain arrays or glam.
+
+pub use nalgebra::{Matrix3, Matrix6, Rotation3, SMatrix, Vector3, Vector6};
+
+/// The scalar type of the reference path.
+pub type Real = f64;
+/// A 3-vector (mm or unit direction).
+pub type Vec3 = Vector3<Real>;
+/// A 3x3 matrix.
+pub type Mat3 = Matrix3<Real>;
+/// A 6x6 matrix (the inverse Jacobian J^-1, E E^T).
+pub type Mat6 = Matrix6<Real>;
+/// The 6x48 error matrix E.
+pub type Mat6x48 = SMatrix<Real, 6, 48>;
+/// A pose error or twist (dx, dy, dz, dtheta_x, dtheta_y, dtheta_z).
+pub type Vec6 = Vector6<Real>;
+
+/// Number of kinematic chains of a HexaSlide.
+pub const CHAINS: usize = 6;
+/// Number of error sources in the error model (columns of E).
+pub const ERROR_SOURCES: usize = 48;
+
+/// Rotation about x by `a` radians.
+pub fn rot_x(a: Real) -> Mat3 {
+    let (s, c) = a.sin_cos();
+    Mat3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
+}
+
+/// Rotation about y by `a` radians.
+pub fn rot_y(a: Real) -> Mat3 {
+    let (s, c) = a.sin_cos();
+    Mat3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
+}
+
+/// Rotation about z by `a` radians.
+pub fn rot_z(a: Real) -> Mat3 {
+    let (s, c) = a.sin_cos();
+    Mat3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+}
+
+/// The paper's orientation convention: R = Rx(theta) Ry(psi) Rz(phi).
+pub fn rotation_xyz(theta: Real, psi: Real, phi: Real) -> Mat3 {
+    rot_x(theta) * rot_y(psi) * rot_z(phi)
+}
+
+/// The small rotation vector w of a rotation matrix close to identity: [w]x ~ (R - R^T)/2,
+/// exact via the axis-angle logarithm.
+pub fn rotation_log(r: &Mat3) -> Vec3 {
+    Rotation3::from_matrix_unchecked(*r).scaled_axis()
+}

@@ -1,0 +1,270 @@
+//! Monte Carlo error propagation (paper section 6, Table 2) and the exact covariance E S E^T.
+//!
+//! Each trial draws one structural error vector d_eps (48 sources, micrometres) with
+//! Philox4x32-10 keyed by (seed, trial, draw), holds it for every region pose and maps it
+//! through E. The report is, per pose component, the maximum over region poses of 3 sigma
+//! over trials; positions in um, angles in degrees.
+
+use crate::design::{ErrorBudget, Problem};
+use crate::error::AnalysisError;
+use crate::error_model::error_matrix;
+use crate::geometry::Geometry;
+use crate::kinematics::inverse;
+use crate::math::{Mat6x48, Real, ERROR_SOURCES};
+use crate::philox::TrialStream;
+use crate::region::Region;
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// Uniform draws used per trial: 12 scalars and 18 balls of 3.
+pub const DRAWS_PER_TRIAL: usize = 66;
+/// Trials per deterministic reduction block: results do not depend on the thread count.
+pub const TRIAL_BLOCK: u64 = 256;
+/// Factor from E's angle rows (um / mm = 1e-3 rad) to degrees.
+pub const ANGLE_TO_DEG: Real = 1e-3 * 180.0 / std::f64::consts::PI;
+
+/// A uniform point in the ball of radius `r` from three uniforms in (0, 1).
+#[inline]
+pub fn ball_point(r: Real, u_r: Real, u_z: Real, u_phi: Real) -> [Real; 3] {
+    let rho = r * u_r.cbrt();
+    let z = 2.0 * u_z - 1.0;
+    let s = (1.0 - z * z).max(0.0).sqrt();
+    let (sp, cp) = (2.0 * std::f64::consts::PI * u_phi).sin_cos();
+    [rho * s * cp, rho * s * sp, rho * z]
+}
+
+/// The error vector of one trial (um), in the column order of E. Draw order: dLambda_1..6,
+/// dl_1..6, then 18 balls (3 uniforms each: radius, z, azimuth): dCB'_1..6, dOA_1..6,0,
+/// lambda_i da_1..6; the last two are summed per chain.
+pub fn draw_errors(budget: &ErrorBudget, seed: u64, trial: u64) -> [Real; ERROR_SOURCES] {
+    let mut s = TrialStream::new(seed, trial);
+    let mut e = [0.0; ERROR_SOURCES];
+    for x in e.iter_mut().take(6) {
+        *x = budget.actuator * (2.0 * s.next_unit() - 1.0);
+    }
+    for x in e.iter_mut().skip(6).take(6) {
+        *x = budget.link * (2.0 * s.next_unit() - 1.0);
+    }
+    let mut ball = |r: Real| {
+        let (a, b, c) = (s.next_unit(), s.next_unit(), s.next_unit());
+        ball_point(r, a, b, c)
+    };
+    for i in 0..6 {
+        let p = ball(budget.platform_joint);
+        e[12 + 3 * i..15 + 3 * i].copy_from_slice(&p);
+    }
+    for i in 0..6 {
+        let p = ball(budget.base_joint);
+        e[30 + 3 * i..33 + 3 * i].copy_from_slice(&p);
+    }
+    for i in 0..6 {
+        let p = ball(budget.rail_alignment);
+        for k in 0..3 {
+            e[30 + 3 * i + k] += p[k];
+        }
+    }
+    e
+}
+
+/// The error matrices of every region pose of a problem.
+pub fn region_error_matrices(p: &Problem) -> Result<Vec<Mat6x48>, AnalysisError> {
+    let g = Geometry::from_design(&p.design);
+    let region = Region::new(&g, &p.region).ok_or(AnalysisError::NoRegion)?;
+    region
+        .poses
+        .iter()
+        .enumerate()
+        .map(|(index, pose)| {
+            let sol = inverse(&g, pose).map_err(|_| AnalysisError::PoseNotUsable {
+                index,
+                status: "unreachable".into(),
+            })?;
+            error_matrix(&sol, &pose.position, &pose.rotation()).ok_or(
+                AnalysisError::PoseNotUsable {
+                    index,
+                    status: "singular".into(),
+                },
+            )
+        })
+        .collect()
+}
+
+/// Scale a pose-error component to report units (um for positions, degrees for angles).
+pub fn to_report_units(component: usize, v: Real) -> Real {
+    if component < 3 {
+        v
+    } else {
+        v * ANGLE_TO_DEG
+    }
+}
+
+/// 3 sigma of each pose component from E S E^T (report units).
+pub fn analytic_three_sigma(e: &Mat6x48, budget: &ErrorBudget) -> [Real; 6] {
+    let s = budget.variances();
+    std::array::from_fn(|j| {
+        let var: Real = (0..ERROR_SOURCES).map(|k| e[(j, k)] * e[(j, k)] * s[k]).sum();
+        to_report_units(j, 3.0 * var.sqrt())
+    })
+}
+
+/// Component-wise maximum over poses.
+pub fn max_over_poses(per_pose: impl IntoIterator<Item = [Real; 6]>) -> [Real; 6] {
+    per_pose.into_iter().fold([0.0; 6], |m, v| {
+        std::array::from_fn(|j| m[j].max(v[j]))
+    })
+}
+
+/// Per-pose sums over trials of dX and dX^2 (internal units), and the largest |dX|.
+#[derive(Debug, Clone, PartialEq)]
+pub struct McSums {
+    pub trials: u64,
+    /// [pose][component]
+    pub sum: Vec<[Real; 6]>,
+    pub sum_sq: Vec<[Real; 6]>,
+    pub max_abs: Vec<[Real; 6]>,
+}
+
+impl McSums {
+    /// Zero sums for `poses` poses.
+    pub fn new(poses: usize) -> McSums {
+        McSums {
+            trials: 0,
+            sum: vec![[0.0; 6]; poses],
+            sum_sq: vec![[0.0; 6]; poses],
+            max_abs: vec![[0.0; 6]; poses],
+        }
+    }
+
+    /// Add another block's sums (in a fixed order, for reproducibility).
+    pub fn merge(&mut self, o: &McSums) {
+        self.trials += o.trials;
+        for p in 0..self.sum.len() {
+            for j in 0..6 {
+                self.sum[p][j] += o.sum[p][j];
+                self.sum_sq[p][j] += o.sum_sq[p][j];
+                self.max_abs[p][j] = self.max_abs[p][j].max(o.max_abs[p][j]);
+            }
+        }
+    }
+
+    /// Sample standard deviation times 3, per pose and component, in report units.
+    pub fn three_sigma(&self) -> Vec<[Real; 6]> {
+        let n = self.trials as Real;
+        self.sum
+            .iter()
+            .zip(&self.sum_sq)
+            .map(|(s, q)| {
+                std::array::from_fn(|j| {
+                    let var = ((q[j] - s[j] * s[j] / n) / (n - 1.0)).max(0.0);
+                    to_report_units(j, 3.0 * var.sqrt())
+                })
+            })
+            .collect()
+    }
+}
+
+/// Sums of one block of trials [first, first + count).
+pub fn block_sums(
+    es: &[Mat6x48],
+    budget: &ErrorBudget,
+    seed: u64,
+    first: u64,
+    count: u64,
+) -> McSums {
+    let mut acc = McSums::new(es.len());
+    acc.trials = count;
+    for t in first..first + count {
+        let eps = draw_errors(budget, seed, t);
+        for (p, e) in es.iter().enumerate() {
+            for j in 0..6 {
+                let mut dx = 0.0;
+                for (k, x) in eps.iter().enumerate() {
+                    dx += e[(j, k)] * x;
+                }
+                acc.sum[p][j] += dx;
+                acc.sum_sq[p][j] += dx * dx;
+                acc.max_abs[p][j] = acc.max_abs[p][j].max(dx.abs());
+            }
+        }
+    }
+    acc
+}
+
+/// Monte Carlo sums over `trials` trials, in blocks of [`TRIAL_BLOCK`] reduced in order;
+/// `progress` is called with the number of trials done.
+pub fn simulate(
+    es: &[Mat6x48],
+    budget: &ErrorBudget,
+    seed: u64,
+    trials: u64,
+    progress: &(dyn Fn(u64) + Sync),
+) -> McSums {
+    let blocks = trials.div_ceil(TRIAL_BLOCK);
+    let mut total = McSums::new(es.len());
+    const GROUP: u64 = 64;
+    let mut b0 = 0;
+    while b0 < blocks {
+        let b1 = (b0 + GROUP).min(blocks);
+        let parts: Vec<McSums> = (b0..b1)
+            .into_par_iter()
+            .map(|b| {
+                let first = b * TRIAL_BLOCK;
+                let count = TRIAL_BLOCK.min(trials - first);
+                block_sums(es, budget, seed, first, count)
+            })
+            .collect();
+        for part in &parts {
+            total.merge(part);
+        }
+        progress(total.trials);
+        b0 = b1;
+    }
+    total
+}
+
+/// The Monte Carlo report of a problem.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct McReport {
+    pub trials: u64,
+    pub seed: u64,
+    /// Max over region poses of 3 sigma over trials (x, y, z um; theta_x, theta_y, theta_z deg).
+    pub three_sigma_mc: [Real; 6],
+    /// Max over region poses of 3 sigma from E S E^T.
+    pub three_sigma_analytic: [Real; 6],
+    /// Largest |dX| seen over trials and poses (report units).
+    pub max_abs: [Real; 6],
+}
+
+/// Run the CPU Monte Carlo of a problem.
+pub fn run(
+    p: &Problem,
+    trials: u64,
+    seed: u64,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<McReport, AnalysisError> {
+    if trials < 2 {
+        return Err(AnalysisError::Input {
+            field: "trials".into(),
+            reason: format!("must be at least 2, got {trials}"),
+        });
+    }
+    let es = region_error_matrices(p)?;
+    let sums = simulate(&es, &p.budget, seed, trials, progress);
+    Ok(report_from_sums(p, &es, &sums, seed))
+}
+
+/// Assemble a report from sums (shared by every engine).
+pub fn report_from_sums(p: &Problem, es: &[Mat6x48], sums: &McSums, seed: u64) -> McReport {
+    let max_abs = max_over_poses(
+        sums.max_abs
+            .iter()
+            .map(|m| std::array::from_fn(|j| to_report_units(j, m[j]))),
+    );
+    McReport {
+        trials: sums.trials,
+        seed,
+        three_sigma_mc: max_over_poses(sums.three_sigma()),
+        three_sigma_analytic: max_over_poses(es.iter().map(|e| analytic_three_sigma(e, &p.budget))),
+        max_abs,
+    }
+}
