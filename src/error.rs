@@ -99,6 +99,8 @@ pub enum EngineError {
     Unsupported { engine: String, what: String },
     #[error("bad input: {0}")]
     Input(String),
+    #[error(transparent)]
+    Analysis(#[from] AnalysisError),
 }
 
 /// An analysis that needs every region pose usable met one that is not.

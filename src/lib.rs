@@ -6,8 +6,10 @@
 //! throughput engines ([`engine`]).
 
 pub mod accuracy;
+pub mod cmaes;
 pub mod constraints;
 pub mod design;
+pub mod engine;
 pub mod error;
 pub mod error_model;
 pub mod geometry;
