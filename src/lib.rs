@@ -6,16 +6,19 @@
 //! throughput engines ([`engine`]).
 
 pub mod accuracy;
+pub mod bench;
 pub mod cmaes;
 pub mod constraints;
 pub mod design;
 pub mod engine;
 pub mod error;
 pub mod error_model;
+pub mod fast;
 pub mod geometry;
 pub mod kinematics;
 pub mod math;
 pub mod montecarlo;
+pub mod paper;
 pub mod philox;
 pub mod region;
 

@@ -1,0 +1,360 @@
+//! The fast CPU engine: rayon over designs and poses, the determinant shortcut
+//! EAF = prod sqrt(c_i^2 + 3) / |det G| (see [`crate::accuracy`]), flat f64 arrays and no
+//! allocation in the hot loop. f64 throughout, so it agrees with the reference to ~1e-12.
+
+use crate::accuracy::{GeafResult, PoseStatus};
+use crate::constraints::static_violations;
+use crate::design::{Design, Problem};
+use crate::engine::{check_pairs, Assessment, EafValue, Engine, Precision};
+use crate::error::EngineError;
+use crate::error_model::{SINGULAR_COS, SINGULAR_RATIO};
+use crate::geometry::Geometry;
+use crate::kinematics::Pose;
+use crate::math::CHAINS;
+use crate::montecarlo::McReport;
+use crate::region::{centre_height, region_points};
+use rayon::prelude::*;
+
+type V3 = [f64; 3];
+
+#[inline(always)]
+fn dot(a: &V3, b: &V3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+#[inline(always)]
+fn cross(a: &V3, b: &V3) -> V3 {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+#[inline(always)]
+fn mat_vec(r: &[V3; 3], v: &V3) -> V3 {
+    [dot(&r[0], v), dot(&r[1], v), dot(&r[2], v)]
+}
+
+/// A design's geometry as flat arrays.
+#[derive(Debug, Clone, Copy)]
+pub struct FlatGeometry {
+    pub a0: [V3; CHAINS],
+    pub a: [V3; CHAINS],
+    pub bp: [V3; CHAINS],
+    pub l: f64,
+    pub lambda_max: f64,
+}
+
+impl FlatGeometry {
+    /// Flatten the nominal geometry of a design.
+    pub fn new(d: &Design) -> FlatGeometry {
+        let g = Geometry::from_design(d);
+        let v = |x: &crate::math::Vec3| [x.x, x.y, x.z];
+        FlatGeometry {
+            a0: g.a0.each_ref().map(v),
+            a: g.a.each_ref().map(v),
+            bp: g.bp.each_ref().map(v),
+            l: d.l,
+            lambda_max: d.lambda_max,
+        }
+    }
+}
+
+/// The result of one pose: status, EAF and the largest stroke excess (mm).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoseEval {
+    pub status: PoseStatus,
+    pub in_stroke: bool,
+    pub eaf: f64,
+    pub stroke_excess: f64,
+}
+
+const UNREACHABLE: PoseEval = PoseEval {
+    status: PoseStatus::Unreachable,
+    in_stroke: false,
+    eaf: f64::INFINITY,
+    stroke_excess: 0.0,
+};
+
+/// One elimination step of [`det6`] at column `K`: branch-free pivot choice, row swap,
+/// elimination below the pivot. Returns the pivot (negated when rows were swapped).
+#[inline(always)]
+fn elim_step<const K: usize>(m: &mut [[f64; 6]; 6]) -> f64 {
+    let mut p = K;
+    let mut best = m[K][K].abs();
+    for (r, row) in m.iter().enumerate().skip(K + 1) {
+        let v = row[K].abs();
+        let better = v > best;
+        best = if better { v } else { best };
+        p = if better { r } else { p };
+    }
+    let sign = if p != K { -1.0 } else { 1.0 };
+    m.swap(p, K);
+    let pivot = m[K][K];
+    let inv = if pivot != 0.0 { 1.0 / pivot } else { 0.0 };
+    let pk = m[K];
+    for row in m.iter_mut().skip(K + 1) {
+        let f = row[K] * inv;
+        for c in K + 1..6 {
+            row[c] -= f * pk[c];
+        }
+    }
+    sign * pivot
+}
+
+/// Determinant of a 6x6 matrix by Gaussian elimination with partial pivoting (unrolled).
+#[inline(always)]
+pub fn det6(m: &mut [[f64; 6]; 6]) -> f64 {
+    elim_step::<0>(m)
+        * elim_step::<1>(m)
+        * elim_step::<2>(m)
+        * elim_step::<3>(m)
+        * elim_step::<4>(m)
+        * m[5][5]
+}
+
+/// EAF at a pose given OC and the rotated platform joints R B'_i.
+#[inline(always)]
+pub fn eval_pose(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> PoseEval {
+    let mut m = [[0.0f64; 6]; 6];
+    let mut num = 1.0;
+    let mut rows = 1.0;
+    let mut min_c = f64::INFINITY;
+    let mut excess = 0.0f64;
+    let l2 = g.l * g.l;
+    let inv_l = 1.0 / g.l;
+    for i in 0..CHAINS {
+        let d = [
+            oc[0] + rb[i][0] - g.a0[i][0],
+            oc[1] + rb[i][1] - g.a0[i][1],
+            oc[2] + rb[i][2] - g.a0[i][2],
+        ];
+        let a = &g.a[i];
+        let ad = dot(a, &d);
+        let disc = ad * ad - dot(&d, &d) + l2;
+        if !(disc >= 0.0) {
+            return UNREACHABLE;
+        }
+        let lambda = ad - disc.sqrt();
+        excess = excess.max(-lambda).max(lambda - g.lambda_max);
+        let n = [
+            (d[0] - lambda * a[0]) * inv_l,
+            (d[1] - lambda * a[1]) * inv_l,
+            (d[2] - lambda * a[2]) * inv_l,
+        ];
+        let c = dot(a, &n);
+        min_c = min_c.min(c.abs());
+        num *= c * c + 3.0;
+        let w = cross(&rb[i], &n); // n x (OC - B_i) = (R B'_i) x n
+        rows *= dot(&n, &n) + dot(&w, &w);
+        m[i] = [n[0], n[1], n[2], w[0], w[1], w[2]];
+    }
+    let det = det6(&mut m).abs();
+    let in_stroke = excess <= 0.0;
+    let singular = min_c < SINGULAR_COS || !(det > SINGULAR_RATIO * rows.sqrt());
+    let status = if singular {
+        PoseStatus::Singular
+    } else if in_stroke {
+        PoseStatus::Ok
+    } else {
+        PoseStatus::OutOfStroke
+    };
+    let eaf = if singular {
+        f64::INFINITY
+    } else {
+        let e = num.sqrt() / det;
+        if e.is_finite() {
+            e
+        } else {
+            f64::INFINITY
+        }
+    };
+    PoseEval {
+        status,
+        in_stroke,
+        eaf,
+        stroke_excess: excess.max(0.0),
+    }
+}
+
+/// A pose as OC and rotation rows.
+#[derive(Debug, Clone, Copy)]
+struct FlatPose {
+    oc: V3,
+    r: [V3; 3],
+}
+
+impl FlatPose {
+    fn new(p: &Pose) -> FlatPose {
+        let r = p.rotation();
+        FlatPose {
+            oc: [p.position.x, p.position.y, p.position.z],
+            r: [
+                [r[(0, 0)], r[(0, 1)], r[(0, 2)]],
+                [r[(1, 0)], r[(1, 1)], r[(1, 2)]],
+                [r[(2, 0)], r[(2, 1)], r[(2, 2)]],
+            ],
+        }
+    }
+
+    #[inline(always)]
+    fn eval(&self, g: &FlatGeometry) -> PoseEval {
+        let rb = g.bp.each_ref().map(|b| mat_vec(&self.r, b));
+        eval_pose(g, &self.oc, &rb)
+    }
+}
+
+fn to_value(e: PoseEval) -> EafValue {
+    EafValue {
+        status: e.status,
+        eaf: e.eaf,
+    }
+}
+
+/// Region census of one design: the rotations of the region are shared by its 9 points.
+pub fn region_census(g: &FlatGeometry, p: &Problem, geom: &Geometry) -> Option<GeafResult> {
+    let z = geom.z_limits()?;
+    let spec = &p.region;
+    let centre = crate::math::Vec3::new(0.0, 0.0, centre_height(z, spec));
+    let levels = spec.angle_levels();
+    let points = region_points(centre, spec);
+    let mut acc = GeafResult::empty();
+    let mut sum = 0.0;
+    let mut rbs = Vec::with_capacity(levels.len().pow(3));
+    for &t in &levels {
+        for &s in &levels {
+            for &f in &levels {
+                let fp = FlatPose::new(&Pose::new(0.0, 0.0, 0.0, t, s, f));
+                rbs.push(g.bp.each_ref().map(|b| mat_vec(&fp.r, b)));
+            }
+        }
+    }
+    for pt in points {
+        let oc = [pt.x, pt.y, pt.z];
+        for rb in &rbs {
+            let e = eval_pose(g, &oc, rb);
+            acc.poses += 1;
+            match e.status {
+                PoseStatus::Unreachable => acc.unreachable += 1,
+                PoseStatus::Singular => acc.singular += 1,
+                _ => {}
+            }
+            if e.status != PoseStatus::Unreachable && !e.in_stroke {
+                acc.out_of_stroke += 1;
+            }
+            acc.stroke_excess = acc.stroke_excess.max(e.stroke_excess);
+            sum += e.eaf;
+        }
+    }
+    acc.geaf = sum;
+    Some(acc.finish())
+}
+
+/// Assessment of one design by the fast path.
+pub fn assess_one(base: &Problem, d: &Design) -> Assessment {
+    let p = base.with_design(*d);
+    let geom = Geometry::from_design(d);
+    let g = FlatGeometry::new(d);
+    Assessment::from_parts(region_census(&g, &p, &geom), static_violations(&p, &geom))
+}
+
+/// The fast multi-core CPU engine.
+pub struct FastEngine {
+    pool: Option<rayon::ThreadPool>,
+}
+
+impl Default for FastEngine {
+    fn default() -> Self {
+        FastEngine::new()
+    }
+}
+
+impl FastEngine {
+    /// On rayon's global pool (all cores).
+    pub fn new() -> FastEngine {
+        FastEngine { pool: None }
+    }
+
+    /// On a pool of `threads` threads.
+    pub fn with_threads(threads: usize) -> Result<FastEngine, EngineError> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|e| EngineError::Device(format!("cannot start {threads} threads: {e}")))?;
+        Ok(FastEngine { pool: Some(pool) })
+    }
+
+    fn threads(&self) -> usize {
+        self.pool
+            .as_ref()
+            .map_or_else(rayon::current_num_threads, |p| p.current_num_threads())
+    }
+
+    fn run<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
+        match &self.pool {
+            Some(p) => p.install(f),
+            None => f(),
+        }
+    }
+}
+
+impl Engine for FastEngine {
+    fn name(&self) -> &'static str {
+        "cpu"
+    }
+    fn device(&self) -> String {
+        format!("CPU, {} threads (f64, determinant shortcut)", self.threads())
+    }
+    fn precision(&self) -> Precision {
+        Precision::F64
+    }
+    fn eaf_pairs(&self, designs: &[Design], poses: &[Pose]) -> Result<Vec<EafValue>, EngineError> {
+        check_pairs(designs, poses)?;
+        Ok(self.run(|| {
+            designs
+                .par_iter()
+                .zip(poses.par_iter())
+                .with_min_len(256)
+                .map(|(d, p)| to_value(FlatPose::new(p).eval(&FlatGeometry::new(d))))
+                .collect()
+        }))
+    }
+    fn eaf_grid(&self, designs: &[Design], poses: &[Pose]) -> Result<Vec<EafValue>, EngineError> {
+        let flat: Vec<FlatPose> = poses.iter().map(FlatPose::new).collect();
+        let np = poses.len();
+        let mut out = vec![
+            EafValue {
+                status: PoseStatus::Unreachable,
+                eaf: f64::INFINITY
+            };
+            designs.len() * np
+        ];
+        if np == 0 {
+            return Ok(out);
+        }
+        self.run(|| {
+            out.par_chunks_mut(np)
+                .zip(designs.par_iter())
+                .for_each(|(row, d)| {
+                    let g = FlatGeometry::new(d);
+                    for (o, p) in row.iter_mut().zip(&flat) {
+                        *o = to_value(p.eval(&g));
+                    }
+                })
+        });
+        Ok(out)
+    }
+    fn assess(&self, base: &Problem, designs: &[Design]) -> Result<Vec<Assessment>, EngineError> {
+        Ok(self.run(|| designs.par_iter().map(|d| assess_one(base, d)).collect()))
+    }
+    fn montecarlo(
+        &self,
+        problem: &Problem,
+        trials: u64,
+        seed: u64,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<McReport, EngineError> {
+        Ok(self.run(|| crate::montecarlo::run(problem, trials, seed, progress))?)
+    }
+}
