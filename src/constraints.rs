@@ -109,10 +109,9 @@ impl fmt::Display for Violation {
                 f,
                 "architecture singularity: R_0 = {r0:.3} mm < R_B = {r_b:.3} mm"
             ),
-            Violation::JointSpacing { chord, length, min } => write!(
-                f,
-                "joint spacing: {chord} chord {length:.3} mm < {min} mm"
-            ),
+            Violation::JointSpacing { chord, length, min } => {
+                write!(f, "joint spacing: {chord} chord {length:.3} mm < {min} mm")
+            }
             Violation::Bound { var, value, lo, hi } => {
                 write!(f, "bound: {var} = {value} outside [{lo}, {hi}]")
             }

@@ -206,7 +206,11 @@ impl Design {
             ));
         }
         if !(deg(self.alpha) > -90.0 && deg(self.alpha) < 90.0) {
-            return Err(file("alpha", deg(self.alpha), "must be in (-90, 90) degrees"));
+            return Err(file(
+                "alpha",
+                deg(self.alpha),
+                "must be in (-90, 90) degrees",
+            ));
         }
         Ok(())
     }
@@ -280,7 +284,11 @@ impl RegionSpec {
             return Err(bad("angle", self.angle, "must be below 90 degrees"));
         }
         if self.levels == 0 || self.levels > 64 {
-            return Err(bad("levels", self.levels as Real, "must be between 1 and 64"));
+            return Err(bad(
+                "levels",
+                self.levels as Real,
+                "must be between 1 and 64",
+            ));
         }
         if !(self.height_fraction.is_finite() && (0.0..=1.0).contains(&self.height_fraction)) {
             return Err(bad(

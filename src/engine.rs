@@ -166,3 +166,62 @@ impl Engine for ReferenceEngine {
         Ok(crate::montecarlo::run(problem, trials, seed, progress)?)
     }
 }
+
+/// Which engine a command uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Backend {
+    /// A hardware GPU if there is one, else the fast CPU path.
+    #[default]
+    Auto,
+    /// A GPU adapter (software adapters such as lavapipe included).
+    Gpu,
+    /// The fast CPU path.
+    Cpu,
+    /// The f64 reference path.
+    Reference,
+}
+
+/// The chosen engine and, when `auto` fell back, why.
+pub struct Selection {
+    pub engine: Box<dyn Engine>,
+    /// Set when the requested engine was not available and another was taken.
+    pub fallback: Option<String>,
+}
+
+/// Choose the engine for `backend`.
+pub fn select(backend: Backend, precision: Precision) -> Result<Selection, EngineError> {
+    let cpu = || -> Box<dyn Engine> { Box::new(crate::fast::FastEngine::new()) };
+    match backend {
+        Backend::Reference => Ok(Selection {
+            engine: Box::new(ReferenceEngine),
+            fallback: None,
+        }),
+        Backend::Cpu => Ok(Selection {
+            engine: cpu(),
+            fallback: None,
+        }),
+        Backend::Gpu => Ok(Selection {
+            engine: gpu_engine(precision, true)?,
+            fallback: None,
+        }),
+        Backend::Auto => match gpu_engine(precision, false) {
+            Ok(engine) => Ok(Selection {
+                engine,
+                fallback: None,
+            }),
+            Err(e) => Ok(Selection {
+                engine: cpu(),
+                fallback: Some(format!("no hardware GPU ({e}); using the fast CPU path")),
+            }),
+        },
+    }
+}
+
+fn gpu_engine(
+    _precision: Precision,
+    _allow_software: bool,
+) -> Result<Box<dyn Engine>, EngineError> {
+    Err(EngineError::NoAdapter(
+        "this build has no GPU engine".into(),
+    ))
+}

@@ -304,7 +304,10 @@ impl Engine for FastEngine {
         "cpu"
     }
     fn device(&self) -> String {
-        format!("CPU, {} threads (f64, determinant shortcut)", self.threads())
+        format!(
+            "CPU, {} threads (f64, determinant shortcut)",
+            self.threads()
+        )
     }
     fn precision(&self) -> Precision {
         Precision::F64

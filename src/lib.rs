@@ -15,12 +15,14 @@ pub mod error;
 pub mod error_model;
 pub mod fast;
 pub mod geometry;
+pub mod io;
 pub mod kinematics;
 pub mod math;
 pub mod montecarlo;
 pub mod paper;
 pub mod philox;
 pub mod region;
+pub mod table;
 
 pub use accuracy::{EafMethod, EafSample, GeafResult, PoseStatus};
 pub use design::{Design, Problem, Var};

@@ -102,16 +102,18 @@ pub fn to_report_units(component: usize, v: Real) -> Real {
 pub fn analytic_three_sigma(e: &Mat6x48, budget: &ErrorBudget) -> [Real; 6] {
     let s = budget.variances();
     std::array::from_fn(|j| {
-        let var: Real = (0..ERROR_SOURCES).map(|k| e[(j, k)] * e[(j, k)] * s[k]).sum();
+        let var: Real = (0..ERROR_SOURCES)
+            .map(|k| e[(j, k)] * e[(j, k)] * s[k])
+            .sum();
         to_report_units(j, 3.0 * var.sqrt())
     })
 }
 
 /// Component-wise maximum over poses.
 pub fn max_over_poses(per_pose: impl IntoIterator<Item = [Real; 6]>) -> [Real; 6] {
-    per_pose.into_iter().fold([0.0; 6], |m, v| {
-        std::array::from_fn(|j| m[j].max(v[j]))
-    })
+    per_pose
+        .into_iter()
+        .fold([0.0; 6], |m, v| std::array::from_fn(|j| m[j].max(v[j])))
 }
 
 /// Per-pose sums over trials of dX and dX^2 (internal units), and the largest |dX|.

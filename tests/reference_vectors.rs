@@ -63,13 +63,27 @@ fn lambda_eaf_and_error_matrix() {
         for (pi, pv) in case["poses"].as_array().unwrap().iter().enumerate() {
             let p = pose(pv);
             let sol = inverse(&g, &p);
-            assert_eq!(sol.is_ok(), pv["reachable"].as_bool().unwrap(), "case {ci} pose {pi}");
+            assert_eq!(
+                sol.is_ok(),
+                pv["reachable"].as_bool().unwrap(),
+                "case {ci} pose {pi}"
+            );
             let Ok(sol) = sol else { continue };
             for (i, want) in pv["lambda"].as_array().unwrap().iter().enumerate() {
-                check(&format!("case {ci} pose {pi} lambda_{i}"), sol.lambda[i], f(want), 1.0);
+                check(
+                    &format!("case {ci} pose {pi} lambda_{i}"),
+                    sol.lambda[i],
+                    f(want),
+                    1.0,
+                );
             }
             let want_eaf = f(&pv["eaf"]);
-            check(&format!("case {ci} pose {pi} EAF (SVD)"), eaf_svd(&g, &p).eaf, want_eaf, 0.0);
+            check(
+                &format!("case {ci} pose {pi} EAF (SVD)"),
+                eaf_svd(&g, &p).eaf,
+                want_eaf,
+                0.0,
+            );
             check(
                 &format!("case {ci} pose {pi} EAF (determinant)"),
                 eaf_determinant(&g, &p).eaf,
@@ -82,7 +96,12 @@ fn lambda_eaf_and_error_matrix() {
                 let scale = e.amax();
                 for (r, row) in rows.iter().enumerate() {
                     for (c, want) in row.as_array().unwrap().iter().enumerate() {
-                        check(&format!("case {ci} pose {pi} E[{r}][{c}]"), e[(r, c)], f(want), scale);
+                        check(
+                            &format!("case {ci} pose {pi} E[{r}][{c}]"),
+                            e[(r, c)],
+                            f(want),
+                            scale,
+                        );
                     }
                 }
             }
@@ -104,7 +123,12 @@ fn z_limits_geaf_and_analytic_three_sigma() {
         check(&format!("case {ci} z_max"), z1, f(&want[1]), 1.0);
         let region = Region::new(&g, &Problem::new(d).region).unwrap();
         if let Some(want) = case["geaf"].as_f64() {
-            check(&format!("case {ci} GEAF (SVD)"), geaf(&g, &region, EafMethod::Svd).geaf, want, 0.0);
+            check(
+                &format!("case {ci} GEAF (SVD)"),
+                geaf(&g, &region, EafMethod::Svd).geaf,
+                want,
+                0.0,
+            );
             check(
                 &format!("case {ci} GEAF (determinant)"),
                 geaf(&g, &region, EafMethod::Determinant).geaf,
@@ -117,7 +141,12 @@ fn z_limits_geaf_and_analytic_three_sigma() {
             let es = region_error_matrices(&p).unwrap();
             let got = max_over_poses(es.iter().map(|e| analytic_three_sigma(e, &p.budget)));
             for j in 0..6 {
-                check(&format!("case {ci} analytic 3 sigma [{j}]"), got[j], f(&want[j]), 0.0);
+                check(
+                    &format!("case {ci} analytic 3 sigma [{j}]"),
+                    got[j],
+                    f(&want[j]),
+                    0.0,
+                );
             }
         }
     }

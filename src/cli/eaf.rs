@@ -1,0 +1,138 @@
+//! `hsm-gpu eaf`: EAF at one pose or at every pose of a table.
+
+use super::{bad, engine_json, load_problem, num, print_json, EngineArgs};
+use anyhow::{Context, Result};
+use clap::Args;
+use hsm_gpu::geometry::Geometry;
+use hsm_gpu::kinematics::{inverse, Pose};
+use hsm_gpu::table::read_poses;
+use std::path::PathBuf;
+
+#[derive(Args, Debug)]
+pub struct EafArgs {
+    /// Design file (TOML).
+    #[arg(long)]
+    design: PathBuf,
+    /// One pose: x,y,z,theta,psi,phi (mm, degrees).
+    #[arg(long, allow_hyphen_values = true, conflicts_with = "poses")]
+    pose: Option<String>,
+    /// A pose table (CSV: x,y,z,theta,psi,phi).
+    #[arg(long, requires = "out")]
+    poses: Option<PathBuf>,
+    /// Output table for --poses ('-' for stdout).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// One JSON object on stdout.
+    #[arg(long)]
+    json: bool,
+    #[command(flatten)]
+    engine: EngineArgs,
+}
+
+/// Parse "x,y,z,theta,psi,phi".
+pub fn parse_pose(text: &str) -> Result<Pose> {
+    let v: Vec<f64> = text
+        .split(',')
+        .map(|s| s.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| {
+            bad(format!(
+                "--pose `{text}`: expected six numbers x,y,z,theta,psi,phi (mm, degrees)"
+            ))
+        })?;
+    if v.len() != 6 || v.iter().any(|x| !x.is_finite()) {
+        return Err(bad(format!(
+            "--pose `{text}`: expected six finite numbers x,y,z,theta,psi,phi (mm, degrees), got {}",
+            v.len()
+        )));
+    }
+    Ok(Pose::from_degrees(v[0], v[1], v[2], v[3], v[4], v[5]))
+}
+
+pub fn run(a: &EafArgs) -> Result<()> {
+    let problem = load_problem(&a.design)?;
+    let g = Geometry::from_design(&problem.design);
+    match (&a.pose, &a.poses) {
+        (Some(text), None) => {
+            let pose = parse_pose(text)?;
+            let sel = a.engine.select()?;
+            let v = sel.engine.eaf_pairs(&[problem.design], &[pose])?[0];
+            let sol = inverse(&g, &pose).ok();
+            if a.json {
+                print_json(&serde_json::json!({
+                    "reachable": v.status.reachable(),
+                    "in_stroke": sol.map(|s| s.in_stroke).unwrap_or(false),
+                    "status": v.status.name(),
+                    "eaf": num(v.eaf),
+                    "lambda": sol.map(|s| s.lambda.to_vec()),
+                    "engine": engine_json(&sel),
+                }))
+            } else {
+                match sol {
+                    None => println!("unreachable: no inverse kinematics at this pose"),
+                    Some(s) => {
+                        println!("status    {}", v.status.name());
+                        println!("EAF       {:.6e}", v.eaf);
+                        println!(
+                            "lambda    {} mm{}",
+                            s.lambda
+                                .iter()
+                                .map(|l| format!("{l:.4}"))
+                                .collect::<Vec<_>>()
+                                .join(", "),
+                            if s.in_stroke { "" } else { " (out of stroke)" }
+                        );
+                    }
+                }
+                Ok(())
+            }
+        }
+        (None, Some(path)) => {
+            let (table, poses) = read_poses(path).map_err(bad)?;
+            let sel = a.engine.select()?;
+            let designs = vec![problem.design; poses.len()];
+            let values = sel.engine.eaf_pairs(&designs, &poses)?;
+            let mut header = table.header.clone();
+            header.extend(["reachable", "in_stroke", "eaf"].map(String::from));
+            header.extend((1..=6).map(|i| format!("lambda{i}")));
+            header.push("status".into());
+            let mut rows = Vec::with_capacity(poses.len());
+            for ((row, pose), v) in table.rows.iter().zip(&poses).zip(&values) {
+                let sol = inverse(&g, pose).ok();
+                let mut r = row.clone();
+                r.push(v.status.reachable().to_string());
+                r.push(sol.map(|s| s.in_stroke).unwrap_or(false).to_string());
+                r.push(if v.eaf.is_finite() {
+                    format!("{:e}", v.eaf)
+                } else {
+                    String::new()
+                });
+                for i in 0..6 {
+                    r.push(sol.map(|s| format!("{}", s.lambda[i])).unwrap_or_default());
+                }
+                r.push(v.status.name().into());
+                rows.push(r);
+            }
+            let out = a.out.as_ref().expect("clap requires --out");
+            super::write_csv(out, &header, &rows)
+                .with_context(|| format!("writing {}", out.display()))?;
+            let ok = values.iter().filter(|v| v.eaf.is_finite()).count();
+            if a.json {
+                print_json(&serde_json::json!({
+                    "poses": poses.len(), "finite": ok, "out": out, "engine": engine_json(&sel)
+                }))
+            } else {
+                eprintln!(
+                    "{} poses, {} with a finite EAF, written to {}",
+                    poses.len(),
+                    ok,
+                    out.display()
+                );
+                Ok(())
+            }
+        }
+        _ => Err(bad(
+            "give --pose x,y,z,theta,psi,phi or --poses FILE.csv --out OUT.csv",
+        )),
+    }
+}

@@ -1,0 +1,185 @@
+//! Command-line parsing and the commands of CLI.md.
+
+mod bench;
+mod eaf;
+mod geaf;
+mod montecarlo;
+mod reproduce;
+
+use anyhow::Result;
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use hsm_gpu::design::Problem;
+use hsm_gpu::engine::{self, Backend, Precision, Selection};
+use std::path::Path;
+
+/// Bad input: exit code 2. Every other error exits with 1.
+#[derive(Debug)]
+pub struct BadInput(pub String);
+
+impl std::fmt::Display for BadInput {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for BadInput {}
+
+/// Wrap an error as bad input.
+pub fn bad(e: impl std::fmt::Display) -> anyhow::Error {
+    anyhow::Error::new(BadInput(e.to_string()))
+}
+
+/// The process exit code of an error.
+pub fn exit_code(e: &anyhow::Error) -> u8 {
+    if e.downcast_ref::<BadInput>().is_some() {
+        2
+    } else {
+        1
+    }
+}
+
+#[derive(Parser)]
+#[command(
+    name = "hsm-gpu",
+    version,
+    about = "Accuracy analysis and optimal design of HexaSlide (6-PUS) parallel manipulators"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// EAF at one pose, or at every pose of a CSV table.
+    Eaf(eaf::EafArgs),
+    /// GEAF and constraints of one design, or of every design of a CSV table.
+    Geaf(geaf::GeafArgs),
+    /// Monte Carlo error propagation beside the exact covariance.
+    Montecarlo(montecarlo::McArgs),
+    /// The paper's tables beside this engine's numbers.
+    Reproduce(reproduce::ReproduceArgs),
+    /// Throughput of every available engine on one fixed workload.
+    Bench(bench::BenchArgs),
+}
+
+#[derive(Clone, Copy, ValueEnum, Debug, PartialEq, Eq)]
+pub enum BackendArg {
+    Auto,
+    Gpu,
+    Cpu,
+    Reference,
+}
+
+#[derive(Clone, Copy, ValueEnum, Debug, PartialEq, Eq)]
+pub enum PrecisionArg {
+    F32,
+    F64,
+}
+
+/// Options of every computing command.
+#[derive(Args, Clone, Debug)]
+pub struct EngineArgs {
+    /// Engine: auto takes a hardware GPU, else the fast CPU path.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub backend: BackendArg,
+    /// Arithmetic of the GPU shaders (the CPU engines are always f64).
+    #[arg(long, value_enum, default_value = "f32")]
+    pub precision: PrecisionArg,
+}
+
+impl EngineArgs {
+    /// Choose the engine and say which on stderr.
+    pub fn select(&self) -> Result<Selection> {
+        let backend = match self.backend {
+            BackendArg::Auto => Backend::Auto,
+            BackendArg::Gpu => Backend::Gpu,
+            BackendArg::Cpu => Backend::Cpu,
+            BackendArg::Reference => Backend::Reference,
+        };
+        let precision = match self.precision {
+            PrecisionArg::F32 => Precision::F32,
+            PrecisionArg::F64 => Precision::F64,
+        };
+        let s = engine::select(backend, precision).map_err(|e| anyhow::anyhow!(e))?;
+        if let Some(why) = &s.fallback {
+            eprintln!("note: {why}");
+        }
+        eprintln!("engine: {} on {}", s.engine.name(), s.engine.device());
+        Ok(s)
+    }
+}
+
+/// The engine as reported in `--json`.
+pub fn engine_json(s: &Selection) -> serde_json::Value {
+    serde_json::json!({
+        "name": s.engine.name(),
+        "device": s.engine.device(),
+        "precision": s.engine.precision(),
+        "fallback": s.fallback,
+    })
+}
+
+/// Load a design file (bad input on failure).
+pub fn load_problem(path: &Path) -> Result<Problem> {
+    Problem::load(path).map_err(bad)
+}
+
+/// A number for JSON: finite, or null.
+pub fn num(v: f64) -> serde_json::Value {
+    if v.is_finite() {
+        serde_json::json!(v)
+    } else {
+        serde_json::Value::Null
+    }
+}
+
+/// Print one JSON object on stdout.
+pub fn print_json(v: &serde_json::Value) -> Result<()> {
+    println!("{}", serde_json::to_string_pretty(v)?);
+    Ok(())
+}
+
+/// Parse the command line and run the command.
+pub fn main() -> Result<()> {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            if matches!(
+                e.kind(),
+                clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion
+            ) {
+                e.print()?;
+                return Ok(());
+            }
+            return Err(bad(e.render().to_string().trim_end()));
+        }
+    };
+    match cli.command {
+        Command::Eaf(a) => eaf::run(&a),
+        Command::Geaf(a) => geaf::run(&a),
+        Command::Montecarlo(a) => montecarlo::run(&a),
+        Command::Reproduce(a) => reproduce::run(&a),
+        Command::Bench(a) => bench::run(&a),
+    }
+}
+
+/// Write a CSV table atomically (a temporary file renamed into place), or to stdout for "-".
+pub fn write_csv(path: &Path, header: &[String], rows: &[Vec<String>]) -> Result<()> {
+    let mut buf = Vec::new();
+    {
+        let mut w = csv::Writer::from_writer(&mut buf);
+        w.write_record(header)?;
+        for r in rows {
+            w.write_record(r)?;
+        }
+        w.flush()?;
+    }
+    if path == Path::new("-") {
+        use std::io::Write;
+        std::io::stdout().write_all(&buf)?;
+        return Ok(());
+    }
+    hsm_gpu::io::write_atomic(path, &buf)?;
+    Ok(())
+}

@@ -1,0 +1,98 @@
+//! `hsm-gpu montecarlo`: Monte Carlo error propagation beside the exact covariance.
+
+use super::{bad, engine_json, load_problem, print_json, EngineArgs};
+use anyhow::Result;
+use clap::Args;
+use hsm_gpu::montecarlo::McReport;
+use std::path::PathBuf;
+
+#[derive(Args, Debug)]
+pub struct McArgs {
+    /// Design file (TOML); its [budget] table sets the error sizes.
+    #[arg(long)]
+    design: PathBuf,
+    /// Number of trials.
+    #[arg(long, default_value_t = 5000)]
+    trials: u64,
+    /// Seed of the Philox4x32-10 stream.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// One JSON object on stdout.
+    #[arg(long)]
+    json: bool,
+    #[command(flatten)]
+    engine: EngineArgs,
+}
+
+/// A progress bar on stderr (hidden when stderr is not a terminal).
+pub fn progress_bar(total: u64, what: &str) -> indicatif::ProgressBar {
+    let pb = indicatif::ProgressBar::new(total);
+    pb.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{msg} [{bar:40}] {pos}/{len} ({per_sec}, {eta} left)",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    pb.set_message(what.to_string());
+    pb
+}
+
+pub const LABELS: [&str; 6] = [
+    "x um",
+    "y um",
+    "z um",
+    "theta_x deg",
+    "theta_y deg",
+    "theta_z deg",
+];
+
+/// Print a report as a table.
+pub fn print_report(r: &McReport) {
+    println!(
+        "{:<12} {:>14} {:>14} {:>8}",
+        "3 sigma", "Monte Carlo", "analytic", "ratio"
+    );
+    for j in 0..6 {
+        println!(
+            "{:<12} {:>14.6} {:>14.6} {:>8.4}",
+            LABELS[j],
+            r.three_sigma_mc[j],
+            r.three_sigma_analytic[j],
+            r.three_sigma_mc[j] / r.three_sigma_analytic[j]
+        );
+    }
+}
+
+pub fn run(a: &McArgs) -> Result<()> {
+    let p = load_problem(&a.design)?;
+    if a.trials < 2 {
+        return Err(bad(format!(
+            "--trials must be at least 2, got {}",
+            a.trials
+        )));
+    }
+    let sel = a.engine.select()?;
+    let pb = progress_bar(a.trials, "trials");
+    let report = sel
+        .engine
+        .montecarlo(&p, a.trials, a.seed, &|done| pb.set_position(done))
+        .map_err(|e| match e {
+            hsm_gpu::error::EngineError::Analysis(e) => bad(e),
+            e => anyhow::anyhow!(e),
+        })?;
+    pb.finish_and_clear();
+    if a.json {
+        let mut v = serde_json::to_value(&report)?;
+        v["engine"] = engine_json(&sel);
+        v["units"] = serde_json::json!("x, y, z in um; theta_x, theta_y, theta_z in deg");
+        print_json(&v)
+    } else {
+        println!(
+            "{} trials, seed {}: max over region poses of 3 sigma",
+            report.trials, report.seed
+        );
+        print_report(&report);
+        Ok(())
+    }
+}
