@@ -16,7 +16,7 @@
 
 use crate::error_model::{error_matrix, is_singular, plucker_matrix};
 use crate::geometry::Geometry;
-use crate::kinematics::{inverse, IkSolution, Pose};
+use crate::kinematics::{inverse_frame, Frame, IkSolution, Pose};
 use crate::math::{Real, CHAINS};
 use crate::region::Region;
 use serde::Serialize;
@@ -106,7 +106,12 @@ fn classify(sol: &IkSolution, singular: bool) -> PoseStatus {
 
 /// EAF at `pose` by the chosen method.
 pub fn eaf(g: &Geometry, pose: &Pose, method: EafMethod) -> EafSample {
-    let sol = match inverse(g, pose) {
+    eaf_at(g, &Frame::from(pose), method)
+}
+
+/// EAF at a frame (position and rotation matrix) by the chosen method.
+pub fn eaf_at(g: &Geometry, frame: &Frame, method: EafMethod) -> EafSample {
+    let sol = match inverse_frame(g, frame) {
         Ok(s) => s,
         Err(_) => {
             return EafSample {
@@ -118,13 +123,10 @@ pub fn eaf(g: &Geometry, pose: &Pose, method: EafMethod) -> EafSample {
         }
     };
     let value = match method {
-        EafMethod::Svd => {
-            let r = pose.rotation();
-            error_matrix(&sol, &pose.position, &r)
-                .map(|e| e.svd(false, false).singular_values.product())
-        }
+        EafMethod::Svd => error_matrix(&sol, &frame.position, &frame.rotation)
+            .map(|e| e.svd(false, false).singular_values.product()),
         EafMethod::Determinant => {
-            let gm = plucker_matrix(&sol, &pose.position);
+            let gm = plucker_matrix(&sol, &frame.position);
             (!is_singular(&sol, &gm)).then(|| {
                 let num: Real = sol.c.iter().map(|c| (c * c + 3.0).sqrt()).product();
                 num / gm.determinant().abs()

@@ -45,8 +45,21 @@ pub fn rotation_xyz(theta: Real, psi: Real, phi: Real) -> Mat3 {
     rot_x(theta) * rot_y(psi) * rot_z(phi)
 }
 
-/// The small rotation vector w of a rotation matrix close to identity: [w]x ~ (R - R^T)/2,
-/// exact via the axis-angle logarithm.
+/// The rotation vector w (axis times angle, |w| < pi) of a rotation matrix: exp([w]x) = R.
+/// Robust near the identity, where it tends to vee((R - R^T) / 2).
 pub fn rotation_log(r: &Mat3) -> Vec3 {
-    Rotation3::from_matrix_unchecked(*r).scaled_axis()
+    let v = 0.5
+        * Vec3::new(
+            r[(2, 1)] - r[(1, 2)],
+            r[(0, 2)] - r[(2, 0)],
+            r[(1, 0)] - r[(0, 1)],
+        );
+    let s = v.norm();
+    let c = 0.5 * (r.trace() - 1.0);
+    let angle = s.atan2(c);
+    if s < 1e-300 {
+        v
+    } else {
+        v * (angle / s)
+    }
 }

@@ -1,0 +1,430 @@
+//! The command line of CLI.md: every command, its --json keys, and each kind of bad input.
+
+use assert_cmd::Command;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+fn data(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("data")
+        .join(name)
+}
+
+fn hsm() -> Command {
+    let mut c = Command::cargo_bin("hsm-gpu").unwrap();
+    c.env_remove("HSM_GPU_REQUIRE");
+    c
+}
+
+fn json(args: &[&str]) -> Value {
+    let out = hsm().args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+fn fails(args: &[&str], code: i32, needle: &str) {
+    let out = hsm().args(args).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(code), "{args:?}: {err}");
+    assert!(
+        err.contains(needle),
+        "{args:?}: stderr lacks `{needle}`:\n{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+#[test]
+fn eaf_one_pose() {
+    let d = data("paper_initial.toml");
+    for backend in ["reference", "cpu"] {
+        let v = json(&[
+            "eaf",
+            "--design",
+            d.to_str().unwrap(),
+            "--pose",
+            "0,0,800,0,0,0",
+            "--json",
+            "--backend",
+            backend,
+        ]);
+        assert_eq!(v["reachable"], true);
+        assert_eq!(v["in_stroke"], true);
+        assert!(rel(v["eaf"].as_f64().unwrap(), 6.775380219675923e-06) < 1e-9);
+        let l = v["lambda"].as_array().unwrap();
+        assert_eq!(l.len(), 6);
+        assert!(rel(l[0].as_f64().unwrap(), 195.3821244711229) < 1e-9);
+        assert_eq!(v["engine"]["name"], backend);
+    }
+    // Unreachable: reported, not an error, no NaN.
+    let v = json(&[
+        "eaf",
+        "--design",
+        d.to_str().unwrap(),
+        "--pose=0,0,5000,0,0,0",
+        "--json",
+    ]);
+    assert_eq!(v["reachable"], false);
+    assert!(v["eaf"].is_null() && v["lambda"].is_null());
+    let out = hsm()
+        .args([
+            "eaf",
+            "--design",
+            d.to_str().unwrap(),
+            "--pose=-30,20,820,2,-3,4",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("EAF"));
+}
+
+#[test]
+fn eaf_pose_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let poses = dir.path().join("p.csv");
+    std::fs::write(
+        &poses,
+        "x,y,z,theta,psi,phi\n0,0,800,0,0,0\n0,0,5000,0,0,0\n30,-20,820,2,-3,4\n",
+    )
+    .unwrap();
+    let out = dir.path().join("o.csv");
+    let d = data("paper_initial.toml");
+    hsm()
+        .args([
+            "eaf",
+            "--design",
+            d.to_str().unwrap(),
+            "--poses",
+            poses.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .assert()
+        .success();
+    let mut r = csv::Reader::from_path(&out).unwrap();
+    let h: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+    assert_eq!(
+        &h[..10],
+        [
+            "x",
+            "y",
+            "z",
+            "theta",
+            "psi",
+            "phi",
+            "reachable",
+            "in_stroke",
+            "eaf",
+            "lambda1"
+        ]
+    );
+    let rows: Vec<csv::StringRecord> = r.records().map(|x| x.unwrap()).collect();
+    assert_eq!(rows.len(), 3);
+    assert!(rel(rows[0][8].parse().unwrap(), 6.775380219675923e-06) < 1e-9);
+    assert_eq!(&rows[1][6], "false");
+    assert_eq!(&rows[1][8], "");
+    assert!(rel(rows[2][8].parse().unwrap(), 6.831163225650342e-06) < 1e-9);
+    // A malformed row is named by row and column, exit 2.
+    std::fs::write(
+        &poses,
+        "x,y,z,theta,psi,phi\n0,0,800,0,0,0\n0,0,abc,0,0,0\n",
+    )
+    .unwrap();
+    fails(
+        &[
+            "eaf",
+            "--design",
+            d.to_str().unwrap(),
+            "--poses",
+            poses.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        2,
+        "row 2, column `z`",
+    );
+    std::fs::write(&poses, "x,y,z,theta,psi\n0,0,800,0,0\n").unwrap();
+    fails(
+        &[
+            "eaf",
+            "--design",
+            d.to_str().unwrap(),
+            "--poses",
+            poses.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        2,
+        "missing column `phi`",
+    );
+    std::fs::write(&poses, "x,y,z,theta,psi,phi\n0,0,800,0,0\n").unwrap();
+    fails(
+        &[
+            "eaf",
+            "--design",
+            d.to_str().unwrap(),
+            "--poses",
+            poses.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        2,
+        "row 1",
+    );
+}
+
+#[test]
+fn geaf_one_design() {
+    let v = json(&[
+        "geaf",
+        "--design",
+        data("paper_initial.toml").to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(rel(v["geaf"].as_f64().unwrap(), 7.089852400726349e-06) < 1e-9);
+    assert_eq!(v["feasible"], true);
+    assert_eq!(v["violations"].as_array().unwrap().len(), 0);
+    assert_eq!(v["poses"], 243);
+    let v = json(&[
+        "geaf",
+        "--design",
+        data("paper_optimum.toml").to_str().unwrap(),
+        "--json",
+        "--backend",
+        "reference",
+    ]);
+    assert!(rel(v["geaf"].as_f64().unwrap(), 3.9190246323828585e-08) < 1e-9);
+}
+
+#[test]
+fn geaf_design_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let t = dir.path().join("d.csv");
+    std::fs::write(
+        &t,
+        "h,beta,psi,l,r_b,alpha\n220,30,83.6,992.8,165,0\n188.9,56.4,105.6,927.9,630.1,26.88\n220,30,83.6,992.8,900,0\n220,30,83.6,-5,165,0\n",
+    )
+    .unwrap();
+    let out = dir.path().join("o.csv");
+    hsm()
+        .args([
+            "geaf",
+            "--designs",
+            t.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .assert()
+        .success();
+    let rows: Vec<csv::StringRecord> = csv::Reader::from_path(&out)
+        .unwrap()
+        .records()
+        .map(|r| r.unwrap())
+        .collect();
+    assert_eq!(rows.len(), 4);
+    assert_eq!(&rows[0][6], "true");
+    assert!(rel(rows[0][7].parse().unwrap(), 7.089852400726349e-06) < 1e-9);
+    assert!(rel(rows[1][7].parse().unwrap(), 3.9190246323828585e-08) < 1e-9);
+    assert_eq!(&rows[2][6], "false");
+    assert!(rows[2][8].contains("bound: r_b"), "{:?}", &rows[2]);
+    assert_eq!(&rows[3][6], "false");
+    assert!(
+        rows[3][8].contains("invalid design") && rows[3][8].contains("`l`"),
+        "{:?}",
+        &rows[3]
+    );
+    std::fs::write(
+        &t,
+        "h,beta,psi,l,r_b,alpha,colour\n220,30,83.6,992.8,165,0,1\n",
+    )
+    .unwrap();
+    fails(
+        &[
+            "geaf",
+            "--designs",
+            t.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        2,
+        "unknown column `colour`",
+    );
+    std::fs::write(&t, "h,beta,psi,l,r_b,alpha\n220,30,83.6,992.8,x,0\n").unwrap();
+    fails(
+        &[
+            "geaf",
+            "--designs",
+            t.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        2,
+        "row 1, column `r_b`",
+    );
+}
+
+#[test]
+fn montecarlo_json() {
+    let v = json(&[
+        "montecarlo",
+        "--design",
+        data("paper_initial.toml").to_str().unwrap(),
+        "--trials",
+        "4000",
+        "--seed",
+        "3",
+        "--json",
+    ]);
+    assert_eq!(v["trials"], 4000);
+    assert_eq!(v["seed"], 3);
+    let mc = v["three_sigma_mc"].as_array().unwrap();
+    let an = v["three_sigma_analytic"].as_array().unwrap();
+    assert_eq!((mc.len(), an.len()), (6, 6));
+    assert!(rel(an[0].as_f64().unwrap(), 39.63919479886561) < 1e-9);
+    for j in 0..6 {
+        assert!(rel(mc[j].as_f64().unwrap(), an[j].as_f64().unwrap()) < 0.08);
+    }
+    fails(
+        &[
+            "montecarlo",
+            "--design",
+            data("paper_initial.toml").to_str().unwrap(),
+            "--trials",
+            "1",
+        ],
+        2,
+        "--trials",
+    );
+}
+
+#[test]
+fn reproduce_json_within_ten_percent_of_the_paper() {
+    let v = json(&["reproduce", "--json", "--trials", "2000"]);
+    for (name, paper) in [("initial", 0.7287e-5), ("optimum", 0.3659e-7)] {
+        let t = &v["table1"][name];
+        assert_eq!(t["geaf_paper"].as_f64().unwrap(), paper);
+        let g = t["geaf"].as_f64().unwrap();
+        assert!(rel(g, paper) < 0.10, "{name}: {g} vs paper {paper}");
+        assert_eq!(v["table3"][name]["mc"].as_array().unwrap().len(), 6);
+        assert!(v["table3"][name].get("paper").is_some());
+    }
+    let text = hsm()
+        .args(["reproduce", "--trials", "500"])
+        .output()
+        .unwrap();
+    let s = String::from_utf8_lossy(&text.stdout);
+    assert!(s.contains("Table 1") && s.contains("Table 3"), "{s}");
+}
+
+#[test]
+fn bench_json() {
+    let v = json(&[
+        "bench",
+        "--json",
+        "--designs",
+        "40",
+        "--reference-designs",
+        "4",
+        "--mc-trials",
+        "300",
+        "--repeats",
+        "1",
+        "--backend",
+        "cpu",
+    ]);
+    let e = v["engines"].as_array().unwrap();
+    assert!(e.len() >= 2);
+    for x in e {
+        assert!(x["eaf_per_second"].as_f64().unwrap() > 0.0);
+        assert!(x["device"].is_string() && x["name"].is_string());
+    }
+    assert_eq!(e[0]["name"], "reference");
+    assert_eq!(e[1]["name"], "cpu");
+}
+
+#[test]
+fn bad_input_exits_with_code_two() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("d.toml");
+    std::fs::write(&f, "r_a = 1000.0\nlambda_max = 800.0\nh = 220.0\nbeta = 30.0\npsi = 83.6\nl = 992.8\nr_b = 165.0\nalpha = 0.0\nfoo = 1\n").unwrap();
+    let p = f.to_str().unwrap();
+    fails(&["geaf", "--design", p], 2, "unknown field `foo`");
+    std::fs::write(&f, "r_a = 1000.0\nlambda_max = 800.0\nh = 220.0\nbeta = 30.0\npsi = 83.6\nl = -992.8\nr_b = 165.0\nalpha = 0.0\n").unwrap();
+    fails(&["geaf", "--design", p], 2, "`l`");
+    std::fs::write(&f, "r_a = 100.0\nlambda_max = 800.0\nh = 220.0\nbeta = 30.0\npsi = 83.6\nl = 992.8\nr_b = 165.0\nalpha = 0.0\n").unwrap();
+    fails(&["montecarlo", "--design", p], 2, "`r_a`");
+    std::fs::write(&f, "r_a = 1000.0\nlambda_max = 800.0\nh = 220.0\nbeta = 130.0\npsi = 83.6\nl = 992.8\nr_b = 165.0\nalpha = 0.0\n").unwrap();
+    fails(
+        &["eaf", "--design", p, "--pose", "0,0,800,0,0,0"],
+        2,
+        "`beta`",
+    );
+    std::fs::write(&f, "r_a = 1000.0\nh = 220.0\n").unwrap();
+    fails(&["geaf", "--design", p], 2, "missing field");
+    fails(
+        &["geaf", "--design", "/nonexistent.toml"],
+        2,
+        "/nonexistent.toml",
+    );
+    let d = data("paper_initial.toml");
+    fails(
+        &["eaf", "--design", d.to_str().unwrap(), "--pose", "1,2,3"],
+        2,
+        "six",
+    );
+    fails(
+        &[
+            "eaf",
+            "--design",
+            d.to_str().unwrap(),
+            "--pose",
+            "1,2,3,a,5,6",
+        ],
+        2,
+        "--pose",
+    );
+    fails(
+        &[
+            "geaf",
+            "--design",
+            d.to_str().unwrap(),
+            "--backend",
+            "quantum",
+        ],
+        2,
+        "quantum",
+    );
+    fails(&["frobnicate"], 2, "frobnicate");
+}
+
+#[test]
+fn a_design_with_no_workspace_is_reported() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("d.toml");
+    // Links far too short to reach the platform from the rails.
+    std::fs::write(&f, "r_a = 1000.0\nlambda_max = 800.0\nh = 220.0\nbeta = 30.0\npsi = 83.6\nl = 100.0\nr_b = 165.0\nalpha = 0.0\n").unwrap();
+    let v = json(&["geaf", "--design", f.to_str().unwrap(), "--json"]);
+    assert_eq!(v["feasible"], false);
+    assert!(v["geaf"].is_null());
+    let viol: Vec<String> = v["violations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_str().unwrap().to_string())
+        .collect();
+    assert!(viol.iter().any(|s| s.starts_with("workspace")), "{viol:?}");
+    // Monte Carlo needs the region: a clear error, exit 2.
+    fails(
+        &["montecarlo", "--design", f.to_str().unwrap()],
+        2,
+        "region",
+    );
+}

@@ -1,0 +1,112 @@
+//! Design files: the shipped files load, and each kind of bad input is a clear error naming the
+//! field and the reason.
+
+use hsm_gpu::design::{Design, Problem};
+use hsm_gpu::error::DesignError;
+
+fn data(name: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("data")
+        .join(name)
+}
+
+const GOOD: &str = "r_a = 1000.0\nlambda_max = 800.0\nh = 220.0\nbeta = 30.0\npsi = 83.6\nl = 992.8\nr_b = 165.0\nalpha = 0.0\n";
+
+fn with(line_from: &str, line_to: &str) -> String {
+    assert!(GOOD.contains(line_from));
+    GOOD.replace(line_from, line_to)
+}
+
+fn err(text: &str) -> String {
+    Problem::from_toml_str(text, "test.toml")
+        .unwrap_err()
+        .to_string()
+}
+
+#[test]
+fn shipped_designs_load() {
+    let a = Problem::load(&data("paper_initial.toml")).unwrap();
+    assert_eq!(a.design, Design::paper_initial());
+    let b = Problem::load(&data("paper_optimum.toml")).unwrap();
+    assert_eq!(b.design, Design::paper_optimum());
+    let text = format!(
+        "{GOOD}\n{}",
+        std::fs::read_to_string(data("error_budget.toml")).unwrap()
+    );
+    let c = Problem::from_toml_str(&text, "x").unwrap();
+    assert_eq!(c.budget, Problem::new(Design::paper_initial()).budget);
+}
+
+#[test]
+fn round_trip_through_toml() {
+    let mut p = Problem::new(Design::paper_optimum());
+    p.region.half_z = 30.0;
+    p.limits.joint_spacing = 80.0;
+    let q = Problem::from_toml_str(&p.to_toml(), "x").unwrap();
+    assert!((q.design.beta - p.design.beta).abs() < 1e-15);
+    assert_eq!(q.region, p.region);
+    assert_eq!(q.limits, p.limits);
+}
+
+#[test]
+fn unknown_key() {
+    let e = err(&format!("{GOOD}colour = 3\n"));
+    assert!(
+        e.contains("test.toml") && e.contains("unknown field `colour`"),
+        "{e}"
+    );
+    let e = err(&format!("{GOOD}[region]\nhalf_w = 3\n"));
+    assert!(e.contains("unknown field `half_w`"), "{e}");
+}
+
+#[test]
+fn missing_field() {
+    let e = err(&with("l = 992.8\n", ""));
+    assert!(e.contains("missing field `l`"), "{e}");
+}
+
+#[test]
+fn negative_or_non_finite_length() {
+    let e = err(&with("r_b = 165.0", "r_b = -165.0"));
+    assert!(e.contains("`r_b`") && e.contains("positive"), "{e}");
+    let e = err(&with("l = 992.8", "l = nan"));
+    assert!(e.contains("`l`") && e.contains("finite"), "{e}");
+    let e = err(&with("h = 220.0", "h = inf"));
+    assert!(e.contains("`h`") && e.contains("finite"), "{e}");
+}
+
+#[test]
+fn r_a_too_small_for_h() {
+    let e = err(&with("r_a = 1000.0", "r_a = 100.0"));
+    assert!(e.contains("`r_a`") && e.contains("h/2"), "{e}");
+}
+
+#[test]
+fn angles_out_of_range() {
+    for (from, to, field) in [
+        ("beta = 30.0", "beta = 95.0", "`beta`"),
+        ("beta = 30.0", "beta = 0.0", "`beta`"),
+        ("psi = 83.6", "psi = 130.0", "`psi`"),
+        ("alpha = 0.0", "alpha = -90.0", "`alpha`"),
+    ] {
+        let e = err(&with(from, to));
+        assert!(e.contains(field) && e.contains("degrees"), "{to}: {e}");
+    }
+}
+
+#[test]
+fn bad_tables() {
+    let e = err(&format!("{GOOD}[region]\nlevels = 0\n"));
+    assert!(e.contains("region.levels"), "{e}");
+    let e = err(&format!("{GOOD}[budget]\nlink = -1\n"));
+    assert!(e.contains("budget.link"), "{e}");
+    let e = err(&format!("{GOOD}[bounds]\nh = [400, 150]\n"));
+    assert!(e.contains("bounds.h") && e.contains("lo < hi"), "{e}");
+}
+
+#[test]
+fn unreadable_file() {
+    let e = Problem::load(std::path::Path::new("/nonexistent/d.toml")).unwrap_err();
+    assert!(matches!(e, DesignError::Io { .. }));
+    assert!(e.to_string().contains("/nonexistent/d.toml"));
+}
