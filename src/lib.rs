@@ -22,6 +22,7 @@ pub mod io;
 pub mod kinematics;
 pub mod math;
 pub mod montecarlo;
+pub mod optimise;
 pub mod paper;
 pub mod philox;
 pub mod region;

@@ -307,7 +307,7 @@ fn montecarlo_json() {
 
 #[test]
 fn reproduce_json_within_ten_percent_of_the_paper() {
-    let v = json(&["reproduce", "--json", "--trials", "2000"]);
+    let v = json(&["reproduce", "--json", "--trials", "2000", "--no-figures"]);
     for (name, paper) in [("initial", 0.7287e-5), ("optimum", 0.3659e-7)] {
         let t = &v["table1"][name];
         assert_eq!(t["geaf_paper"].as_f64().unwrap(), paper);
@@ -427,4 +427,42 @@ fn a_design_with_no_workspace_is_reported() {
         2,
         "region",
     );
+}
+
+#[test]
+fn optimise_json_and_out_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("best.toml");
+    let log = dir.path().join("log.csv");
+    let v = json(&[
+        "optimise",
+        "--seed",
+        "4",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+        "--log",
+        log.to_str().unwrap(),
+    ]);
+    for k in ["best", "geaf", "feasible", "evaluations", "seconds"] {
+        assert!(v.get(k).is_some(), "missing {k}");
+    }
+    assert_eq!(v["feasible"], true);
+    assert!(v["geaf"].as_f64().unwrap() <= 3.92e-8);
+    for k in ["h", "beta", "psi", "l", "r_b", "alpha", "r_a", "lambda_max"] {
+        assert!(v["best"][k].is_number(), "best.{k}");
+    }
+    // The written design is usable by every command and gives the same GEAF.
+    let g = json(&[
+        "geaf",
+        "--design",
+        out.to_str().unwrap(),
+        "--json",
+        "--backend",
+        "reference",
+    ]);
+    assert_eq!(g["feasible"], true);
+    assert!(rel(g["geaf"].as_f64().unwrap(), v["geaf"].as_f64().unwrap()) < 1e-9);
+    let rows = csv::Reader::from_path(&log).unwrap().records().count();
+    assert!(rows > 10);
 }

@@ -4,6 +4,7 @@ mod bench;
 mod eaf;
 mod geaf;
 mod montecarlo;
+mod optimise;
 mod reproduce;
 
 use anyhow::Result;
@@ -57,6 +58,9 @@ enum Command {
     Geaf(geaf::GeafArgs),
     /// Monte Carlo error propagation beside the exact covariance.
     Montecarlo(montecarlo::McArgs),
+    /// Minimise GEAF subject to the constraints, from a start design.
+    #[command(alias = "optimize")]
+    Optimise(optimise::OptimiseArgs),
     /// The paper's tables beside this engine's numbers.
     Reproduce(reproduce::ReproduceArgs),
     /// Throughput of every available engine on one fixed workload.
@@ -159,6 +163,7 @@ pub fn main() -> Result<()> {
         Command::Eaf(a) => eaf::run(&a),
         Command::Geaf(a) => geaf::run(&a),
         Command::Montecarlo(a) => montecarlo::run(&a),
+        Command::Optimise(a) => optimise::run(&a),
         Command::Reproduce(a) => reproduce::run(&a),
         Command::Bench(a) => bench::run(&a),
     }
@@ -182,4 +187,16 @@ pub fn write_csv(path: &Path, header: &[String], rows: &[Vec<String>]) -> Result
     }
     hsm_gpu::io::write_atomic(path, &buf)?;
     Ok(())
+}
+
+/// Plot best GEAF against evaluations.
+pub fn plot_convergence(path: &Path, log: &[hsm_gpu::optimise::LogRow]) -> Result<()> {
+    let _ = (path, log);
+    Err(anyhow::anyhow!("PNG plots are not available in this build"))
+}
+
+/// Draw the designs side by side (top and side views).
+pub fn plot_designs(path: &Path, designs: &[(&str, hsm_gpu::design::Design)]) -> Result<()> {
+    let _ = (path, designs);
+    Err(anyhow::anyhow!("PNG plots are not available in this build"))
 }

@@ -1,21 +1,31 @@
-//! `hsm-gpu reproduce`: the paper's Table 1 (GEAF) and Table 3 (Monte Carlo 3 sigma) beside this
-//! engine's numbers for the paper's designs.
+//! `hsm-gpu reproduce`: the whole paper. Table 1 (GEAF and the variables) and Table 3 (Monte
+//! Carlo 3 sigma) for the paper's initial design, the paper's optimum and this engine's optimum,
+//! the reduction ratios beside the paper's, and a drawing of the three designs.
 
 use super::montecarlo::LABELS;
+use super::optimise::{design_json, run_optimiser};
 use super::{engine_json, num, print_json, EngineArgs};
 use anyhow::Result;
 use clap::Args;
-use hsm_gpu::design::Problem;
+use hsm_gpu::design::{Design, Problem, Var};
+use hsm_gpu::optimise::{active, OptimiseOptions};
 use hsm_gpu::paper;
+use std::path::PathBuf;
 
 #[derive(Args, Debug)]
 pub struct ReproduceArgs {
     /// Monte Carlo trials per design (the paper used 5000).
     #[arg(long, default_value_t = paper::TRIALS)]
     trials: u64,
-    /// Seed of the Monte Carlo stream.
+    /// Seed of the Monte Carlo stream and of the optimiser.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Folder for the figures (designs.png, convergence.png).
+    #[arg(long, default_value = "out/reproduce")]
+    out_dir: PathBuf,
+    /// Skip the figures.
+    #[arg(long)]
+    no_figures: bool,
     /// One JSON object on stdout.
     #[arg(long)]
     json: bool,
@@ -25,7 +35,8 @@ pub struct ReproduceArgs {
 
 struct Row {
     name: &'static str,
-    geaf_paper: f64,
+    design: Design,
+    geaf_paper: Option<f64>,
     geaf: Option<f64>,
     feasible: bool,
     table3_paper: Option<[f64; 6]>,
@@ -34,19 +45,38 @@ struct Row {
 }
 
 pub fn run(a: &ReproduceArgs) -> Result<()> {
-    let sel = a.engine.select()?;
+    let start = Problem::new(Design::paper_initial());
+    let (opt, sel) = run_optimiser(
+        &start,
+        &a.engine,
+        &OptimiseOptions {
+            seed: a.seed,
+            ..OptimiseOptions::default()
+        },
+    )?;
+    let designs = [
+        (
+            "initial",
+            Design::paper_initial(),
+            Some(paper::GEAF_INITIAL),
+            paper::TABLE3_INITIAL,
+        ),
+        (
+            "paper_optimum",
+            Design::paper_optimum(),
+            Some(paper::GEAF_OPTIMUM),
+            paper::TABLE3_OPTIMUM,
+        ),
+        ("engine_optimum", opt.best.design, None, None),
+    ];
     let mut rows = Vec::new();
-    for (name, design) in paper::designs() {
+    for (name, design, geaf_paper, table3_paper) in designs {
         let p = Problem::new(design);
         let r = sel.engine.assess(&p, &[design])?.remove(0);
         let mc = sel.engine.montecarlo(&p, a.trials, a.seed, &|_| {})?;
-        let (geaf_paper, table3_paper) = if name == "initial" {
-            (paper::GEAF_INITIAL, paper::TABLE3_INITIAL)
-        } else {
-            (paper::GEAF_OPTIMUM, paper::TABLE3_OPTIMUM)
-        };
         rows.push(Row {
             name,
+            design,
             geaf_paper,
             geaf: r.geaf_value(),
             feasible: r.feasible(),
@@ -55,27 +85,45 @@ pub fn run(a: &ReproduceArgs) -> Result<()> {
             analytic: mc.three_sigma_analytic,
         });
     }
-    let (ini, opt) = (&rows[0], &rows[1]);
-    let geaf_reduction = match (ini.geaf, opt.geaf) {
+    let ratio = |a: Option<f64>, b: Option<f64>| match (a, b) {
         (Some(a), Some(b)) => Some(a / b),
         _ => None,
     };
-    let xy_reduction = [0, 1].map(|j| 1.0 - opt.mc[j] / ini.mc[j]);
+    let reduction_paper_opt = ratio(rows[0].geaf, rows[1].geaf);
+    let reduction_engine_opt = ratio(rows[0].geaf, rows[2].geaf);
+    let xy = |k: usize| [0, 1].map(|j| 1.0 - rows[k].mc[j] / rows[0].mc[j]);
+    let mut figures = Vec::new();
+    if !a.no_figures {
+        std::fs::create_dir_all(&a.out_dir)?;
+        let f = a.out_dir.join("designs.png");
+        let labelled: Vec<(&str, Design)> = rows.iter().map(|r| (r.name, r.design)).collect();
+        super::plot_designs(&f, &labelled)?;
+        figures.push(f);
+        let c = a.out_dir.join("convergence.png");
+        super::plot_convergence(&c, &opt.log)?;
+        figures.push(c);
+    }
     if a.json {
         let mut t1 = serde_json::Map::new();
         let mut t3 = serde_json::Map::new();
         for r in &rows {
+            let key = if r.name == "paper_optimum" {
+                "optimum"
+            } else {
+                r.name
+            };
             t1.insert(
-                r.name.into(),
+                key.into(),
                 serde_json::json!({
                     "geaf_paper": r.geaf_paper,
                     "geaf": r.geaf,
-                    "ratio": r.geaf.map(|g| g / r.geaf_paper),
+                    "ratio": ratio(r.geaf, r.geaf_paper),
                     "feasible": r.feasible,
+                    "design": design_json(&r.design),
                 }),
             );
             t3.insert(
-                r.name.into(),
+                key.into(),
                 serde_json::json!({
                     "paper": r.table3_paper,
                     "mc": r.mc,
@@ -91,62 +139,108 @@ pub fn run(a: &ReproduceArgs) -> Result<()> {
             "seed": a.seed,
             "units": "table3: x, y, z in um; theta_x, theta_y, theta_z in deg",
             "reduction": {
-                "geaf": geaf_reduction, "geaf_paper": paper::GEAF_REDUCTION,
-                "xy": xy_reduction, "xy_paper": paper::XY_REDUCTION,
+                "geaf_paper_optimum": reduction_paper_opt,
+                "geaf_engine_optimum": reduction_engine_opt,
+                "geaf_paper": paper::GEAF_REDUCTION,
+                "xy_paper_optimum": xy(1),
+                "xy_engine_optimum": xy(2),
+                "xy_paper": paper::XY_REDUCTION,
             },
+            "optimiser": {
+                "evaluations": opt.evaluations, "seconds": opt.seconds,
+                "active_constraints": active(&opt.margins),
+            },
+            "figures": figures,
             "engine": engine_json(&sel),
         }))
     } else {
-        println!("Table 1: GEAF (mean EAF over the 243 region poses)");
-        println!(
-            "{:<10} {:>14} {:>14} {:>8} {:>9}",
-            "design", "paper", "this engine", "ratio", "feasible"
-        );
+        println!("Table 1: designs and GEAF (mean EAF over the 243 region poses)");
+        print!("{:<16}", "");
         for r in &rows {
-            println!(
-                "{:<10} {:>14.4e} {:>14.4e} {:>8.3} {:>9}",
-                r.name,
-                r.geaf_paper,
-                r.geaf.unwrap_or(f64::NAN),
-                r.geaf.map_or(f64::NAN, |g| g / r.geaf_paper),
-                if r.feasible { "yes" } else { "no" }
-            );
+            print!(" {:>15}", r.name);
         }
+        println!();
+        for v in Var::ALL {
+            print!("{:<16}", format!("{} ({})", v.name(), v.unit()));
+            for r in &rows {
+                print!(" {:>15.4}", r.design.get(v));
+            }
+            println!();
+        }
+        let line = |label: &str, f: &dyn Fn(&Row) -> String| {
+            print!("{label:<16}");
+            for r in &rows {
+                print!(" {:>15}", f(r));
+            }
+            println!();
+        };
+        line("GEAF paper", &|r| {
+            r.geaf_paper.map_or("-".into(), |g| format!("{g:.4e}"))
+        });
+        line("GEAF engine", &|r| {
+            r.geaf.map_or("undefined".into(), |g| format!("{g:.4e}"))
+        });
+        line("engine/paper", &|r| {
+            ratio(r.geaf, r.geaf_paper).map_or("-".into(), |x| format!("{x:.3}"))
+        });
+        line("feasible", &|r| {
+            (if r.feasible { "yes" } else { "no" }).into()
+        });
         println!(
-            "GEAF reduction initial/optimum: this engine {:.1}x, paper {:.1}x",
-            geaf_reduction.unwrap_or(f64::NAN),
-            paper::GEAF_REDUCTION
+            "GEAF reduction from the initial design: paper optimum {:.1}x (paper reports {:.1}x), engine optimum {:.1}x",
+            reduction_paper_opt.unwrap_or(f64::NAN),
+            paper::GEAF_REDUCTION,
+            reduction_engine_opt.unwrap_or(f64::NAN)
+        );
+        println!(
+            "engine optimum: {} evaluations in {:.2} s; active constraints: {}",
+            opt.evaluations,
+            opt.seconds,
+            active(&opt.margins).join(", ")
         );
         println!();
         println!(
-            "Table 3: 3 sigma, max over region poses ({} Monte Carlo trials, seed {})",
+            "Table 3: 3 sigma, max over region poses ({} Monte Carlo trials, seed {}; exact value in brackets)",
             a.trials, a.seed
         );
-        println!(
-            "{:<10} {:<12} {:>12} {:>12} {:>12}",
-            "design", "component", "paper", "Monte Carlo", "analytic"
-        );
+        print!("{:<12}", "component");
         for r in &rows {
-            for j in 0..6 {
-                println!(
-                    "{:<10} {:<12} {:>12} {:>12.5} {:>12.5}",
-                    r.name,
-                    LABELS[j],
-                    r.table3_paper
-                        .map_or("n/a".to_string(), |p| format!("{:.5}", p[j])),
-                    r.mc[j],
-                    r.analytic[j]
-                );
-            }
+            print!(" {:>24}", r.name);
         }
+        println!("  paper");
+        for (j, label) in LABELS.iter().enumerate() {
+            print!("{label:<12}");
+            for r in &rows {
+                print!(" {:>24}", format!("{:.5} [{:.5}]", r.mc[j], r.analytic[j]));
+            }
+            let paper: Vec<String> = rows
+                .iter()
+                .filter_map(|r| r.table3_paper.map(|p| format!("{:.5}", p[j])))
+                .collect();
+            println!(
+                "  {}",
+                if paper.is_empty() {
+                    "n/a".into()
+                } else {
+                    paper.join(" / ")
+                }
+            );
+        }
+        let [x1, y1] = xy(1);
+        let [x2, y2] = xy(2);
         println!(
-            "x and y 3 sigma of the optimum vs the initial design: {:.0}% and {:.0}% smaller (paper: about {:.0}%)",
-            100.0 * xy_reduction[0],
-            100.0 * xy_reduction[1],
+            "x and y 3 sigma vs the initial design: paper optimum {:.0}% / {:.0}% smaller, engine optimum {:.0}% / {:.0}% smaller (paper: about {:.0}%)",
+            100.0 * x1,
+            100.0 * y1,
+            100.0 * x2,
+            100.0 * y2,
             100.0 * paper::XY_REDUCTION
         );
-        if rows.iter().any(|r| r.table3_paper.is_none()) {
+        if rows.iter().all(|r| r.table3_paper.is_none()) {
             println!("(the paper's Table 3 values were not available to this build: column 'paper' is n/a)");
+        }
+        for f in &figures {
+            println!("figure: {}", f.display());
         }
         Ok(())
     }
