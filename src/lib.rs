@@ -16,6 +16,7 @@ pub mod engine;
 pub mod error;
 pub mod error_model;
 pub mod geometry;
+pub mod gpu;
 pub mod kinematics;
 pub mod math;
 pub mod montecarlo;

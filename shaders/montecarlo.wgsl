@@ -1,0 +1,211 @@
+// Monte Carlo on the device (always f32; E is computed on the host in f64 and uploaded as f32).
+//
+// mc_draw: invocation i draws the 48 errors of trial first + i with Philox (the draw order of
+// src/montecarlo.rs) into eps (zeros beyond the trial count).
+// mc_rows: workgroup (x = block of MC_BLOCK trials, y = group of MC_ROWS_WG rows of E);
+// invocation (pose, j) computes dX_j = E_j eps for each trial of the block in trial order and
+// writes the block partial (sum, sum of squares, max |dX|).
+// mc_merge: invocation (pose, q) folds the chunk's block partials into the running
+// accumulator in block order (compensated sums), so the result does not depend on how the
+// trials were cut into chunks.
+
+struct McParams {
+    first_lo: u32,
+    first_hi: u32,
+    trials_lo: u32,
+    trials_hi: u32,
+    n_poses: u32,
+    n_blocks: u32,
+    seed_lo: u32,
+    seed_hi: u32,
+    actuator: f32,
+    link: f32,
+    platform_joint: f32,
+    base_joint: f32,
+    rail_alignment: f32,
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
+}
+
+@group(0) @binding(0) var<uniform> mp: McParams;
+// [pose][row j][column k], 6 x 48 per pose.
+@group(0) @binding(1) var<storage, read> emat: array<f32>;
+// [block][pose][MC_PARTIAL_STRIDE]: sum[6], sum_sq[6], max_abs[6].
+@group(0) @binding(2) var<storage, read_write> partials: array<f32>;
+// [pose][MC_ACC_STRIDE]: running value[18], then compensation[18].
+@group(0) @binding(3) var<storage, read_write> acc: array<f32>;
+// [trial in chunk][48]: the error vectors of the chunk.
+@group(0) @binding(4) var<storage, read_write> eps: array<f32>;
+
+var<workgroup> sh_eps: array<vec4<f32>, 12 * MC_BLOCK>;
+
+struct Stream {
+    key: vec2<u32>,
+    counter: vec4<u32>,
+    words: vec4<u32>,
+    next: u32,
+}
+
+fn next_unit(s: ptr<function, Stream>) -> f32 {
+    if ((*s).next == 4u) {
+        (*s).words = philox4x32_10((*s).counter, (*s).key);
+        (*s).counter.z += 1u;
+        (*s).next = 0u;
+    }
+    let w = (*s).words[(*s).next];
+    (*s).next += 1u;
+    return unit_f32(w);
+}
+
+const TWO_PI: f32 = 6.283185307179586;
+
+fn ball(s: ptr<function, Stream>, r: f32) -> vec3<f32> {
+    let u_r = next_unit(s);
+    let u_z = next_unit(s);
+    let u_phi = next_unit(s);
+    let rho = r * pow(u_r, 1.0 / 3.0);
+    let z = 2.0 * u_z - 1.0;
+    let sz = sqrt(max(1.0 - z * z, 0.0));
+    let phi = TWO_PI * u_phi;
+    return vec3<f32>(rho * sz * cos(phi), rho * sz * sin(phi), rho * z);
+}
+
+@compute @workgroup_size(MC_DRAW_WG)
+fn mc_draw(
+    @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+) {
+    let off = (wid.y * nwg.x + wid.x) * MC_DRAW_WG + lid;
+    if (off >= mp.n_blocks * MC_BLOCK) {
+        return;
+    }
+    // Trial index (64-bit as lo, hi) and whether it is below the trial count.
+    let t_lo = mp.first_lo + off;
+    let t_hi = mp.first_hi + select(0u, 1u, t_lo < off);
+    let valid = t_hi < mp.trials_hi || (t_hi == mp.trials_hi && t_lo < mp.trials_lo);
+    let o = off * 48u;
+    if (!valid) {
+        for (var k = 0u; k < 48u; k++) {
+            eps[o + k] = 0.0;
+        }
+        return;
+    }
+    var s: Stream;
+    s.key = vec2<u32>(mp.seed_lo, mp.seed_hi);
+    s.counter = vec4<u32>(t_lo, t_hi, 0u, 0u);
+    s.next = 4u;
+    for (var i = 0u; i < 6u; i++) {
+        eps[o + i] = mp.actuator * (2.0 * next_unit(&s) - 1.0);
+    }
+    for (var i = 0u; i < 6u; i++) {
+        eps[o + 6u + i] = mp.link * (2.0 * next_unit(&s) - 1.0);
+    }
+    for (var i = 0u; i < 6u; i++) {
+        let p = ball(&s, mp.platform_joint);
+        eps[o + 12u + 3u * i] = p.x;
+        eps[o + 13u + 3u * i] = p.y;
+        eps[o + 14u + 3u * i] = p.z;
+    }
+    var base: array<vec3<f32>, 6>;
+    for (var i = 0u; i < 6u; i++) {
+        base[i] = ball(&s, mp.base_joint);
+    }
+    for (var i = 0u; i < 6u; i++) {
+        let p = base[i] + ball(&s, mp.rail_alignment);
+        eps[o + 30u + 3u * i] = p.x;
+        eps[o + 31u + 3u * i] = p.y;
+        eps[o + 32u + 3u * i] = p.z;
+    }
+}
+
+fn erow(o: u32) -> vec4<f32> {
+    return vec4<f32>(emat[o], emat[o + 1u], emat[o + 2u], emat[o + 3u]);
+}
+
+@compute @workgroup_size(MC_ROWS_WG)
+fn mc_rows(
+    @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+) {
+    let block = wid.x;
+    for (var k = lid; k < 12u * MC_BLOCK; k += MC_ROWS_WG) {
+        let o = block * 48u * MC_BLOCK + 4u * k;
+        sh_eps[k] = vec4<f32>(eps[o], eps[o + 1u], eps[o + 2u], eps[o + 3u]);
+    }
+    workgroupBarrier();
+    let row = wid.y * MC_ROWS_WG + lid;
+    let p = row / 6u;
+    let j = row - 6u * p;
+    if (p >= mp.n_poses) {
+        return;
+    }
+    // Row j of E at pose p, as 12 vec4 values held in registers (no dynamic indexing).
+    let eo = p * 288u + 48u * j;
+    let e0 = erow(eo);
+    let e1 = erow(eo + 4u);
+    let e2 = erow(eo + 8u);
+    let e3 = erow(eo + 12u);
+    let e4 = erow(eo + 16u);
+    let e5 = erow(eo + 20u);
+    let e6 = erow(eo + 24u);
+    let e7 = erow(eo + 28u);
+    let e8 = erow(eo + 32u);
+    let e9 = erow(eo + 36u);
+    let e10 = erow(eo + 40u);
+    let e11 = erow(eo + 44u);
+    var sum: f32 = 0.0;
+    var sq: f32 = 0.0;
+    var mx: f32 = 0.0;
+    for (var t = 0u; t < MC_BLOCK; t++) {
+        let b = 12u * t;
+        let dx = ((dot(e0, sh_eps[b]) + dot(e1, sh_eps[b + 1u]))
+            + (dot(e2, sh_eps[b + 2u]) + dot(e3, sh_eps[b + 3u])))
+            + ((dot(e4, sh_eps[b + 4u]) + dot(e5, sh_eps[b + 5u]))
+            + (dot(e6, sh_eps[b + 6u]) + dot(e7, sh_eps[b + 7u])))
+            + ((dot(e8, sh_eps[b + 8u]) + dot(e9, sh_eps[b + 9u]))
+            + (dot(e10, sh_eps[b + 10u]) + dot(e11, sh_eps[b + 11u])));
+        sum += dx;
+        sq += dx * dx;
+        mx = max(mx, abs(dx));
+    }
+    let o = (block * mp.n_poses + p) * MC_PARTIAL_STRIDE;
+    partials[o + j] = sum;
+    partials[o + 6u + j] = sq;
+    partials[o + 12u + j] = mx;
+}
+
+@compute @workgroup_size(MC_MERGE_WG)
+fn mc_merge(
+    @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+) {
+    let i = (wid.y * nwg.x + wid.x) * MC_MERGE_WG + lid;
+    if (i >= mp.n_poses * MC_PARTIAL_STRIDE) {
+        return;
+    }
+    let p = i / MC_PARTIAL_STRIDE;
+    let q = i - p * MC_PARTIAL_STRIDE;
+    let a = p * MC_ACC_STRIDE + q;
+    var hi = acc[a];
+    var lo = acc[a + MC_PARTIAL_STRIDE];
+    for (var b = 0u; b < mp.n_blocks; b++) {
+        let v = partials[(b * mp.n_poses + p) * MC_PARTIAL_STRIDE + q];
+        if (q < 12u) {
+            // Neumaier's compensated sum.
+            let s = hi + v;
+            if (abs(hi) >= abs(v)) {
+                lo += (hi - s) + v;
+            } else {
+                lo += (v - s) + hi;
+            }
+            hi = s;
+        } else {
+            hi = max(hi, v);
+        }
+    }
+    acc[a] = hi;
+    acc[a + MC_PARTIAL_STRIDE] = lo;
+}
