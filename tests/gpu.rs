@@ -554,3 +554,54 @@ fn paper_designs_reproduce_the_reference() {
         }
     }
 }
+
+/// Warm throughput figures (not a check): `cargo test --test gpu -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn throughput_figures() {
+    let Some(e) = gpu_f32() else { return };
+    let (designs, _) = random_pairs(2000, 7);
+    let (_, poses) = random_pairs(243, 8);
+    e.eaf_grid(&designs[..10], &poses).unwrap(); // compile and warm up
+    let t0 = Instant::now();
+    let v = e.eaf_grid(&designs, &poses).unwrap();
+    let dt = t0.elapsed().as_secs_f64();
+    eprintln!(
+        "eaf_grid f32: {} EAF in {dt:.3} s = {:.3e} EAF/s (wall, upload and readback included); kernel {:?} s",
+        v.len(),
+        v.len() as f64 / dt,
+        e.last_kernel_seconds()
+    );
+    let base = Problem::new(Design::paper_initial());
+    e.assess(&base, &designs[..10]).unwrap();
+    let t0 = Instant::now();
+    e.assess(&base, &designs).unwrap();
+    let dt = t0.elapsed().as_secs_f64();
+    eprintln!(
+        "assess f32: {} designs x 243 poses in {dt:.3} s = {:.3e} EAF/s; kernel {:?} s",
+        designs.len(),
+        designs.len() as f64 * 243.0 / dt,
+        e.last_kernel_seconds()
+    );
+    let p = Problem::new(Design::paper_initial());
+    e.montecarlo(&p, 1000, 1, &|_| {}).unwrap();
+    let t0 = Instant::now();
+    e.montecarlo(&p, 100_000, 1, &|_| {}).unwrap();
+    let dt = t0.elapsed().as_secs_f64();
+    eprintln!(
+        "montecarlo: 1e5 trials x 243 poses in {dt:.3} s = {:.3e} trial-poses/s; kernel {:?} s",
+        1e5 * 243.0 / dt,
+        e.last_kernel_seconds()
+    );
+    if let Some(e64) = gpu_f64() {
+        e64.eaf_grid(&designs[..10], &poses).unwrap();
+        let t0 = Instant::now();
+        let v = e64.eaf_grid(&designs, &poses).unwrap();
+        let dt = t0.elapsed().as_secs_f64();
+        eprintln!(
+            "eaf_grid f64: {:.3e} EAF/s; kernel {:?} s",
+            v.len() as f64 / dt,
+            e64.last_kernel_seconds()
+        );
+    }
+}

@@ -55,7 +55,7 @@ pub struct GpuOptions {
     /// small chunks. `None`: the adapter's limits.
     pub max_binding_bytes: Option<u64>,
     /// Trials per Monte Carlo chunk (rounded up to a multiple of [`layout::MC_BLOCK`]). `None`:
-    /// as many as the limits allow, at most 2^20.
+    /// as many as the limits allow, at most 2^18.
     pub mc_trials_per_chunk: Option<u64>,
     /// Measure kernel time with timestamp queries when the adapter has `TIMESTAMP_QUERY`.
     pub timestamps: bool,
@@ -905,7 +905,7 @@ impl GpuEngine {
         }
         self.op(|| {
             let mut uploaded_poses: Option<usize> = None;
-            for (k, &(d0, p0, nd, npc)) in chunks.iter().enumerate() {
+            for &(d0, p0, nd, npc) in &chunks {
                 let count = if grid { nd * npc } else { nd };
                 let params = EafParams {
                     count: count as u32,
@@ -967,7 +967,6 @@ impl GpuEngine {
                     };
                     out[at] = v;
                 }
-                let _ = k;
             }
             Ok(())
         })?;
@@ -1074,7 +1073,7 @@ impl GpuEngine {
         let chunk_trials = self
             .options
             .mc_trials_per_chunk
-            .unwrap_or(1 << 20)
+            .unwrap_or(1 << 18)
             .max(1)
             .next_multiple_of(MC_BLOCK as u64);
         let b = &problem.budget;
