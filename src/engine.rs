@@ -217,11 +217,11 @@ pub fn select(backend: Backend, precision: Precision) -> Result<Selection, Engin
     }
 }
 
-fn gpu_engine(
-    _precision: Precision,
-    _allow_software: bool,
-) -> Result<Box<dyn Engine>, EngineError> {
-    Err(EngineError::NoAdapter(
-        "this build has no GPU engine".into(),
-    ))
+fn gpu_engine(precision: Precision, allow_software: bool) -> Result<Box<dyn Engine>, EngineError> {
+    let opts = crate::gpu::GpuOptions {
+        precision,
+        allow_software,
+        ..Default::default()
+    };
+    Ok(Box::new(crate::gpu::GpuEngine::new(&opts)?))
 }

@@ -18,6 +18,7 @@ pub mod error;
 pub mod error_model;
 pub mod fast;
 pub mod geometry;
+pub mod gpu;
 pub mod io;
 pub mod kinematics;
 pub mod math;

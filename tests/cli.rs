@@ -317,7 +317,7 @@ fn reproduce_json_within_ten_percent_of_the_paper() {
         assert!(v["table3"][name].get("paper").is_some());
     }
     let text = hsm()
-        .args(["reproduce", "--trials", "500"])
+        .args(["reproduce", "--trials", "500", "--no-figures"])
         .output()
         .unwrap();
     let s = String::from_utf8_lossy(&text.stdout);
