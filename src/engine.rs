@@ -163,7 +163,12 @@ impl Engine for ReferenceEngine {
         seed: u64,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<McReport, EngineError> {
-        Ok(crate::montecarlo::run(problem, trials, seed, progress)?)
+        // One thread, like the rest of the reference path (the result does not depend on it).
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .map_err(|e| EngineError::Device(format!("cannot start a thread: {e}")))?;
+        Ok(pool.install(|| crate::montecarlo::run(problem, trials, seed, progress))?)
     }
 }
 
