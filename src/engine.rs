@@ -211,7 +211,7 @@ pub fn select(backend: Backend, precision: Precision) -> Result<Selection, Engin
         }),
         Backend::Auto => match gpu_engine(precision, false) {
             Ok(engine) => Ok(Selection {
-                engine,
+                engine: Box::new(Fallback::new(engine, cpu())),
                 fallback: None,
             }),
             Err(e) => Ok(Selection {
@@ -229,4 +229,88 @@ fn gpu_engine(precision: Precision, allow_software: bool) -> Result<Box<dyn Engi
         ..Default::default()
     };
     Ok(Box::new(crate::gpu::GpuEngine::new(&opts)?))
+}
+
+/// An engine that hands its work to a second engine once the first fails at run time (a lost
+/// device, an allocation failure), saying so once on stderr. `--backend auto` wraps the GPU
+/// engine in it with the fast CPU path behind.
+pub struct Fallback {
+    primary: Box<dyn Engine>,
+    secondary: Box<dyn Engine>,
+    failed: std::sync::atomic::AtomicBool,
+}
+
+impl Fallback {
+    /// `primary` first, `secondary` after a failure.
+    pub fn new(primary: Box<dyn Engine>, secondary: Box<dyn Engine>) -> Fallback {
+        Fallback {
+            primary,
+            secondary,
+            failed: std::sync::atomic::AtomicBool::new(false),
+        }
+    }
+
+    /// Whether the primary engine has failed.
+    pub fn has_failed(&self) -> bool {
+        self.failed.load(std::sync::atomic::Ordering::Relaxed)
+    }
+
+    fn call<T>(&self, f: impl Fn(&dyn Engine) -> Result<T, EngineError>) -> Result<T, EngineError> {
+        if !self.has_failed() {
+            match f(self.primary.as_ref()) {
+                Ok(v) => return Ok(v),
+                // Bad input fails on every engine: report it, don't switch.
+                Err(e @ (EngineError::Input(_) | EngineError::Analysis(_))) => return Err(e),
+                Err(e) => {
+                    eprintln!(
+                        "warning: the {} engine failed ({e}); continuing on the {} engine ({})",
+                        self.primary.name(),
+                        self.secondary.name(),
+                        self.secondary.device()
+                    );
+                    self.failed
+                        .store(true, std::sync::atomic::Ordering::Relaxed);
+                }
+            }
+        }
+        f(self.secondary.as_ref())
+    }
+
+    fn current(&self) -> &dyn Engine {
+        if self.has_failed() {
+            self.secondary.as_ref()
+        } else {
+            self.primary.as_ref()
+        }
+    }
+}
+
+impl Engine for Fallback {
+    fn name(&self) -> &'static str {
+        self.current().name()
+    }
+    fn device(&self) -> String {
+        self.current().device()
+    }
+    fn precision(&self) -> Precision {
+        self.current().precision()
+    }
+    fn eaf_pairs(&self, designs: &[Design], poses: &[Pose]) -> Result<Vec<EafValue>, EngineError> {
+        self.call(|e| e.eaf_pairs(designs, poses))
+    }
+    fn eaf_grid(&self, designs: &[Design], poses: &[Pose]) -> Result<Vec<EafValue>, EngineError> {
+        self.call(|e| e.eaf_grid(designs, poses))
+    }
+    fn assess(&self, base: &Problem, designs: &[Design]) -> Result<Vec<Assessment>, EngineError> {
+        self.call(|e| e.assess(base, designs))
+    }
+    fn montecarlo(
+        &self,
+        problem: &Problem,
+        trials: u64,
+        seed: u64,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<McReport, EngineError> {
+        self.call(|e| e.montecarlo(problem, trials, seed, progress))
+    }
 }
