@@ -1,10 +1,16 @@
-//! The fast CPU engine: rayon over designs and poses, the determinant shortcut
-//! EAF = prod sqrt(c_i^2 + 3) / |det G| (see [`crate::accuracy`]), flat f64 arrays and no
-//! allocation in the hot loop. f64 throughout, so it agrees with the reference to ~1e-12.
+//! The fast CPU engine: rayon over designs, the determinant shortcut
+//! EAF = prod sqrt(c_i^2 + 3) / |det G| (see [`crate::accuracy`]), and a batched SIMD kernel
+//! ([`kernel`]) that evaluates [`kernel::LANES`] poses of a design at once, built for the best
+//! vector ISA of the CPU at run time. f64 throughout, so it agrees with the reference to ~1e-12.
+//!
+//! Per design, [`Assessor`] builds the geometry once, rotates the platform joints by the
+//! region's rotations (computed once per [`Engine::assess`] call, shared by all designs and all
+//! 9 region points) into reusable tables, and runs the kernel over them. [`eval_pose`] is the
+//! scalar form of the same arithmetic (used for `eaf_pairs`, and as the kernels' yardstick).
 
 use crate::accuracy::{GeafResult, PoseStatus};
 use crate::constraints::static_violations;
-use crate::design::{Design, Problem};
+use crate::design::{Design, Problem, RegionSpec};
 use crate::engine::{check_pairs, Assessment, EafValue, Engine, Precision};
 use crate::error::EngineError;
 use crate::error_model::{SINGULAR_COS, SINGULAR_RATIO};
@@ -14,8 +20,14 @@ use crate::math::CHAINS;
 use crate::montecarlo::McReport;
 use crate::region::{centre_height, region_points};
 use rayon::prelude::*;
+use std::cmp::Ordering;
 
-type V3 = [f64; 3];
+pub mod kernel;
+
+pub use kernel::{Kernel, RegionTables, LANES};
+
+/// A 3-vector as a plain array.
+pub type V3 = [f64; 3];
 
 #[inline(always)]
 fn dot(a: &V3, b: &V3) -> f64 {
@@ -49,14 +61,19 @@ pub struct FlatGeometry {
 impl FlatGeometry {
     /// Flatten the nominal geometry of a design.
     pub fn new(d: &Design) -> FlatGeometry {
-        let g = Geometry::from_design(d);
+        FlatGeometry::from_geometry(&Geometry::from_design(d))
+    }
+
+    /// Flatten a geometry whose chains have equal link lengths (the nominal ones); the link
+    /// length of chain 0 is used.
+    pub fn from_geometry(g: &Geometry) -> FlatGeometry {
         let v = |x: &crate::math::Vec3| [x.x, x.y, x.z];
         FlatGeometry {
             a0: g.a0.each_ref().map(v),
             a: g.a.each_ref().map(v),
             bp: g.bp.each_ref().map(v),
-            l: d.l,
-            lambda_max: d.lambda_max,
+            l: g.l[0],
+            lambda_max: g.lambda_max,
         }
     }
 }
@@ -114,9 +131,20 @@ pub fn det6(m: &mut [[f64; 6]; 6]) -> f64 {
         * m[5][5]
 }
 
-/// EAF at a pose given OC and the rotated platform joints R B'_i.
-#[inline(always)]
+/// EAF at a pose given OC and the rotated platform joints R B'_i: the kernel's arithmetic
+/// ([`kernel::eval_lane`], division-free elimination) on one pose.
 pub fn eval_pose(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> PoseEval {
+    let b = kernel::Batch::<1> {
+        oc: oc.map(|x| [x]),
+        rb: rb.map(|v| v.map(|x| [x])),
+    };
+    kernel::eval_batch(g, &b).lane(0).pose_eval()
+}
+
+/// EAF at a pose given OC and the rotated platform joints R B'_i, by the ordinary elimination
+/// with partial pivoting and divisions ([`det6`]): the kernel's fallback for the lanes its
+/// division-free determinant cannot handle, and its yardstick in the tests.
+pub fn eval_pose_pivoting(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> PoseEval {
     let mut m = [[0.0f64; 6]; 6];
     let mut num = 1.0;
     let mut rows = 1.0;
@@ -133,7 +161,7 @@ pub fn eval_pose(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> PoseEval {
         let a = &g.a[i];
         let ad = dot(a, &d);
         let disc = ad * ad - dot(&d, &d) + l2;
-        if !(disc >= 0.0) {
+        if disc.is_nan() || disc < 0.0 {
             return UNREACHABLE;
         }
         let lambda = ad - disc.sqrt();
@@ -152,7 +180,9 @@ pub fn eval_pose(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> PoseEval {
     }
     let det = det6(&mut m).abs();
     let in_stroke = excess <= 0.0;
-    let singular = min_c < SINGULAR_COS || !(det > SINGULAR_RATIO * rows.sqrt());
+    // Not `det > bound` (NaN included): singular.
+    let regular = det.partial_cmp(&(SINGULAR_RATIO * rows.sqrt())) == Some(Ordering::Greater);
+    let singular = min_c < SINGULAR_COS || !regular;
     let status = if singular {
         PoseStatus::Singular
     } else if in_stroke {
@@ -212,24 +242,80 @@ fn to_value(e: PoseEval) -> EafValue {
     }
 }
 
-/// Region census of one design: the rotations of the region are shared by its 9 points.
+/// The region's rotations (rows of R, in [`crate::region::Region`] order: theta, psi, phi with
+/// phi fastest), which depend on the region spec only.
+pub fn region_rotations(spec: &RegionSpec) -> Vec<[V3; 3]> {
+    let levels = spec.angle_levels();
+    let mut out = Vec::with_capacity(levels.len().pow(3));
+    for &t in &levels {
+        for &s in &levels {
+            for &f in &levels {
+                out.push(FlatPose::new(&Pose::new(0.0, 0.0, 0.0, t, s, f)).r);
+            }
+        }
+    }
+    out
+}
+
+/// Assesses designs of one problem on one thread: the region rotations are computed once and
+/// the kernel's tables are reused from design to design.
+#[derive(Debug, Clone)]
+pub struct Assessor {
+    base: Problem,
+    kernel: Kernel,
+    rotations: Vec<[V3; 3]>,
+    tables: RegionTables,
+}
+
+impl Assessor {
+    /// For designs of `base` (its region, bounds and limits), with the given kernel build.
+    pub fn new(base: &Problem, kernel: Kernel) -> Assessor {
+        let rotations = region_rotations(&base.region);
+        let tables = RegionTables::new(rotations.len(), 9);
+        Assessor {
+            base: *base,
+            kernel,
+            rotations,
+            tables,
+        }
+    }
+
+    /// The region census of a design (None: no region).
+    pub fn census(&mut self, d: &Design) -> Option<GeafResult> {
+        let geom = Geometry::from_design(d);
+        self.census_of(&geom)
+    }
+
+    fn census_of(&mut self, geom: &Geometry) -> Option<GeafResult> {
+        let z = geom.z_limits()?;
+        let spec = &self.base.region;
+        let centre = crate::math::Vec3::new(0.0, 0.0, centre_height(z, spec));
+        let points = region_points(centre, spec).map(|p| [p.x, p.y, p.z]);
+        let g = FlatGeometry::from_geometry(geom);
+        self.tables.fill(&g.bp, &self.rotations, &points);
+        Some(kernel::census(self.kernel, &g, &self.tables))
+    }
+
+    /// GEAF, census and constraints of a design.
+    pub fn assess(&mut self, d: &Design) -> Assessment {
+        let p = self.base.with_design(*d);
+        let geom = Geometry::from_design(d);
+        Assessment::from_parts(self.census_of(&geom), static_violations(&p, &geom))
+    }
+}
+
+/// Region census of one design by the scalar [`eval_pose`] (the batched kernel's yardstick).
 pub fn region_census(g: &FlatGeometry, p: &Problem, geom: &Geometry) -> Option<GeafResult> {
     let z = geom.z_limits()?;
     let spec = &p.region;
     let centre = crate::math::Vec3::new(0.0, 0.0, centre_height(z, spec));
-    let levels = spec.angle_levels();
     let points = region_points(centre, spec);
+    let rbs: Vec<[V3; CHAINS]> = region_rotations(spec)
+        .iter()
+        .map(|r| g.bp.each_ref().map(|b| mat_vec(r, b)))
+        .collect();
     let mut acc = GeafResult::empty();
     let mut sum = 0.0;
-    let mut rbs = Vec::with_capacity(levels.len().pow(3));
-    for &t in &levels {
-        for &s in &levels {
-            for &f in &levels {
-                let fp = FlatPose::new(&Pose::new(0.0, 0.0, 0.0, t, s, f));
-                rbs.push(g.bp.each_ref().map(|b| mat_vec(&fp.r, b)));
-            }
-        }
-    }
     for pt in points {
         let oc = [pt.x, pt.y, pt.z];
         for rb in &rbs {
@@ -251,17 +337,19 @@ pub fn region_census(g: &FlatGeometry, p: &Problem, geom: &Geometry) -> Option<G
     Some(acc.finish())
 }
 
-/// Assessment of one design by the fast path.
+/// Assessment of one design by the fast path (the best kernel build; for many designs use an
+/// [`Assessor`] or [`FastEngine`]).
 pub fn assess_one(base: &Problem, d: &Design) -> Assessment {
-    let p = base.with_design(*d);
-    let geom = Geometry::from_design(d);
-    let g = FlatGeometry::new(d);
-    Assessment::from_parts(region_census(&g, &p, &geom), static_violations(&p, &geom))
+    Assessor::new(base, Kernel::detect()).assess(d)
 }
+
+/// Designs per rayon task in [`FastEngine::assess`] (one design is ~10 us of work).
+const DESIGNS_PER_TASK: usize = 16;
 
 /// The fast multi-core CPU engine.
 pub struct FastEngine {
     pool: Option<rayon::ThreadPool>,
+    kernel: Kernel,
 }
 
 impl Default for FastEngine {
@@ -271,9 +359,12 @@ impl Default for FastEngine {
 }
 
 impl FastEngine {
-    /// On rayon's global pool (all cores).
+    /// On rayon's global pool (all cores), with the best kernel build for this CPU.
     pub fn new() -> FastEngine {
-        FastEngine { pool: None }
+        FastEngine {
+            pool: None,
+            kernel: Kernel::detect(),
+        }
     }
 
     /// On a pool of `threads` threads.
@@ -282,7 +373,26 @@ impl FastEngine {
             .num_threads(threads)
             .build()
             .map_err(|e| EngineError::Device(format!("cannot start {threads} threads: {e}")))?;
-        Ok(FastEngine { pool: Some(pool) })
+        Ok(FastEngine {
+            pool: Some(pool),
+            kernel: Kernel::detect(),
+        })
+    }
+
+    /// The same engine with another kernel build (an error if this CPU cannot run it).
+    pub fn with_kernel(self, kernel: Kernel) -> Result<FastEngine, EngineError> {
+        if !kernel.available() {
+            return Err(EngineError::Device(format!(
+                "this CPU cannot run the {} kernel",
+                kernel.name()
+            )));
+        }
+        Ok(FastEngine { kernel, ..self })
+    }
+
+    /// The kernel build in use.
+    pub fn kernel(&self) -> Kernel {
+        self.kernel
     }
 
     fn threads(&self) -> usize {
@@ -304,7 +414,11 @@ impl Engine for FastEngine {
         "cpu"
     }
     fn device(&self) -> String {
-        format!("CPU, {} threads (f64, determinant shortcut)", self.threads())
+        format!(
+            "CPU, {} threads (f64, determinant shortcut, {} kernel)",
+            self.threads(),
+            self.kernel.name()
+        )
     }
     fn precision(&self) -> Precision {
         Precision::F64
@@ -321,7 +435,13 @@ impl Engine for FastEngine {
         }))
     }
     fn eaf_grid(&self, designs: &[Design], poses: &[Pose]) -> Result<Vec<EafValue>, EngineError> {
-        let flat: Vec<FlatPose> = poses.iter().map(FlatPose::new).collect();
+        let flat: Vec<(V3, [V3; 3])> = poses
+            .iter()
+            .map(|p| {
+                let f = FlatPose::new(p);
+                (f.oc, f.r)
+            })
+            .collect();
         let np = poses.len();
         let mut out = vec![
             EafValue {
@@ -333,20 +453,32 @@ impl Engine for FastEngine {
         if np == 0 {
             return Ok(out);
         }
+        let kernel = self.kernel;
         self.run(|| {
             out.par_chunks_mut(np)
                 .zip(designs.par_iter())
-                .for_each(|(row, d)| {
-                    let g = FlatGeometry::new(d);
-                    for (o, p) in row.iter_mut().zip(&flat) {
-                        *o = to_value(p.eval(&g));
-                    }
-                })
+                .for_each_init(
+                    || vec![UNREACHABLE; np],
+                    |evals, (row, d)| {
+                        let g = FlatGeometry::new(d);
+                        kernel::eval_poses(kernel, &g, &flat, evals);
+                        for (o, e) in row.iter_mut().zip(evals.iter()) {
+                            *o = to_value(*e);
+                        }
+                    },
+                )
         });
         Ok(out)
     }
     fn assess(&self, base: &Problem, designs: &[Design]) -> Result<Vec<Assessment>, EngineError> {
-        Ok(self.run(|| designs.par_iter().map(|d| assess_one(base, d)).collect()))
+        let assessor = Assessor::new(base, self.kernel);
+        Ok(self.run(|| {
+            designs
+                .par_iter()
+                .with_min_len(DESIGNS_PER_TASK)
+                .map_init(|| assessor.clone(), |a, d| a.assess(d))
+                .collect()
+        }))
     }
     fn montecarlo(
         &self,

@@ -1,0 +1,615 @@
+//! The batched pose kernel: [`LANES`] poses of one design at a time, one pose per SIMD lane, and
+//! its runtime-selected builds ([`Kernel`]).
+//!
+//! The scalar [`super::eval_pose`] spends most of its time in the 6x6 elimination, a chain of
+//! dependent divisions and pivot choices; a single pose leaves the core idle waiting on them.
+//! Here the pose arithmetic is written once, branch-free ([`eval_lane`]: pivots chosen and rows
+//! swapped by selects, unreachable chains computed on with a clamped discriminant and masked),
+//! and applied to [`LANES`] independent poses in a loop over structure-of-arrays inputs, which
+//! LLVM's loop vectoriser turns into one vector instruction per operation for all lanes.
+//!
+//! The same code is compiled three times: portable (the baseline target, SSE2 on x86-64), and
+//! with AVX2+FMA or AVX-512 enabled through `#[target_feature]`, chosen at run time by
+//! [`Kernel::detect`]. Rust never contracts `a * b + c` into a fused multiply-add or reorders
+//! floating-point operations, so all builds give bit-identical results, and they equal the
+//! scalar [`super::eval_pose`] except where two pivot candidates tie exactly.
+
+use super::{FlatGeometry, PoseEval, V3};
+use crate::accuracy::{GeafResult, PoseStatus};
+use crate::error_model::{SINGULAR_COS, SINGULAR_RATIO};
+use crate::math::CHAINS;
+
+/// Poses per batch: 8 f64 fill one AVX-512 register (two AVX2 ones), and 8 independent
+/// eliminations hide the latency of the divisions.
+pub const LANES: usize = 8;
+
+/// `if c { a } else { b }`, which LLVM emits as a select (a blend across lanes).
+#[inline(always)]
+fn sel(c: bool, a: f64, b: f64) -> f64 {
+    if c {
+        a
+    } else {
+        b
+    }
+}
+
+/// One division-free elimination step at column `K`. The pivot is the first row (from `K`
+/// on) of largest |m[r][K]|, as in partial pivoting, brought to row `K` by a tournament of
+/// conditional swaps (selects, not branches; the order of the other rows may differ from a
+/// single swap's, which changes at most the sign of the determinant). Each row below is then
+/// replaced by `p row_r - m[r][K] row_K` instead of `row_r - (m[r][K] / p) row_K`: no division,
+/// but the determinant is multiplied by `p^(5 - K)` (see [`abs_inv_det6`]). Returns the pivot.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // m[r][c] and m[K][c] side by side, as in the maths
+fn elim_step<const K: usize>(m: &mut [[f64; 6]; 6]) -> f64 {
+    for r in K + 1..6 {
+        let swap = m[r][K].abs() > m[K][K].abs();
+        for c in K..6 {
+            let (top, row) = (m[K][c], m[r][c]);
+            m[K][c] = sel(swap, row, top);
+            m[r][c] = sel(swap, top, row);
+        }
+    }
+    let p = m[K][K];
+    for r in K + 1..6 {
+        let f = m[r][K];
+        for c in K + 1..6 {
+            m[r][c] = p * m[r][c] - f * m[K][c];
+        }
+    }
+    p
+}
+
+/// Smallest and largest |p0^4 p1^3 p2^2 p3| that [`abs_inv_det6`] trusts. The scaled rows of
+/// the division-free elimination grow like products of the pivots; inside these bounds no
+/// intermediate value can have under- or overflowed for matrices with entries of sensible
+/// size, outside them (a zero pivot, or pivots so small that the matrix is singular) the lane
+/// is recomputed by the ordinary pivoting elimination ([`super::det6`]).
+const SCALE_RANGE: (f64, f64) = (1e-200, 1e200);
+
+/// 1/|det| of a 6x6 matrix by division-free Gaussian elimination with partial pivoting, branch
+/// free, and whether it can be trusted (see [`SCALE_RANGE`]).
+///
+/// With pivots p0..p4 and last entry u5, the steps scale the determinant by
+/// p0^5 p1^4 p2^3 p3^2 p4 and the result is triangular, so
+/// `det = p0 p1 p2 p3 p4 u5 / (p0^5 p1^4 p2^3 p3^2 p4) = u5 / (p0^4 p1^3 p2^2 p3)`, and one
+/// division gives 1/|det| (instead of one per pivot and one for EAF).
+#[inline(always)]
+pub fn abs_inv_det6(m: &mut [[f64; 6]; 6]) -> (f64, bool) {
+    let p0 = elim_step::<0>(m);
+    let p1 = elim_step::<1>(m);
+    let p2 = elim_step::<2>(m);
+    let p3 = elim_step::<3>(m);
+    elim_step::<4>(m);
+    let s2 = p0 * p1;
+    let s3 = s2 * p2;
+    let scale = (p0 * s2 * s3 * (s3 * p3)).abs();
+    let trusted = scale >= SCALE_RANGE.0 && scale <= SCALE_RANGE.1;
+    ((scale / m[5][5]).abs(), trusted)
+}
+
+/// Status bits of a lane in [`LaneOut::code`].
+pub mod code {
+    /// Some loop equation has no real root (the other bits and values are then meaningless).
+    pub const UNREACHABLE: u64 = 1;
+    /// Type I or II singular.
+    pub const SINGULAR: u64 = 2;
+    /// Some slider outside [0, lambda_max].
+    pub const OUT_OF_STROKE: u64 = 4;
+    /// The division-free determinant cannot be trusted (a singular matrix, in practice): the
+    /// lane must be recomputed by [`super::super::eval_pose_pivoting`]. Never in a finished
+    /// result.
+    pub const RECOMPUTE: u64 = 8;
+}
+
+/// One lane's result.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Lane {
+    /// [`code`] bits.
+    pub code: u64,
+    /// EAF, +infinity where singular or not finite.
+    pub eaf: f64,
+    /// max(0, largest slider travel beyond the stroke), mm.
+    pub excess: f64,
+}
+
+/// One chain of [`eval_lane`]: inverse kinematics and row `I` of G.
+#[inline(always)]
+fn chain<const I: usize>(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS], s: &mut LaneState) {
+    let a = &g.a[I];
+    let b = &rb[I];
+    let d = [
+        oc[0] + b[0] - g.a0[I][0],
+        oc[1] + b[1] - g.a0[I][1],
+        oc[2] + b[2] - g.a0[I][2],
+    ];
+    let ad = a[0] * d[0] + a[1] * d[1] + a[2] * d[2];
+    let disc = ad * ad - (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) + g.l * g.l;
+    let real = disc >= 0.0;
+    s.reachable &= real;
+    let lambda = ad - sel(real, disc, 0.0).sqrt();
+    let e = sel(-lambda > s.excess, -lambda, s.excess);
+    let over = lambda - g.lambda_max;
+    s.excess = sel(over > e, over, e);
+    let inv_l = 1.0 / g.l;
+    let n = [
+        (d[0] - lambda * a[0]) * inv_l,
+        (d[1] - lambda * a[1]) * inv_l,
+        (d[2] - lambda * a[2]) * inv_l,
+    ];
+    let c = a[0] * n[0] + a[1] * n[1] + a[2] * n[2];
+    let ac = c.abs();
+    s.min_c = sel(ac < s.min_c, ac, s.min_c);
+    s.num *= c * c + 3.0;
+    // n x (OC - B_i) = (R B'_i) x n
+    let w = [
+        b[1] * n[2] - b[2] * n[1],
+        b[2] * n[0] - b[0] * n[2],
+        b[0] * n[1] - b[1] * n[0],
+    ];
+    s.rows *= (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) + (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+    s.m[I] = [n[0], n[1], n[2], w[0], w[1], w[2]];
+}
+
+/// What [`chain`] accumulates.
+struct LaneState {
+    m: [[f64; 6]; 6],
+    reachable: bool,
+    num: f64,
+    rows: f64,
+    min_c: f64,
+    excess: f64,
+}
+
+/// EAF at one pose given OC and the rotated platform joints R B'_i: the arithmetic of
+/// [`super::eval_pose`], branch-free, so that a loop of it over lanes vectorises.
+#[inline(always)]
+pub fn eval_lane(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> Lane {
+    let mut s = LaneState {
+        m: [[0.0; 6]; 6],
+        reachable: true,
+        num: 1.0,
+        rows: 1.0,
+        min_c: f64::INFINITY,
+        excess: 0.0,
+    };
+    chain::<0>(g, oc, rb, &mut s);
+    chain::<1>(g, oc, rb, &mut s);
+    chain::<2>(g, oc, rb, &mut s);
+    chain::<3>(g, oc, rb, &mut s);
+    chain::<4>(g, oc, rb, &mut s);
+    chain::<5>(g, oc, rb, &mut s);
+    let (inv_det, trusted) = abs_inv_det6(&mut s.m);
+    // |det| > SINGULAR_RATIO * sqrt(rows), squared and in terms of 1/|det| (false for NaN, and
+    // for 1/|det| = inf: a zero determinant).
+    let regular = SINGULAR_RATIO * SINGULAR_RATIO * s.rows * inv_det * inv_det < 1.0;
+    let singular = s.min_c < SINGULAR_COS || !regular;
+    let e = s.num.sqrt() * inv_det;
+    let eaf = sel(singular || !e.is_finite(), f64::INFINITY, e);
+    let in_stroke = s.excess <= 0.0;
+    let code = (!s.reachable as u64) * code::UNREACHABLE
+        + (singular as u64) * code::SINGULAR
+        + (!in_stroke as u64) * code::OUT_OF_STROKE
+        + (!trusted as u64) * code::RECOMPUTE;
+    Lane {
+        code,
+        eaf,
+        excess: sel(s.excess > 0.0, s.excess, 0.0),
+    }
+}
+
+impl Lane {
+    /// From a [`PoseEval`].
+    pub fn from_pose_eval(e: &PoseEval) -> Lane {
+        let code = match e.status {
+            PoseStatus::Unreachable => code::UNREACHABLE,
+            PoseStatus::Singular => code::SINGULAR,
+            PoseStatus::Ok | PoseStatus::OutOfStroke => 0,
+        } + if e.in_stroke || e.status == PoseStatus::Unreachable {
+            0
+        } else {
+            code::OUT_OF_STROKE
+        };
+        Lane {
+            code,
+            eaf: e.eaf,
+            excess: e.stroke_excess,
+        }
+    }
+
+    /// As a [`PoseEval`] (the scalar path's result).
+    pub fn pose_eval(&self) -> PoseEval {
+        if self.code & code::UNREACHABLE != 0 {
+            return super::UNREACHABLE;
+        }
+        let in_stroke = self.code & code::OUT_OF_STROKE == 0;
+        let status = if self.code & code::SINGULAR != 0 {
+            PoseStatus::Singular
+        } else if in_stroke {
+            PoseStatus::Ok
+        } else {
+            PoseStatus::OutOfStroke
+        };
+        PoseEval {
+            status,
+            in_stroke,
+            eaf: self.eaf,
+            stroke_excess: self.excess,
+        }
+    }
+}
+
+/// N poses in structure-of-arrays form: `oc[c][j]`, `rb[i][c][j]`.
+#[derive(Debug, Clone, Copy)]
+pub struct Batch<const N: usize> {
+    pub oc: [[f64; N]; 3],
+    pub rb: [[[f64; N]; 3]; CHAINS],
+}
+
+/// N lane results in structure-of-arrays form.
+#[derive(Debug, Clone, Copy)]
+pub struct LaneOut<const N: usize> {
+    pub code: [u64; N],
+    pub eaf: [f64; N],
+    pub excess: [f64; N],
+}
+
+impl<const N: usize> LaneOut<N> {
+    /// Lane `j`.
+    #[inline(always)]
+    pub fn lane(&self, j: usize) -> Lane {
+        Lane {
+            code: self.code[j],
+            eaf: self.eaf[j],
+            excess: self.excess[j],
+        }
+    }
+}
+
+/// [`eval_lane`] on every lane of a batch (the loop the vectoriser turns into SIMD).
+#[inline(always)]
+pub fn eval_batch<const N: usize>(g: &FlatGeometry, b: &Batch<N>) -> LaneOut<N> {
+    let mut out = LaneOut {
+        code: [0; N],
+        eaf: [0.0; N],
+        excess: [0.0; N],
+    };
+    for j in 0..N {
+        let oc = [b.oc[0][j], b.oc[1][j], b.oc[2][j]];
+        let mut rb = [[0.0; 3]; CHAINS];
+        for (r, src) in rb.iter_mut().zip(&b.rb) {
+            *r = [src[0][j], src[1][j], src[2][j]];
+        }
+        let r = eval_lane(g, &oc, &rb);
+        out.code[j] = r.code;
+        out.eaf[j] = r.eaf;
+        out.excess[j] = r.excess;
+    }
+    // The rare lanes the division-free determinant cannot handle (reachable ones only: the
+    // others are unreachable whatever the determinant).
+    for j in 0..N {
+        if out.code[j] & (code::RECOMPUTE | code::UNREACHABLE) == code::RECOMPUTE {
+            let oc = [b.oc[0][j], b.oc[1][j], b.oc[2][j]];
+            let mut rb = [[0.0; 3]; CHAINS];
+            for (r, src) in rb.iter_mut().zip(&b.rb) {
+                *r = [src[0][j], src[1][j], src[2][j]];
+            }
+            let r = Lane::from_pose_eval(&super::eval_pose_pivoting(g, &oc, &rb));
+            out.code[j] = r.code;
+            out.eaf[j] = r.eaf;
+            out.excess[j] = r.excess;
+        }
+    }
+    out
+}
+
+/// N consecutive values from `s[at..]`.
+#[inline(always)]
+fn load<const N: usize>(s: &[f64], at: usize) -> [f64; N] {
+    let mut r = [0.0; N];
+    r.copy_from_slice(&s[at..at + N]);
+    r
+}
+
+/// Three rows of N values from `s`, `stride` apart, starting at `at`.
+#[inline(always)]
+fn load3<const N: usize>(s: &[f64], at: usize, stride: usize) -> [[f64; N]; 3] {
+    [load(s, at), load(s, at + stride), load(s, at + 2 * stride)]
+}
+
+/// The region poses of one design laid out for the kernel: OC per pose and R B'_i per
+/// rotation, structure-of-arrays, so a batch of [`LANES`] consecutive poses is a run of
+/// contiguous loads. Pose `p` is point `p / nrot` at rotation `p % nrot` (the order of
+/// [`crate::region::Region`]); the rotation table repeats its first `LANES` entries after the
+/// last, so a batch that wraps around into the next point still reads contiguously.
+#[derive(Debug, Clone)]
+pub struct RegionTables {
+    nrot: usize,
+    npose: usize,
+    /// Row length of `rb`: nrot + LANES.
+    stride: usize,
+    /// Row length of `oc`: npose rounded up to whole batches.
+    opad: usize,
+    /// `rb[(3 i + c) * stride + r]`: component c of R_r B'_i.
+    rb: Vec<f64>,
+    /// `oc[c * opad + p]`: component c of OC at pose p (the last pose repeated as padding).
+    oc: Vec<f64>,
+}
+
+impl RegionTables {
+    /// Tables for `nrot` rotations at each of `points` points.
+    pub fn new(nrot: usize, points: usize) -> RegionTables {
+        let npose = nrot * points;
+        let stride = nrot + LANES;
+        let opad = npose.div_ceil(LANES) * LANES;
+        RegionTables {
+            nrot,
+            npose,
+            stride,
+            opad,
+            rb: vec![0.0; 3 * CHAINS * stride],
+            oc: vec![0.0; 3 * opad],
+        }
+    }
+
+    /// Fill in one design: its platform joints `bp`, the region `rotations` (rows of R, as many
+    /// as the tables were made for) and the region `points`.
+    pub fn fill(&mut self, bp: &[V3; CHAINS], rotations: &[[V3; 3]], points: &[V3]) {
+        assert_eq!(rotations.len(), self.nrot, "rotation count");
+        assert_eq!(points.len() * self.nrot, self.npose, "point count");
+        let (nrot, stride) = (self.nrot, self.stride);
+        for (r, rot) in rotations.iter().enumerate() {
+            for (i, b) in bp.iter().enumerate() {
+                let v = super::mat_vec(rot, b);
+                for (c, x) in v.into_iter().enumerate() {
+                    self.rb[(3 * i + c) * stride + r] = x;
+                }
+            }
+        }
+        for row in self.rb.chunks_exact_mut(stride) {
+            for r in nrot..stride {
+                row[r] = row[r - nrot];
+            }
+        }
+        for (c, row) in self.oc.chunks_exact_mut(self.opad).enumerate() {
+            for (run, pt) in row.chunks_mut(nrot).zip(points) {
+                run.fill(pt[c]);
+            }
+            // Padding (lanes past the last pose): the last point.
+            let last = points[points.len() - 1][c];
+            row[self.npose..].fill(last);
+        }
+    }
+}
+
+/// The census of one design's region (GEAF as the sum of EAF in pose order, then
+/// [`GeafResult::finish`]).
+#[inline(always)]
+fn census_generic<const N: usize>(g: &FlatGeometry, t: &RegionTables) -> GeafResult {
+    let mut acc = GeafResult::empty();
+    let mut sum = 0.0;
+    let mut p = 0;
+    while p < t.npose {
+        let s = p % t.nrot;
+        let mut b = Batch {
+            oc: load3::<N>(&t.oc, p, t.opad),
+            rb: [[[0.0; N]; 3]; CHAINS],
+        };
+        for (i, r) in b.rb.iter_mut().enumerate() {
+            *r = load3(&t.rb, 3 * i * t.stride + s, t.stride);
+        }
+        let e = eval_batch(g, &b);
+        for j in 0..N.min(t.npose - p) {
+            acc.poses += 1;
+            let code = e.code[j];
+            if code & code::UNREACHABLE != 0 {
+                acc.unreachable += 1;
+                sum += f64::INFINITY;
+                continue;
+            }
+            if code & code::SINGULAR != 0 {
+                acc.singular += 1;
+            }
+            if code & code::OUT_OF_STROKE != 0 {
+                acc.out_of_stroke += 1;
+            }
+            acc.stroke_excess = acc.stroke_excess.max(e.excess[j]);
+            sum += e.eaf[j];
+        }
+        p += N;
+    }
+    acc.geaf = sum;
+    acc.finish()
+}
+
+/// EAF at arbitrary poses (OC and rows of R each) of one design, in batches.
+#[inline(always)]
+fn poses_generic<const N: usize>(g: &FlatGeometry, poses: &[(V3, [V3; 3])], out: &mut [PoseEval]) {
+    assert_eq!(poses.len(), out.len(), "one result per pose");
+    for (ps, os) in poses.chunks(N).zip(out.chunks_mut(N)) {
+        let mut b = Batch {
+            oc: [[0.0; N]; 3],
+            rb: [[[0.0; N]; 3]; CHAINS],
+        };
+        for j in 0..N {
+            let (oc, rot) = &ps[j.min(ps.len() - 1)];
+            for (dst, x) in b.oc.iter_mut().zip(oc) {
+                dst[j] = *x;
+            }
+            for (rb, bp) in b.rb.iter_mut().zip(&g.bp) {
+                for (dst, x) in rb.iter_mut().zip(super::mat_vec(rot, bp)) {
+                    dst[j] = x;
+                }
+            }
+        }
+        let e = eval_batch(g, &b);
+        for (j, o) in os.iter_mut().enumerate() {
+            *o = e.lane(j).pose_eval();
+        }
+    }
+}
+
+/// A build of the kernel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Kernel {
+    /// The baseline target's instructions (SSE2 on x86-64); runs anywhere.
+    Portable,
+    /// AVX2 and FMA (x86-64).
+    Avx2,
+    /// AVX-512F (x86-64).
+    Avx512,
+}
+
+impl Kernel {
+    /// Every build, fastest last.
+    pub const ALL: [Kernel; 3] = [Kernel::Portable, Kernel::Avx2, Kernel::Avx512];
+
+    /// Whether this CPU can run the build.
+    pub fn available(self) -> bool {
+        match self {
+            Kernel::Portable => true,
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx2 => is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma"),
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx512 => is_x86_feature_detected!("avx512f"),
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+
+    /// The builds this CPU can run.
+    pub fn available_kernels() -> Vec<Kernel> {
+        Kernel::ALL.into_iter().filter(|k| k.available()).collect()
+    }
+
+    /// The fastest build this CPU can run.
+    pub fn detect() -> Kernel {
+        Kernel::ALL
+            .into_iter()
+            .rev()
+            .find(|k| k.available())
+            .unwrap_or(Kernel::Portable)
+    }
+
+    /// Short name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kernel::Portable => "portable",
+            Kernel::Avx2 => "avx2",
+            Kernel::Avx512 => "avx512",
+        }
+    }
+}
+
+/// Generates the multiversioned entry points of one generic function: a portable one and, on
+/// x86-64, `#[target_feature]` builds that are only called after [`Kernel::available`] said yes.
+macro_rules! multiversion {
+    ($(#[$doc:meta])* pub fn $name:ident($($arg:ident: $ty:ty),*) -> $ret:ty = $generic:ident;) => {
+        $(#[$doc])*
+        pub fn $name(kernel: Kernel, $($arg: $ty),*) -> $ret {
+            #[cfg(target_arch = "x86_64")]
+            mod builds {
+                use super::*;
+                #[target_feature(enable = "avx2,fma")]
+                pub fn avx2($($arg: $ty),*) -> $ret {
+                    $generic::<LANES>($($arg),*)
+                }
+                #[target_feature(enable = "avx512f")]
+                pub fn avx512($($arg: $ty),*) -> $ret {
+                    $generic::<LANES>($($arg),*)
+                }
+            }
+            match kernel {
+                #[cfg(target_arch = "x86_64")]
+                Kernel::Avx2 if kernel.available() => {
+                    // SAFETY: the CPU supports AVX2 and FMA (checked just above), the only
+                    // requirement of a `#[target_feature(enable = "avx2,fma")]` function.
+                    unsafe { builds::avx2($($arg),*) }
+                }
+                #[cfg(target_arch = "x86_64")]
+                Kernel::Avx512 if kernel.available() => {
+                    // SAFETY: the CPU supports AVX-512F (checked just above), the only
+                    // requirement of a `#[target_feature(enable = "avx512f")]` function.
+                    unsafe { builds::avx512($($arg),*) }
+                }
+                _ => $generic::<LANES>($($arg),*),
+            }
+        }
+    };
+}
+
+multiversion! {
+    /// The census of one design's region with the given build (the portable one where the CPU
+    /// cannot run it).
+    pub fn census(g: &FlatGeometry, t: &RegionTables) -> GeafResult = census_generic;
+}
+
+multiversion! {
+    /// EAF at arbitrary poses (OC, rows of R) of one design with the given build (the portable
+    /// one where the CPU cannot run it).
+    pub fn eval_poses(g: &FlatGeometry, poses: &[(V3, [V3; 3])], out: &mut [PoseEval]) -> () = poses_generic;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_xoshiro::Xoshiro256PlusPlus;
+
+    fn random_matrix(rng: &mut Xoshiro256PlusPlus, scale: [f64; 6]) -> [[f64; 6]; 6] {
+        let mut m = [[0.0; 6]; 6];
+        for row in m.iter_mut() {
+            for (x, s) in row.iter_mut().zip(scale) {
+                *x = rng.random_range(-1.0..1.0) * s;
+            }
+        }
+        m
+    }
+
+    #[test]
+    fn division_free_determinant_equals_the_pivoting_one() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+        for k in 0..10_000 {
+            let scale = [1.0, 1.0, 1.0, 700.0, 700.0, 700.0];
+            let m = random_matrix(&mut rng, scale);
+            let det = super::super::det6(&mut m.clone()).abs();
+            let (inv, trusted) = abs_inv_det6(&mut m.clone());
+            assert!(trusted, "matrix {k}");
+            let err = (inv * det - 1.0).abs();
+            assert!(
+                err < 1e-11,
+                "matrix {k}: 1/|det| {inv:e} vs |det| {det:e}, {err:e}"
+            );
+        }
+    }
+
+    #[test]
+    fn untrusted_scales_are_flagged() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
+        // A zero column: a zero pivot.
+        let mut m = random_matrix(&mut rng, [1.0, 0.0, 1.0, 1.0, 1.0, 1.0]);
+        assert!(!abs_inv_det6(&mut m).1);
+        // Pivots so small that their powers underflow.
+        let mut m = random_matrix(&mut rng, [1e-30, 1e-30, 1e-30, 1.0, 1.0, 1.0]);
+        assert!(!abs_inv_det6(&mut m).1);
+    }
+
+    #[test]
+    fn lanes_and_pose_evals_convert_both_ways() {
+        let e = |status, in_stroke, eaf, stroke_excess| PoseEval {
+            status,
+            in_stroke,
+            eaf,
+            stroke_excess,
+        };
+        for p in [
+            e(PoseStatus::Ok, true, 2.5, 0.0),
+            e(PoseStatus::OutOfStroke, false, 2.5, 3.0),
+            e(PoseStatus::Singular, true, f64::INFINITY, 0.0),
+            e(PoseStatus::Singular, false, f64::INFINITY, 3.0),
+            super::super::UNREACHABLE,
+        ] {
+            assert_eq!(Lane::from_pose_eval(&p).pose_eval(), p);
+        }
+    }
+}
