@@ -1,0 +1,353 @@
+//! The fast CPU engine against the f64 reference path: GEAF, census and violations of random
+//! and paper designs; EAF and status of pose grids and pairs; every SIMD build of the kernel
+//! against the portable one and the scalar path; 1 thread against 2.
+
+use hsm_gpu::accuracy::{eaf_svd, GeafResult, PoseStatus};
+use hsm_gpu::bench::random_designs;
+use hsm_gpu::constraints::Violation;
+use hsm_gpu::design::{Design, Problem};
+use hsm_gpu::engine::{assess_reference, Assessment, EafValue, Engine};
+use hsm_gpu::fast::{eval_pose, region_census, Assessor, FastEngine, FlatGeometry, Kernel};
+use hsm_gpu::geometry::Geometry;
+use hsm_gpu::kinematics::Pose;
+use hsm_gpu::region::Region;
+use hsm_gpu::EafMethod;
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+/// Relative agreement required of EAF and GEAF.
+const REL: f64 = 1e-10;
+
+fn base() -> Problem {
+    Problem::new(Design::paper_initial())
+}
+
+/// The random designs of the workload generator under several seeds, and the paper's designs.
+fn designs(per_seed: usize) -> Vec<Design> {
+    let mut d = vec![Design::paper_initial(), Design::paper_optimum()];
+    for seed in [1, 2, 3, 20_011] {
+        d.extend(random_designs(&base(), per_seed, seed));
+    }
+    d
+}
+
+fn rel_err(a: f64, b: f64) -> f64 {
+    (a - b).abs() / a.abs().max(b.abs()).max(f64::MIN_POSITIVE)
+}
+
+/// Whether two values agree: both infinite, or finite within `REL`.
+fn agree(a: f64, b: f64) -> bool {
+    if a.is_infinite() || b.is_infinite() {
+        a == b
+    } else {
+        rel_err(a, b) <= REL
+    }
+}
+
+fn same_census(i: usize, fast: &GeafResult, reference: &GeafResult) {
+    assert!(
+        agree(fast.geaf, reference.geaf),
+        "design {i}: GEAF fast {:e} vs reference {:e}, relative error {:e}",
+        fast.geaf,
+        reference.geaf,
+        rel_err(fast.geaf, reference.geaf)
+    );
+    let counts = |g: &GeafResult| (g.poses, g.unreachable, g.out_of_stroke, g.singular);
+    assert_eq!(
+        counts(fast),
+        counts(reference),
+        "design {i}: census (poses, unreachable, out_of_stroke, singular) fast vs reference"
+    );
+    assert!(
+        (fast.stroke_excess - reference.stroke_excess).abs() <= 1e-9,
+        "design {i}: stroke excess fast {} vs reference {}",
+        fast.stroke_excess,
+        reference.stroke_excess
+    );
+}
+
+/// Violations equal, their real-valued fields within 1e-9.
+fn same_violations(i: usize, fast: &[Violation], reference: &[Violation]) {
+    let names = |v: &[Violation]| v.iter().map(Violation::name).collect::<Vec<_>>();
+    assert_eq!(
+        names(fast),
+        names(reference),
+        "design {i}: violated constraints fast vs reference"
+    );
+    for (f, r) in fast.iter().zip(reference) {
+        let close = match (f, r) {
+            (
+                Violation::Workspace {
+                    poses: a,
+                    unreachable: b,
+                    out_of_stroke: c,
+                    singular: d,
+                    stroke_excess: e,
+                },
+                Violation::Workspace {
+                    poses: a2,
+                    unreachable: b2,
+                    out_of_stroke: c2,
+                    singular: d2,
+                    stroke_excess: e2,
+                },
+            ) => (a, b, c, d) == (a2, b2, c2, d2) && (e - e2).abs() <= 1e-9,
+            _ => f == r,
+        };
+        assert!(close, "design {i}: violation fast {f:?} vs reference {r:?}");
+    }
+}
+
+fn same_assessment(i: usize, fast: &Assessment, reference: &Assessment) {
+    same_census(i, &fast.geaf, &reference.geaf);
+    same_violations(i, &fast.violations, &reference.violations);
+}
+
+#[test]
+fn assess_matches_the_reference_on_random_and_paper_designs() {
+    let b = base();
+    let ds = designs(500);
+    assert!(ds.len() >= 2000);
+    let fast = FastEngine::new().assess(&b, &ds).unwrap();
+    assert_eq!(fast.len(), ds.len());
+    let mut finite = 0;
+    for (i, (d, f)) in ds.iter().zip(&fast).enumerate() {
+        let r = assess_reference(&b.with_design(*d), EafMethod::Svd);
+        same_assessment(i, f, &r);
+        finite += r.geaf.geaf.is_finite() as usize;
+    }
+    // The comparison must exercise finite GEAF and every census outcome.
+    assert!(finite > ds.len() / 2, "only {finite} finite GEAF");
+    assert!(
+        fast.iter().any(|a| a.geaf.poses == 0),
+        "no design without a region"
+    );
+    assert!(
+        fast.iter().any(|a| a.geaf.unreachable > 0),
+        "no unreachable pose"
+    );
+    assert!(fast.iter().any(|a| a.geaf.singular > 0), "no singular pose");
+    assert!(
+        fast.iter().any(|a| a.geaf.out_of_stroke > 0),
+        "no out-of-stroke pose"
+    );
+}
+
+#[test]
+fn paper_designs_reproduce_their_geaf() {
+    let b = base();
+    for (d, geaf) in [
+        (Design::paper_initial(), 0.709e-5),
+        (Design::paper_optimum(), 0.392e-7),
+    ] {
+        let f = &FastEngine::new().assess(&b, &[d]).unwrap()[0];
+        assert!(f.feasible(), "{:?}", f.violations);
+        assert!(rel_err(f.geaf.geaf, geaf) < 0.01, "GEAF {:e}", f.geaf.geaf);
+    }
+}
+
+/// Poses of design `d`: its region poses (reachable), and random poses around the region
+/// centre, of which many are out of stroke or unreachable.
+fn poses_for(d: &Design, rng: &mut Xoshiro256PlusPlus, random: usize) -> Vec<Pose> {
+    let g = Geometry::from_design(d);
+    let (centre, mut poses) = match Region::new(&g, &base().region) {
+        Some(r) => (r.centre, r.poses.into_iter().step_by(7).collect()),
+        None => (hsm_gpu::math::Vec3::new(0.0, 0.0, 800.0), Vec::new()),
+    };
+    let a = 25f64.to_radians();
+    for _ in 0..random {
+        poses.push(Pose::new(
+            centre.x + rng.random_range(-400.0..400.0),
+            centre.y + rng.random_range(-400.0..400.0),
+            centre.z + rng.random_range(-500.0..500.0),
+            rng.random_range(-a..a),
+            rng.random_range(-a..a),
+            rng.random_range(-a..a),
+        ));
+    }
+    poses
+}
+
+fn same_value(what: &str, i: usize, fast: &EafValue, reference: &EafValue) {
+    assert_eq!(
+        fast.status, reference.status,
+        "{what} {i}: status fast {:?} vs reference {:?} (EAF {:e} vs {:e})",
+        fast.status, reference.status, fast.eaf, reference.eaf
+    );
+    let ok = if reference.eaf.is_infinite() {
+        fast.eaf.is_infinite()
+    } else {
+        rel_err(fast.eaf, reference.eaf) <= REL
+    };
+    assert!(
+        ok,
+        "{what} {i}: EAF fast {:e} vs reference {:e}, relative error {:e}",
+        fast.eaf,
+        reference.eaf,
+        rel_err(fast.eaf, reference.eaf)
+    );
+}
+
+#[test]
+fn eaf_grid_and_pairs_match_the_reference() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+    let ds = random_designs(&base(), 40, 11);
+    let engine = FastEngine::new();
+    let mut statuses = std::collections::HashSet::new();
+    let mut pair_designs = Vec::new();
+    let mut pair_poses = Vec::new();
+    for (k, d) in ds.iter().enumerate() {
+        let poses = poses_for(d, &mut rng, 60);
+        let g = Geometry::from_design(d);
+        let reference: Vec<EafValue> = poses
+            .iter()
+            .map(|p| {
+                let s = eaf_svd(&g, p);
+                EafValue {
+                    status: s.status,
+                    eaf: s.eaf,
+                }
+            })
+            .collect();
+        let grid = engine.eaf_grid(&[*d], &poses).unwrap();
+        for (j, (f, r)) in grid.iter().zip(&reference).enumerate() {
+            same_value(&format!("grid: design {k}, pose"), j, f, r);
+            statuses.insert(r.status);
+        }
+        pair_designs.extend(std::iter::repeat_n(*d, poses.len()));
+        pair_poses.extend(poses);
+    }
+    for s in [
+        PoseStatus::Ok,
+        PoseStatus::OutOfStroke,
+        PoseStatus::Unreachable,
+    ] {
+        assert!(statuses.contains(&s), "no {s:?} pose among the test poses");
+    }
+    let pairs = engine.eaf_pairs(&pair_designs, &pair_poses).unwrap();
+    for (i, ((d, p), f)) in pair_designs.iter().zip(&pair_poses).zip(&pairs).enumerate() {
+        let s = eaf_svd(&Geometry::from_design(d), p);
+        let r = EafValue {
+            status: s.status,
+            eaf: s.eaf,
+        };
+        same_value("pair", i, f, &r);
+    }
+    // A grid of several designs is laid out design-major.
+    let poses = &pair_poses[..50];
+    let grid = engine.eaf_grid(&ds[..3], poses).unwrap();
+    for (k, d) in ds[..3].iter().enumerate() {
+        let one = engine.eaf_grid(&[*d], poses).unwrap();
+        assert_eq!(&grid[k * poses.len()..(k + 1) * poses.len()], &one[..]);
+    }
+}
+
+#[test]
+fn every_kernel_build_equals_the_portable_one_and_the_scalar_path() {
+    let b = base();
+    let kernels = Kernel::available_kernels();
+    eprintln!("kernel builds on this CPU: {kernels:?}");
+    let ds = designs(100);
+    let mut assessors: Vec<Assessor> = kernels.iter().map(|&k| Assessor::new(&b, k)).collect();
+    for (i, d) in ds.iter().enumerate() {
+        let g = Geometry::from_design(d);
+        let scalar = region_census(&FlatGeometry::from_geometry(&g), &b, &g);
+        for (k, a) in kernels.iter().zip(&mut assessors) {
+            let c = a.census(d);
+            assert_eq!(
+                c.map(|c| c.geaf.to_bits()),
+                scalar.map(|c| c.geaf.to_bits()),
+                "design {i}: {} kernel GEAF {:?} vs scalar {:?}",
+                k.name(),
+                c.map(|c| c.geaf),
+                scalar.map(|c| c.geaf)
+            );
+            assert_eq!(
+                c,
+                scalar,
+                "design {i}: {} kernel census vs scalar",
+                k.name()
+            );
+        }
+    }
+    // Arbitrary poses (the eaf_grid path), lane by lane against the scalar eval_pose.
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+    for (i, d) in ds.iter().take(60).enumerate() {
+        let g = FlatGeometry::new(d);
+        let poses: Vec<_> = poses_for(d, &mut rng, 45)
+            .iter()
+            .map(|p| {
+                let r = p.rotation();
+                let rows = [0, 1, 2].map(|k| [r[(k, 0)], r[(k, 1)], r[(k, 2)]]);
+                ([p.position.x, p.position.y, p.position.z], rows)
+            })
+            .collect();
+        let scalar: Vec<_> = poses
+            .iter()
+            .map(|(oc, r)| {
+                let rb = g
+                    .bp
+                    .map(|b| [0, 1, 2].map(|k| r[k][0] * b[0] + r[k][1] * b[1] + r[k][2] * b[2]));
+                eval_pose(&g, oc, &rb)
+            })
+            .collect();
+        for &k in &kernels {
+            let mut out = vec![scalar[0]; poses.len()];
+            hsm_gpu::fast::kernel::eval_poses(k, &g, &poses, &mut out);
+            for (j, (o, s)) in out.iter().zip(&scalar).enumerate() {
+                assert!(
+                    o.status == s.status
+                        && o.in_stroke == s.in_stroke
+                        && o.eaf.to_bits() == s.eaf.to_bits()
+                        && o.stroke_excess.to_bits() == s.stroke_excess.to_bits(),
+                    "design {i} pose {j}: {} kernel {o:?} vs scalar {s:?}",
+                    k.name()
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn every_kernel_build_gives_the_same_engine_results() {
+    let b = base();
+    let ds = designs(60);
+    let portable = FastEngine::new()
+        .with_kernel(Kernel::Portable)
+        .unwrap()
+        .assess(&b, &ds)
+        .unwrap();
+    for k in Kernel::available_kernels() {
+        let e = FastEngine::new().with_kernel(k).unwrap();
+        assert_eq!(e.kernel(), k);
+        assert_eq!(e.assess(&b, &ds).unwrap(), portable, "{} kernel", k.name());
+    }
+    for k in Kernel::ALL {
+        assert_eq!(FastEngine::new().with_kernel(k).is_ok(), k.available());
+    }
+}
+
+#[test]
+fn one_and_two_threads_give_identical_results() {
+    let b = base();
+    let ds = designs(250);
+    let one = FastEngine::with_threads(1).unwrap();
+    let two = FastEngine::with_threads(2).unwrap();
+    let a1 = one.assess(&b, &ds).unwrap();
+    let a2 = two.assess(&b, &ds).unwrap();
+    for (i, (x, y)) in a1.iter().zip(&a2).enumerate() {
+        assert_eq!(x, y, "design {i}: 1 thread vs 2 threads");
+        assert_eq!(x.geaf.geaf.to_bits(), y.geaf.geaf.to_bits(), "design {i}");
+    }
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+    let poses = poses_for(&ds[0], &mut rng, 300);
+    let g1 = one.eaf_grid(&ds[..20], &poses).unwrap();
+    let g2 = two.eaf_grid(&ds[..20], &poses).unwrap();
+    assert_eq!(g1, g2, "eaf_grid: 1 thread vs 2 threads");
+    let many: Vec<Design> = ds.iter().copied().cycle().take(poses.len()).collect();
+    assert_eq!(
+        one.eaf_pairs(&many, &poses).unwrap(),
+        two.eaf_pairs(&many, &poses).unwrap(),
+        "eaf_pairs: 1 thread vs 2 threads"
+    );
+}
