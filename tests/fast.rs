@@ -7,7 +7,9 @@ use hsm_gpu::bench::random_designs;
 use hsm_gpu::constraints::Violation;
 use hsm_gpu::design::{Design, Problem};
 use hsm_gpu::engine::{assess_reference, Assessment, EafValue, Engine};
-use hsm_gpu::fast::{eval_pose, region_census, Assessor, FastEngine, FlatGeometry, Kernel};
+use hsm_gpu::fast::{
+    eval_pose, eval_pose_pivoting, region_census, Assessor, FastEngine, FlatGeometry, Kernel,
+};
 use hsm_gpu::geometry::Geometry;
 use hsm_gpu::kinematics::Pose;
 use hsm_gpu::region::Region;
@@ -111,11 +113,19 @@ fn assess_matches_the_reference_on_random_and_paper_designs() {
     let fast = FastEngine::new().assess(&b, &ds).unwrap();
     assert_eq!(fast.len(), ds.len());
     let mut finite = 0;
+    let mut worst = 0.0f64;
     for (i, (d, f)) in ds.iter().zip(&fast).enumerate() {
         let r = assess_reference(&b.with_design(*d), EafMethod::Svd);
         same_assessment(i, f, &r);
-        finite += r.geaf.geaf.is_finite() as usize;
+        if r.geaf.geaf.is_finite() {
+            finite += 1;
+            worst = worst.max(rel_err(f.geaf.geaf, r.geaf.geaf));
+        }
     }
+    eprintln!(
+        "{finite} finite GEAF of {}, largest relative error {worst:e}",
+        ds.len()
+    );
     // The comparison must exercise finite GEAF and every census outcome.
     assert!(finite > ds.len() / 2, "only {finite} finite GEAF");
     assert!(
@@ -304,6 +314,45 @@ fn every_kernel_build_equals_the_portable_one_and_the_scalar_path() {
                     k.name()
                 );
             }
+        }
+    }
+}
+
+/// A degenerate geometry, every chain in the yz plane, so that column 0 of G is zero: the
+/// division-free determinant cannot be trusted and every kernel falls back to the pivoting
+/// elimination, which finds the pose singular.
+#[test]
+fn kernels_fall_back_to_pivoting_where_the_division_free_determinant_fails() {
+    let s = (0.3f64).hypot(0.95);
+    let g = FlatGeometry {
+        a0: [-500.0, -300.0, -100.0, 100.0, 300.0, 500.0].map(|y| [0.0, y, 0.0]),
+        a: [[0.0, -0.3 / s, 0.95 / s]; 6],
+        bp: [-150.0, -90.0, -30.0, 30.0, 90.0, 150.0].map(|y| [0.0, y, 0.0]),
+        l: 1000.0,
+        lambda_max: 800.0,
+    };
+    let poses: Vec<_> = (0..11)
+        .map(|k| {
+            let eye = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+            ([0.0, 10.0 * k as f64, 700.0 + 20.0 * k as f64], eye)
+        })
+        .collect();
+    for (oc, _) in &poses {
+        let e = eval_pose(&g, oc, &g.bp);
+        assert_eq!(e.status, PoseStatus::Singular, "{e:?}");
+        assert_eq!(e, eval_pose_pivoting(&g, oc, &g.bp));
+    }
+    for k in Kernel::available_kernels() {
+        let mut out = vec![eval_pose(&g, &poses[0].0, &g.bp); poses.len()];
+        hsm_gpu::fast::kernel::eval_poses(k, &g, &poses, &mut out);
+        for (j, o) in out.iter().enumerate() {
+            assert_eq!(
+                o.status,
+                PoseStatus::Singular,
+                "{} kernel, pose {j}: {o:?}",
+                k.name()
+            );
+            assert!(o.eaf.is_infinite());
         }
     }
 }

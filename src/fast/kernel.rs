@@ -65,7 +65,7 @@ fn elim_step<const K: usize>(m: &mut [[f64; 6]; 6]) -> f64 {
 /// intermediate value can have under- or overflowed for matrices with entries of sensible
 /// size, outside them (a zero pivot, or pivots so small that the matrix is singular) the lane
 /// is recomputed by the ordinary pivoting elimination ([`super::det6`]).
-const SCALE_RANGE: (f64, f64) = (1e-200, 1e200);
+pub const SCALE_RANGE: (f64, f64) = (1e-200, 1e200);
 
 /// 1/|det| of a 6x6 matrix by division-free Gaussian elimination with partial pivoting, branch
 /// free, and whether it can be trusted (see [`SCALE_RANGE`]).

@@ -6,7 +6,9 @@
 //! Per design, [`Assessor`] builds the geometry once, rotates the platform joints by the
 //! region's rotations (computed once per [`Engine::assess`] call, shared by all designs and all
 //! 9 region points) into reusable tables, and runs the kernel over them. [`eval_pose`] is the
-//! scalar form of the same arithmetic (used for `eaf_pairs`, and as the kernels' yardstick).
+//! kernel's arithmetic on a single pose (used for `eaf_pairs`); [`eval_pose_pivoting`] is the
+//! ordinary elimination with partial pivoting and divisions ([`det6`]), the kernel's fallback
+//! where its division-free determinant cannot be trusted.
 
 use crate::accuracy::{GeafResult, PoseStatus};
 use crate::constraints::static_violations;
