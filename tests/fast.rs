@@ -143,6 +143,32 @@ fn assess_matches_the_reference_on_random_and_paper_designs() {
     );
 }
 
+/// Other region specs: fewer rotations than lanes, pose counts that are not whole batches.
+#[test]
+fn assess_matches_the_reference_for_other_regions() {
+    for (levels, angle, half, height) in [
+        (1, 0.0, 50.0, 1.0 / 3.0),
+        (2, 3.0, 20.0, 0.5),
+        (4, 8.0, 80.0, 0.2),
+    ] {
+        let mut b = base();
+        b.region.levels = levels;
+        b.region.angle = angle;
+        b.region.half_x = half;
+        b.region.half_z = half / 2.0;
+        b.region.height_fraction = height;
+        let ds = random_designs(&b, 60, levels as u64);
+        let fast = FastEngine::new().assess(&b, &ds).unwrap();
+        for (i, (d, f)) in ds.iter().zip(&fast).enumerate() {
+            let r = assess_reference(&b.with_design(*d), EafMethod::Svd);
+            if r.geaf.poses > 0 {
+                assert_eq!(r.geaf.poses, 9 * levels.pow(3), "design {i}");
+            }
+            same_assessment(levels * 1000 + i, f, &r);
+        }
+    }
+}
+
 #[test]
 fn paper_designs_reproduce_their_geaf() {
     let b = base();
