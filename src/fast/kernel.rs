@@ -320,16 +320,18 @@ fn load3<const N: usize>(s: &[f64], at: usize, stride: usize) -> [[f64; N]; 3] {
 /// The region poses of one design laid out for the kernel: OC per pose and R B'_i per
 /// rotation, structure-of-arrays, so a batch of [`LANES`] consecutive poses is a run of
 /// contiguous loads. Pose `p` is point `p / nrot` at rotation `p % nrot` (the order of
-/// [`crate::region::Region`]); the rotation table repeats its first `LANES` entries after the
+/// [`crate::region::Region`]); the rotation tables repeat their first `LANES` entries after the
 /// last, so a batch that wraps around into the next point still reads contiguously.
 #[derive(Debug, Clone)]
 pub struct RegionTables {
     nrot: usize,
     npose: usize,
-    /// Row length of `rb`: nrot + LANES.
+    /// Row length of `rot` and `rb`: nrot + LANES.
     stride: usize,
     /// Row length of `oc`: npose rounded up to whole batches.
     opad: usize,
+    /// `rot[(3 k + c) * stride + r]`: entry (k, c) of rotation r (fixed for a region).
+    rot: Vec<f64>,
     /// `rb[(3 i + c) * stride + r]`: component c of R_r B'_i.
     rb: Vec<f64>,
     /// `oc[c * opad + p]`: component c of OC at pose p (the last pose repeated as padding).
@@ -337,42 +339,49 @@ pub struct RegionTables {
 }
 
 impl RegionTables {
-    /// Tables for `nrot` rotations at each of `points` points.
-    pub fn new(nrot: usize, points: usize) -> RegionTables {
+    /// Tables for the region `rotations` (rows of R) at each of `points` points.
+    pub fn new(rotations: &[[V3; 3]], points: usize) -> RegionTables {
+        let nrot = rotations.len();
+        assert!(nrot > 0 && points > 0, "an empty region");
         let npose = nrot * points;
         let stride = nrot + LANES;
         let opad = npose.div_ceil(LANES) * LANES;
+        let mut rot = vec![0.0; 9 * stride];
+        for (e, row) in rot.chunks_exact_mut(stride).enumerate() {
+            for (r, x) in row.iter_mut().enumerate() {
+                *x = rotations[r % nrot][e / 3][e % 3];
+            }
+        }
         RegionTables {
             nrot,
             npose,
             stride,
             opad,
+            rot,
             rb: vec![0.0; 3 * CHAINS * stride],
             oc: vec![0.0; 3 * opad],
         }
     }
 
-    /// Fill in one design: its platform joints `bp`, the region `rotations` (rows of R, as many
-    /// as the tables were made for) and the region `points`.
-    pub fn fill(&mut self, bp: &[V3; CHAINS], rotations: &[[V3; 3]], points: &[V3]) {
-        assert_eq!(rotations.len(), self.nrot, "rotation count");
+    /// Fill in one design: its platform joints `bp` and the region `points` (as many as the
+    /// tables were made for). Inlined into the kernel builds, so the loops use their ISA.
+    #[inline(always)]
+    pub fn fill(&mut self, bp: &[V3; CHAINS], points: &[V3]) {
         assert_eq!(points.len() * self.nrot, self.npose, "point count");
-        let (nrot, stride) = (self.nrot, self.stride);
-        for (r, rot) in rotations.iter().enumerate() {
-            for (i, b) in bp.iter().enumerate() {
-                let v = super::mat_vec(rot, b);
-                for (c, x) in v.into_iter().enumerate() {
-                    self.rb[(3 * i + c) * stride + r] = x;
-                }
-            }
-        }
-        for row in self.rb.chunks_exact_mut(stride) {
-            for r in nrot..stride {
-                row[r] = row[r - nrot];
+        let stride = self.stride;
+        for (k, row) in self.rb.chunks_exact_mut(stride).enumerate() {
+            // Component c of R B'_i, for every rotation: row c of R dotted with B'_i, in the
+            // order of `mat_vec`.
+            let (b, c) = (&bp[k / 3], k % 3);
+            let r0 = &self.rot[3 * c * stride..][..stride];
+            let r1 = &self.rot[(3 * c + 1) * stride..][..stride];
+            let r2 = &self.rot[(3 * c + 2) * stride..][..stride];
+            for (((x, a0), a1), a2) in row.iter_mut().zip(r0).zip(r1).zip(r2) {
+                *x = a0 * b[0] + a1 * b[1] + a2 * b[2];
             }
         }
         for (c, row) in self.oc.chunks_exact_mut(self.opad).enumerate() {
-            for (run, pt) in row.chunks_mut(nrot).zip(points) {
+            for (run, pt) in row.chunks_mut(self.nrot).zip(points) {
                 run.fill(pt[c]);
             }
             // Padding (lanes past the last pose): the last point.
@@ -385,7 +394,12 @@ impl RegionTables {
 /// The census of one design's region (GEAF as the sum of EAF in pose order, then
 /// [`GeafResult::finish`]).
 #[inline(always)]
-fn census_generic<const N: usize>(g: &FlatGeometry, t: &RegionTables) -> GeafResult {
+fn census_generic<const N: usize>(
+    g: &FlatGeometry,
+    t: &mut RegionTables,
+    points: &[V3],
+) -> GeafResult {
+    t.fill(&g.bp, points);
     let mut acc = GeafResult::empty();
     let mut sum = 0.0;
     let mut p = 0;
@@ -539,9 +553,9 @@ macro_rules! multiversion {
 }
 
 multiversion! {
-    /// The census of one design's region with the given build (the portable one where the CPU
-    /// cannot run it).
-    pub fn census(g: &FlatGeometry, t: &RegionTables) -> GeafResult = census_generic;
+    /// The census of one design (its geometry and region points) with the given build (the
+    /// portable one where the CPU cannot run it); `t` is scratch space for the region.
+    pub fn census(g: &FlatGeometry, t: &mut RegionTables, points: &[V3]) -> GeafResult = census_generic;
 }
 
 multiversion! {

@@ -265,7 +265,6 @@ pub fn region_rotations(spec: &RegionSpec) -> Vec<[V3; 3]> {
 pub struct Assessor {
     base: Problem,
     kernel: Kernel,
-    rotations: Vec<[V3; 3]>,
     tables: RegionTables,
 }
 
@@ -273,12 +272,10 @@ impl Assessor {
     /// For designs of `base` (its region, bounds and limits), with the given kernel build.
     pub fn new(base: &Problem, kernel: Kernel) -> Assessor {
         let rotations = region_rotations(&base.region);
-        let tables = RegionTables::new(rotations.len(), 9);
         Assessor {
             base: *base,
             kernel,
-            rotations,
-            tables,
+            tables: RegionTables::new(&rotations, 9),
         }
     }
 
@@ -294,8 +291,7 @@ impl Assessor {
         let centre = crate::math::Vec3::new(0.0, 0.0, centre_height(z, spec));
         let points = region_points(centre, spec).map(|p| [p.x, p.y, p.z]);
         let g = FlatGeometry::from_geometry(geom);
-        self.tables.fill(&g.bp, &self.rotations, &points);
-        Some(kernel::census(self.kernel, &g, &self.tables))
+        Some(kernel::census(self.kernel, &g, &mut self.tables, &points))
     }
 
     /// GEAF, census and constraints of a design.
