@@ -77,7 +77,7 @@ pub trait Engine: Send + Sync {
     fn device(&self) -> String;
     /// Arithmetic precision.
     fn precision(&self) -> Precision;
-    /// EAF of the pairs (designs[i], poses[i]); the slices have equal length.
+    /// EAF of the pairs (`designs[i]`, `poses[i]`); the slices have equal length.
     fn eaf_pairs(&self, designs: &[Design], poses: &[Pose]) -> Result<Vec<EafValue>, EngineError>;
     /// EAF over designs x poses, design-major (index d * poses.len() + p).
     fn eaf_grid(&self, designs: &[Design], poses: &[Pose]) -> Result<Vec<EafValue>, EngineError>;

@@ -134,7 +134,7 @@ impl Default for ForwardOptions {
 
 /// Forward kinematics: the frame at which the sliders sit at `lambda`, by Newton's method on
 /// the six loop equations |B_i - A_i|^2 = l_i^2 from `guess`. Orientation updates are applied as
-/// R <- exp([w]x) R, so the solution is a proper rotation.
+/// `R <- exp([w]x) R`, so the solution is a proper rotation.
 pub fn forward(
     g: &Geometry,
     lambda: &[Real; CHAINS],

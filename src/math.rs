@@ -45,7 +45,7 @@ pub fn rotation_xyz(theta: Real, psi: Real, phi: Real) -> Mat3 {
     rot_x(theta) * rot_y(psi) * rot_z(phi)
 }
 
-/// The rotation vector w (axis times angle, |w| < pi) of a rotation matrix: exp([w]x) = R.
+/// The rotation vector w (axis times angle, |w| < pi) of a rotation matrix: `exp([w]x) = R`.
 /// Robust near the identity, where it tends to vee((R - R^T) / 2).
 pub fn rotation_log(r: &Mat3) -> Vec3 {
     let v = 0.5

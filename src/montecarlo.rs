@@ -120,7 +120,7 @@ pub fn max_over_poses(per_pose: impl IntoIterator<Item = [Real; 6]>) -> [Real; 6
 #[derive(Debug, Clone, PartialEq)]
 pub struct McSums {
     pub trials: u64,
-    /// [pose][component]
+    /// Indexed `[pose][component]`.
     pub sum: Vec<[Real; 6]>,
     pub sum_sq: Vec<[Real; 6]>,
     pub max_abs: Vec<[Real; 6]>,

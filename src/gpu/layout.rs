@@ -24,9 +24,9 @@ pub const MC_ROWS_WG: u32 = 256;
 pub const MC_MERGE_WG: u32 = 64;
 /// Invocations per workgroup of the Philox test kernel.
 pub const PHILOX_WG: u32 = 64;
-/// Floats per (block, pose) partial: sum[6], sum_sq[6], max_abs[6].
+/// Floats per (block, pose) partial: `sum[6]`, `sum_sq[6]`, `max_abs[6]`.
 pub const MC_PARTIAL_STRIDE: u32 = 18;
-/// Floats per pose of the Monte Carlo accumulator: value[18] then compensation[18].
+/// Floats per pose of the Monte Carlo accumulator: `value[18]` then `compensation[18]`.
 pub const MC_ACC_STRIDE: u32 = 36;
 /// Entries of E per pose (6 x 48, row-major).
 pub const E_ENTRIES: usize = 288;
