@@ -13,6 +13,7 @@ use crate::kinematics::inverse;
 use crate::math::{Mat6x48, Real, ERROR_SOURCES};
 use crate::philox::TrialStream;
 use crate::region::Region;
+use nalgebra::{DMatrix, Dyn, OMatrix, U6};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -175,17 +176,23 @@ pub fn block_sums(
 ) -> McSums {
     let mut acc = McSums::new(es.len());
     acc.trials = count;
-    for t in first..first + count {
-        let eps = draw_errors(budget, seed, t);
-        for (p, e) in es.iter().enumerate() {
+    let n = count as usize;
+    // The block's error vectors as the columns of a 48 x n matrix, so each pose is one
+    // matrix product dX = E Eps (6 x n).
+    let mut eps = DMatrix::<Real>::zeros(ERROR_SOURCES, n);
+    for (c, t) in (first..first + count).enumerate() {
+        eps.column_mut(c)
+            .copy_from_slice(&draw_errors(budget, seed, t));
+    }
+    let mut dx = OMatrix::<Real, U6, Dyn>::zeros(n);
+    for (p, e) in es.iter().enumerate() {
+        e.mul_to(&eps, &mut dx);
+        for col in dx.column_iter() {
             for j in 0..6 {
-                let mut dx = 0.0;
-                for (k, x) in eps.iter().enumerate() {
-                    dx += e[(j, k)] * x;
-                }
-                acc.sum[p][j] += dx;
-                acc.sum_sq[p][j] += dx * dx;
-                acc.max_abs[p][j] = acc.max_abs[p][j].max(dx.abs());
+                let v = col[j];
+                acc.sum[p][j] += v;
+                acc.sum_sq[p][j] += v * v;
+                acc.max_abs[p][j] = acc.max_abs[p][j].max(v.abs());
             }
         }
     }
