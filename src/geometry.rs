@@ -21,7 +21,7 @@ pub struct Geometry {
 
 /// Pair index k and side s (-1 or +1) of chain i = 2k + j.
 pub fn pair_and_side(i: usize) -> (usize, Real) {
-    (i / 2, if i % 2 == 0 { -1.0 } else { 1.0 })
+    (i / 2, if i.is_multiple_of(2) { -1.0 } else { 1.0 })
 }
 
 impl Geometry {
