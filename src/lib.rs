@@ -5,6 +5,9 @@
 //! The reference path ([`accuracy`], [`error_model`], f64 nalgebra, full SVD) is the judge of the
 //! throughput engines ([`engine`]).
 
+// `!(x >= 0.0)` is used on purpose where NaN must take the failing branch.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod accuracy;
 pub mod bench;
 pub mod cmaes;
