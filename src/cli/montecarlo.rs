@@ -53,10 +53,10 @@ pub fn print_report(r: &McReport) {
         "{:<12} {:>14} {:>14} {:>8}",
         "3 sigma", "Monte Carlo", "analytic", "ratio"
     );
-    for j in 0..6 {
+    for (j, label) in LABELS.iter().enumerate() {
         println!(
             "{:<12} {:>14.6} {:>14.6} {:>8.4}",
-            LABELS[j],
+            label,
             r.three_sigma_mc[j],
             r.three_sigma_analytic[j],
             r.three_sigma_mc[j] / r.three_sigma_analytic[j]
