@@ -24,7 +24,9 @@ pub mod math;
 pub mod montecarlo;
 pub mod paper;
 pub mod philox;
+pub mod plot;
 pub mod region;
+pub mod sweep;
 pub mod table;
 
 pub use accuracy::{EafMethod, EafSample, GeafResult, PoseStatus};
