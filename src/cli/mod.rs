@@ -5,6 +5,7 @@ mod eaf;
 mod geaf;
 mod montecarlo;
 mod reproduce;
+mod sweep;
 
 use anyhow::Result;
 use clap::{Args, Parser, Subcommand, ValueEnum};
@@ -61,6 +62,10 @@ enum Command {
     Reproduce(reproduce::ReproduceArgs),
     /// Throughput of every available engine on one fixed workload.
     Bench(bench::BenchArgs),
+    /// Design-space maps of GEAF over pairs of variables, or the full N^6 grid.
+    Sweep(sweep::SweepArgs),
+    /// Combine the shards of a `sweep --full --shard I/N` into the result of one run.
+    Merge(sweep::MergeArgs),
 }
 
 #[derive(Clone, Copy, ValueEnum, Debug, PartialEq, Eq)]
@@ -161,6 +166,8 @@ pub fn main() -> Result<()> {
         Command::Montecarlo(a) => montecarlo::run(&a),
         Command::Reproduce(a) => reproduce::run(&a),
         Command::Bench(a) => bench::run(&a),
+        Command::Sweep(a) => sweep::run_sweep(&a),
+        Command::Merge(a) => sweep::run_merge(&a),
     }
 }
 
