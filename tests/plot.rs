@@ -1,0 +1,111 @@
+//! The PNG plots exist, decode, have the expected pixel size and are not blank.
+
+use hsm_gpu::design::{Design, Problem, Var};
+use hsm_gpu::fast::FastEngine;
+use hsm_gpu::plot;
+use hsm_gpu::sweep::compute_map;
+use std::path::Path;
+
+/// Decode a PNG: (width, height, RGB(A) bytes, channels).
+fn decode(path: &Path) -> (u32, u32, Vec<u8>, usize) {
+    let file = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    buf.truncate(info.buffer_size());
+    (info.width, info.height, buf, info.color_type.samples())
+}
+
+/// Check size and that a fair share of the pixels is not white.
+fn check(path: &Path, size: (u32, u32)) {
+    let (w, h, px, ch) = decode(path);
+    assert_eq!((w, h), size, "{}", path.display());
+    let coloured = px.chunks(ch).filter(|p| p[..3] != [255, 255, 255]).count();
+    let share = coloured as f64 / (w * h) as f64;
+    assert!(
+        share > 0.02,
+        "{}: only {share} of the pixels drawn",
+        path.display()
+    );
+}
+
+#[test]
+fn map_and_overview_pngs() {
+    let p = Problem::new(Design::paper_optimum());
+    let e = FastEngine::new();
+    let dir = tempfile::tempdir().unwrap();
+    let pairs = [(Var::H, Var::Beta), (Var::H, Var::RB), (Var::Beta, Var::RB)];
+    let maps: Vec<_> = pairs
+        .iter()
+        .map(|&(x, y)| compute_map(&e, &p, x, y, 10, 1000, &|_| {}).unwrap())
+        .collect();
+    let one = dir.path().join("map.png");
+    plot::map_png(&one, &maps[0], &p).unwrap();
+    check(&one, plot::MAP_SIZE);
+    let all = dir.path().join("overview.png");
+    plot::overview_png(&all, &maps, &p).unwrap();
+    check(&all, plot::overview_size(3));
+    assert_eq!(plot::overview_size_of(&maps), plot::overview_size(3));
+    let single = dir.path().join("overview1.png");
+    plot::overview_png(&single, &maps[..1], &p).unwrap();
+    check(&single, plot::overview_size(2));
+    // no temporary files are left beside the images
+    let names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(names.iter().all(|n| n.ends_with(".png")), "{names:?}");
+}
+
+#[test]
+fn the_map_shows_the_colour_scale() {
+    // a map whose cells are all feasible has no hatching: its pixels include viridis colours
+    let p = Problem::new(Design::paper_optimum());
+    let map = compute_map(&FastEngine::new(), &p, Var::H, Var::L, 6, 100, &|_| {}).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("h-l.png");
+    plot::map_png(&path, &map, &p).unwrap();
+    let (_, _, px, ch) = decode(&path);
+    let lo = plot::viridis(0.5 / 200.0);
+    let hi = plot::viridis(199.5 / 200.0);
+    let has = |c: plotters::style::RGBColor| px.chunks(ch).any(|p| p[..3] == [c.0, c.1, c.2]);
+    assert!(has(lo) && has(hi), "the colour bar spans the scale");
+}
+
+#[test]
+fn convergence_png() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("conv.png");
+    let pts: Vec<(f64, f64)> = (1..60)
+        .map(|k| (k as f64 * 24.0, 4e-8 * (1.0 + 100.0 / k as f64)))
+        .collect();
+    plot::convergence_png(&path, &pts, "CMA-ES, seed 1").unwrap();
+    check(&path, plot::CONVERGENCE_SIZE);
+    // degenerate input still draws axes
+    let empty = dir.path().join("empty.png");
+    plot::convergence_png(&empty, &[(0.0, f64::INFINITY)], "nothing feasible yet").unwrap();
+    check(&empty, plot::CONVERGENCE_SIZE);
+    let flat = dir.path().join("flat.png");
+    plot::convergence_png(&flat, &[(10.0, 1e-7), (20.0, 1e-7)], "flat").unwrap();
+    check(&flat, plot::CONVERGENCE_SIZE);
+}
+
+#[test]
+fn designs_png() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("designs.png");
+    let designs = [
+        ("initial", Design::paper_initial()),
+        ("optimum", Design::paper_optimum()),
+    ];
+    plot::designs_png(&path, &designs).unwrap();
+    check(&path, plot::designs_size(2));
+    // a design whose links cannot reach the region is drawn too (rails only)
+    let mut short = Design::paper_initial();
+    short.l = 50.0;
+    let path = dir.path().join("short.png");
+    plot::designs_png(&path, &[("short links", short)]).unwrap();
+    check(&path, plot::designs_size(1));
+}
