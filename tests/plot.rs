@@ -109,3 +109,44 @@ fn designs_png() {
     plot::designs_png(&path, &[("short links", short)]).unwrap();
     check(&path, plot::designs_size(1));
 }
+
+#[test]
+fn maps_without_feasible_or_finite_cells_still_draw() {
+    use hsm_gpu::sweep::{Cell, MapResult};
+    let p = Problem::new(Design::paper_optimum());
+    let dir = tempfile::tempdir().unwrap();
+    let n = 5;
+    let levels: Vec<f64> = (0..n).map(|k| k as f64).collect();
+    for (name, cell) in [
+        (
+            "undefined.png",
+            Cell {
+                geaf: f64::INFINITY,
+                violations: 1,
+                first: 0,
+            },
+        ),
+        (
+            "spacing.png",
+            Cell {
+                geaf: 1e-7,
+                violations: 1 << 2,
+                first: 2,
+            },
+        ),
+    ] {
+        let map = MapResult {
+            x: Var::Psi,
+            y: Var::Alpha,
+            xs: levels.clone(),
+            ys: levels.clone(),
+            cells: vec![cell; n * n],
+        };
+        assert!(map.best().is_none());
+        let path = dir.path().join(name);
+        plot::map_png(&path, &map, &p).unwrap();
+        check(&path, plot::MAP_SIZE);
+        plot::overview_png(&path, &[map], &p).unwrap();
+        check(&path, plot::overview_size(2));
+    }
+}
