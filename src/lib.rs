@@ -26,7 +26,9 @@ pub mod montecarlo;
 pub mod optimise;
 pub mod paper;
 pub mod philox;
+pub mod plot;
 pub mod region;
+pub mod sweep;
 pub mod table;
 
 pub use accuracy::{EafMethod, EafSample, GeafResult, PoseStatus};
