@@ -307,7 +307,24 @@ fn montecarlo_json() {
 
 #[test]
 fn reproduce_json_within_ten_percent_of_the_paper() {
-    let v = json(&["reproduce", "--json", "--trials", "2000", "--no-figures"]);
+    let dir = tempfile::tempdir().unwrap();
+    let figs = dir.path().to_str().unwrap();
+    let v = json(&["reproduce", "--json", "--trials", "2000", "--out-dir", figs]);
+    // The figures exist and decode.
+    for f in ["designs.png", "convergence.png"] {
+        let file = std::fs::File::open(dir.path().join(f)).unwrap();
+        let info = png::Decoder::new(std::io::BufReader::new(file))
+            .read_info()
+            .unwrap();
+        assert!(info.info().width > 100, "{f}");
+    }
+    assert!(
+        rel(
+            v["table1"]["engine_optimum"]["geaf"].as_f64().unwrap(),
+            1.8312e-8
+        ) < 1e-3
+    );
+    assert!(v["table1"]["engine_optimum"]["geaf"].as_f64().unwrap() <= 3.92e-8);
     for (name, paper) in [("initial", 0.7287e-5), ("optimum", 0.3659e-7)] {
         let t = &v["table1"][name];
         assert_eq!(t["geaf_paper"].as_f64().unwrap(), paper);

@@ -8,7 +8,7 @@ mod optimise;
 mod reproduce;
 mod sweep;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use hsm_gpu::design::Problem;
 use hsm_gpu::engine::{self, Backend, Precision, Selection};
@@ -198,12 +198,15 @@ pub fn write_csv(path: &Path, header: &[String], rows: &[Vec<String>]) -> Result
 
 /// Plot best GEAF against evaluations.
 pub fn plot_convergence(path: &Path, log: &[hsm_gpu::optimise::LogRow]) -> Result<()> {
-    let _ = (path, log);
-    Err(anyhow::anyhow!("PNG plots are not available in this build"))
+    let points: Vec<(f64, f64)> = log
+        .iter()
+        .map(|r| (r.evaluations as f64, r.best_geaf))
+        .collect();
+    hsm_gpu::plot::convergence_png(path, &points, "optimise: best feasible GEAF")
+        .with_context(|| format!("writing {}", path.display()))
 }
 
 /// Draw the designs side by side (top and side views).
 pub fn plot_designs(path: &Path, designs: &[(&str, hsm_gpu::design::Design)]) -> Result<()> {
-    let _ = (path, designs);
-    Err(anyhow::anyhow!("PNG plots are not available in this build"))
+    hsm_gpu::plot::designs_png(path, designs).with_context(|| format!("writing {}", path.display()))
 }
