@@ -315,6 +315,57 @@ pub fn check_assess(e: &dyn Engine, n: usize, t: &Tol) {
     compare_assessments("vs SVD reference", few, &got[designs.len() - 12..], &svd, t);
 }
 
+/// A design-space map computed on the engine, cell by cell against the reference
+/// (the assessment of each cell's design): same verdict and GEAF within the tolerance, except
+/// for designs with a region pose within the stated epsilon of a boundary.
+pub fn check_sweep_map(e: &dyn Engine, t: &Tol) {
+    use hsm_gpu::design::Var;
+    let base = Problem::new(Design::paper_optimum());
+    for (x, y) in [(Var::L, Var::RB), (Var::Beta, Var::Alpha)] {
+        let n = 16;
+        let map = hsm_gpu::sweep::compute_map(e, &base, x, y, n, 100, &|_| {}).unwrap();
+        let designs: Vec<Design> = (0..n)
+            .flat_map(|i| (0..n).map(move |j| (i, j)))
+            .map(|(i, j)| map.design(&base.design, i, j))
+            .collect();
+        let cells: Vec<_> = (0..n)
+            .flat_map(|i| (0..n).map(move |j| (i, j)))
+            .map(|(i, j)| *map.cell(i, j))
+            .collect();
+        let mut excused = 0;
+        for (k, (d, c)) in designs.iter().zip(&cells).enumerate() {
+            let w = assess_reference(&base.with_design(*d), EafMethod::Determinant);
+            if c.feasible() != w.feasible() {
+                assert!(
+                    design_near_boundary(d, t),
+                    "{}-{} cell {k} {d:?}: feasible {} vs reference {}",
+                    x.name(),
+                    y.name(),
+                    c.feasible(),
+                    w.feasible()
+                );
+                excused += 1;
+                continue;
+            }
+            if w.geaf.geaf.is_finite() && c.geaf.is_finite() {
+                let err = rel_err(c.geaf, w.geaf.geaf);
+                assert!(
+                    err <= t.rel,
+                    "{}-{} cell {k}: GEAF {} vs reference {}, error {err:.2e}",
+                    x.name(),
+                    y.name(),
+                    c.geaf,
+                    w.geaf.geaf
+                );
+            }
+        }
+        assert!(
+            excused * 50 <= designs.len(),
+            "{excused} cells differ in verdict"
+        );
+    }
+}
+
 /// Monte Carlo 3 sigma against the CPU Monte Carlo and the analytic value.
 pub fn check_montecarlo(e: &dyn Engine, trials: u64) {
     let p = Problem::new(Design::paper_initial());
@@ -381,6 +432,12 @@ macro_rules! suite {
             fn geaf_and_feasibility_match_the_reference() {
                 let Some(e) = $engine else { return };
                 check_assess(e, $designs, &$tol);
+            }
+
+            #[test]
+            fn sweep_map_cells_match_the_reference() {
+                let Some(e) = $engine else { return };
+                check_sweep_map(e, &$tol);
             }
         }
     };
