@@ -91,7 +91,7 @@ pub struct Margin {
 }
 
 /// The result of an optimisation.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone)]
 pub struct OptimiseResult {
     pub best: Problem,
     pub geaf: f64,
@@ -102,20 +102,6 @@ pub struct OptimiseResult {
     pub restarts: usize,
     pub log: Vec<LogRow>,
     pub margins: Vec<Margin>,
-}
-
-impl Serialize for Problem {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        use serde::ser::SerializeMap;
-        let d = &self.design;
-        let mut m = s.serialize_map(Some(8))?;
-        m.serialize_entry("r_a", &d.r_a)?;
-        m.serialize_entry("lambda_max", &d.lambda_max)?;
-        for v in Var::ALL {
-            m.serialize_entry(v.name(), &d.get(v))?;
-        }
-        m.end()
-    }
 }
 
 fn to_unit(p: &Problem, d: &Design) -> Vec<f64> {

@@ -297,33 +297,7 @@ fn fingerprint(text: &str) -> String {
     format!("{:016x}", fnv1a64(text.as_bytes()))
 }
 
-/// The eight design values in file units (mm, degrees).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct DesignValues {
-    pub r_a: f64,
-    pub lambda_max: f64,
-    pub h: f64,
-    pub beta: f64,
-    pub psi: f64,
-    pub l: f64,
-    pub r_b: f64,
-    pub alpha: f64,
-}
-
-impl From<&Design> for DesignValues {
-    fn from(d: &Design) -> DesignValues {
-        DesignValues {
-            r_a: d.r_a,
-            lambda_max: d.lambda_max,
-            h: d.get(Var::H),
-            beta: d.get(Var::Beta),
-            psi: d.get(Var::Psi),
-            l: d.get(Var::L),
-            r_b: d.get(Var::RB),
-            alpha: d.get(Var::Alpha),
-        }
-    }
-}
+pub use crate::design::DesignValues;
 
 // ---------------------------------------------------------------------------------------------
 // Cells

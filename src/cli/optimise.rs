@@ -3,7 +3,7 @@
 use super::{engine_json, load_problem, print_json, EngineArgs};
 use anyhow::{Context, Result};
 use clap::Args;
-use hsm_gpu::design::{Design, Problem, Var};
+use hsm_gpu::design::{Design, DesignValues, Problem, Var};
 use hsm_gpu::optimise::{active, optimise, LogRow, OptimiseOptions, OptimiseResult};
 use std::path::PathBuf;
 
@@ -38,15 +38,9 @@ pub struct OptimiseArgs {
     engine: EngineArgs,
 }
 
-/// The design's free variables as a JSON table in file units.
+/// The design as a JSON table in file units (the keys of a design file).
 pub fn design_json(d: &Design) -> serde_json::Value {
-    let mut m = serde_json::Map::new();
-    m.insert("r_a".into(), d.r_a.into());
-    m.insert("lambda_max".into(), d.lambda_max.into());
-    for v in Var::ALL {
-        m.insert(v.name().into(), d.get(v).into());
-    }
-    serde_json::Value::Object(m)
+    serde_json::to_value(DesignValues::from(d)).expect("plain numbers serialise")
 }
 
 /// Write the log CSV.
