@@ -63,14 +63,20 @@ fn eaf_one_pose() {
         assert!(rel(l[0].as_f64().unwrap(), 195.3821244711229) < 1e-9);
         assert_eq!(v["engine"]["name"], backend);
     }
-    // Unreachable: reported, not an error, no NaN.
-    let v = json(&[
-        "eaf",
-        "--design",
-        d.to_str().unwrap(),
-        "--pose=0,0,5000,0,0,0",
-        "--json",
-    ]);
+    // Unreachable: the JSON still says so (no NaN), and the exit code is 2 with the reason.
+    let out = hsm()
+        .args([
+            "eaf",
+            "--design",
+            d.to_str().unwrap(),
+            "--pose=0,0,5000,0,0,0",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("unreachable"));
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["reachable"], false);
     assert!(v["eaf"].is_null() && v["lambda"].is_null());
     let out = hsm()

@@ -3,6 +3,7 @@
 use super::{bad, engine_json, load_problem, num, print_json, EngineArgs};
 use anyhow::{Context, Result};
 use clap::Args;
+use hsm_gpu::accuracy::PoseStatus;
 use hsm_gpu::geometry::Geometry;
 use hsm_gpu::kinematics::{inverse, Pose};
 use hsm_gpu::table::read_poses;
@@ -66,7 +67,7 @@ pub fn run(a: &EafArgs) -> Result<()> {
                     "eaf": num(v.eaf),
                     "lambda": sol.map(|s| s.lambda.to_vec()),
                     "engine": engine_json(&sel),
-                }))
+                }))?;
             } else {
                 match sol {
                     None => println!("unreachable: no inverse kinematics at this pose"),
@@ -84,7 +85,17 @@ pub fn run(a: &EafArgs) -> Result<()> {
                         );
                     }
                 }
-                Ok(())
+            }
+            // The result is printed either way; a pose where the model is undefined is still
+            // an input the design cannot serve: exit 2 with the reason.
+            match v.status {
+                PoseStatus::Unreachable => Err(bad(format!(
+                    "pose {text} is unreachable for this design (no inverse kinematics)"
+                ))),
+                PoseStatus::Singular => Err(bad(format!(
+                    "pose {text} is a singular configuration of this design (EAF infinite)"
+                ))),
+                PoseStatus::Ok | PoseStatus::OutOfStroke => Ok(()),
             }
         }
         (None, Some(path)) => {
