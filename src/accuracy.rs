@@ -14,7 +14,7 @@
 //! a 6x6 determinant and no SVD. [`eaf_determinant`] uses it; [`eaf_svd`] takes the product of
 //! the singular values of E, and the tests check that the two agree.
 
-use crate::error_model::{error_matrix, is_singular, plucker_matrix};
+use crate::error_model::{error_matrix, is_singular_with, plucker_matrix};
 use crate::geometry::Geometry;
 use crate::kinematics::{inverse_frame, Frame, IkSolution, Pose};
 use crate::math::{Real, CHAINS};
@@ -127,9 +127,10 @@ pub fn eaf_at(g: &Geometry, frame: &Frame, method: EafMethod) -> EafSample {
             .map(|e| e.svd(false, false).singular_values.product()),
         EafMethod::Determinant => {
             let gm = plucker_matrix(&sol, &frame.position);
-            (!is_singular(&sol, &gm)).then(|| {
+            let det = gm.determinant();
+            (!is_singular_with(&sol, &gm, det)).then(|| {
                 let num: Real = sol.c.iter().map(|c| (c * c + 3.0).sqrt()).product();
-                num / gm.determinant().abs()
+                num / det.abs()
             })
         }
     };

@@ -50,11 +50,15 @@ pub fn inverse_jacobian(sol: &IkSolution, position: &Vec3) -> Mat6 {
 
 /// Whether the configuration is singular (Type I: some c_i ~ 0; Type II: G rank-deficient).
 pub fn is_singular(sol: &IkSolution, g: &Mat6) -> bool {
+    is_singular_with(sol, g, g.determinant())
+}
+
+/// [`is_singular`] when det G is already known.
+pub fn is_singular_with(sol: &IkSolution, g: &Mat6, det: Real) -> bool {
     if sol.c.iter().any(|c| c.abs() < SINGULAR_COS) {
         return true;
     }
     let rows: Real = (0..CHAINS).map(|i| g.row(i).norm()).product();
-    let det = g.determinant();
     !(det.abs() > SINGULAR_RATIO * rows)
 }
 
