@@ -15,8 +15,9 @@
 
 use crate::cmaes::{minimize, CmaesError, CmaesOptions, Evaluation};
 use crate::design::{Design, Problem, Var};
-use crate::engine::{Assessment, Engine};
+use crate::engine::{Assessment, Engine, Precision};
 use crate::error::EngineError;
+use crate::fast::FastEngine;
 use crate::geometry::Geometry;
 use crate::kinematics::inverse;
 use crate::math::Real;
@@ -128,7 +129,71 @@ fn evaluation(a: &Assessment) -> Evaluation {
     Evaluation::new(f, a.violation_amount())
 }
 
+/// One CMA-ES search on `engine` from `x0` (bound-scaled), logging into `log` with
+/// evaluations and run numbers continued from what is there, and keeping the best feasible
+/// designs in `archive`.
+fn search(
+    start: &Problem,
+    engine: &dyn Engine,
+    x0: &[f64],
+    cma: &CmaesOptions,
+    archive: &mut Archive,
+    log: &mut Vec<LogRow>,
+    progress: &mut dyn FnMut(&LogRow),
+) -> Result<crate::cmaes::CmaesResult, OptimiseError> {
+    let (eval0, run0) = log.last().map_or((0, 0), |r| (r.evaluations, r.run + 1));
+    let best0 = log.last().map_or(f64::INFINITY, |r| r.best_geaf);
+    let mut failure: Option<EngineError> = None;
+    let result = minimize(
+        |xs: &[Vec<f64>]| {
+            let designs: Vec<Design> = xs.iter().map(|u| from_unit(start, u)).collect();
+            match engine.assess(start, &designs) {
+                Ok(a) => {
+                    let evals: Vec<Evaluation> = a.iter().map(evaluation).collect();
+                    for (e, d) in evals.iter().zip(&designs) {
+                        if e.violation <= 0.0 && e.f.is_finite() {
+                            archive.offer(e.f, *d);
+                        }
+                    }
+                    evals
+                }
+                Err(e) => {
+                    failure.get_or_insert(e);
+                    vec![Evaluation::new(f64::NAN, f64::INFINITY); xs.len()]
+                }
+            }
+        },
+        x0,
+        cma,
+        |g| {
+            let found = if g.best_violation <= 0.0 {
+                10f64.powf(g.best_f)
+            } else {
+                f64::INFINITY
+            };
+            let row = LogRow {
+                run: run0 + g.run,
+                generation: g.generation,
+                evaluations: eval0 + g.evaluations,
+                popsize: g.popsize,
+                sigma: g.sigma,
+                best_geaf: found.min(best0),
+            };
+            progress(&row);
+            log.push(row);
+        },
+    )?;
+    match failure {
+        Some(e) => Err(e.into()),
+        None => Ok(result),
+    }
+}
+
 /// Minimise GEAF from `start` (its design is the first mean). `progress` sees every generation.
+///
+/// On an f32 engine the result is polished by a short f64 search on the fast CPU engine from
+/// the f32 optimum: the optimum lies on constraint boundaries (the stroke limit), where f32
+/// verdicts can differ from the f64 reference's.
 pub fn optimise(
     start: &Problem,
     engine: &dyn Engine,
@@ -147,67 +212,132 @@ pub fn optimise(
         ipop_restarts: opts.restarts,
         ..CmaesOptions::default()
     };
-    let mut failure: Option<EngineError> = None;
     let mut log = Vec::new();
-    let result = minimize(
-        |xs: &[Vec<f64>]| {
-            let designs: Vec<Design> = xs.iter().map(|u| from_unit(start, u)).collect();
-            match engine.assess(start, &designs) {
-                Ok(a) => a.iter().map(evaluation).collect(),
-                Err(e) => {
-                    failure.get_or_insert(e);
-                    vec![Evaluation::new(f64::NAN, f64::INFINITY); xs.len()]
-                }
-            }
-        },
+    let mut archive = Archive::new(ARCHIVE);
+    let first = search(
+        start,
+        engine,
         &x0,
         &cma,
-        |g| {
-            let row = LogRow {
-                run: g.run,
-                generation: g.generation,
-                evaluations: g.evaluations,
-                popsize: g.popsize,
-                sigma: g.sigma,
-                best_geaf: if g.best_violation <= 0.0 {
-                    10f64.powf(g.best_f)
-                } else {
-                    f64::INFINITY
-                },
-            };
-            progress(&row);
-            log.push(row);
-        },
+        &mut archive,
+        &mut log,
+        &mut progress,
     )?;
-    if let Some(e) = failure {
-        return Err(e.into());
+    let mut evaluations = first.evaluations;
+    let mut restarts = first.runs.len().saturating_sub(1);
+    let mut stop = format!("{:?}", first.stop);
+    // Candidates for the reference check, best first.
+    let mut candidates = vec![from_unit(start, &first.best.x)];
+    candidates.extend(archive.sorted());
+    if engine.precision() == Precision::F32 && evaluations < opts.max_evals {
+        let polish_opts = CmaesOptions {
+            sigma0: POLISH_SIGMA,
+            seed: opts.seed ^ 0x5DEE_CE66_D1CE_4E5B,
+            max_evals: POLISH_EVALS.min(opts.max_evals - evaluations),
+            ipop_restarts: 0,
+            ..cma.clone()
+        };
+        let mut polish_archive = Archive::new(ARCHIVE);
+        let polish = search(
+            start,
+            &FastEngine::new(),
+            &first.best.x,
+            &polish_opts,
+            &mut polish_archive,
+            &mut log,
+            &mut progress,
+        )?;
+        evaluations += polish.evaluations;
+        restarts += 1;
+        stop = format!("{:?} (f64 polish: {:?})", first.stop, polish.stop);
+        let mut polished = vec![from_unit(start, &polish.best.x)];
+        polished.extend(polish_archive.sorted());
+        polished.append(&mut candidates);
+        candidates = polished;
     }
-    let best_design = from_unit(start, &result.best.x);
-    let best = start.with_design(best_design);
     // The verdict on the returned design comes from the reference path.
-    let check = crate::engine::assess_reference(&best, crate::accuracy::EafMethod::Svd);
-    if !check.feasible() {
-        return Err(OptimiseError::NoFeasible {
-            evaluations: result.evaluations,
-            violations: check
-                .violations
-                .iter()
-                .map(|v| v.to_string())
-                .collect::<Vec<_>>()
-                .join("; "),
-        });
+    let mut least: Option<Assessment> = None;
+    let mut found = None;
+    for d in candidates {
+        let p = start.with_design(d);
+        let check = crate::engine::assess_reference(&p, crate::accuracy::EafMethod::Svd);
+        if check.feasible() {
+            found = Some((p, check));
+            break;
+        }
+        if least
+            .as_ref()
+            .is_none_or(|l| check.violation_amount() < l.violation_amount())
+        {
+            least = Some(check);
+        }
     }
+    let Some((best, check)) = found else {
+        return Err(OptimiseError::NoFeasible {
+            evaluations,
+            violations: least
+                .map(|c| {
+                    c.violations
+                        .iter()
+                        .map(|v| v.to_string())
+                        .collect::<Vec<_>>()
+                        .join("; ")
+                })
+                .unwrap_or_default(),
+        });
+    };
     Ok(OptimiseResult {
         best,
         geaf: check.geaf.geaf,
         feasible: true,
-        evaluations: result.evaluations,
+        evaluations,
         seconds: t0.elapsed().as_secs_f64(),
-        stop: format!("{:?}", result.stop),
-        restarts: result.runs.len().saturating_sub(1),
+        stop,
+        restarts,
         log,
         margins: margins(&best),
     })
+}
+
+/// Step size (bound-scaled) of the f64 polish after an f32 search.
+const POLISH_SIGMA: f64 = 1e-3;
+/// Largest number of evaluations of the polish.
+const POLISH_EVALS: usize = 5000;
+
+/// Feasible designs kept for the final reference check.
+const ARCHIVE: usize = 256;
+
+/// The best `cap` feasible designs seen (by objective), distinct by value.
+struct Archive {
+    cap: usize,
+    items: Vec<(f64, Design)>,
+}
+
+impl Archive {
+    fn new(cap: usize) -> Archive {
+        Archive {
+            cap,
+            items: Vec::with_capacity(cap + 1),
+        }
+    }
+
+    fn offer(&mut self, f: f64, d: Design) {
+        let full = self.items.len() >= self.cap;
+        if full && f >= self.items[self.items.len() - 1].0 {
+            return;
+        }
+        let at = self.items.partition_point(|(g, _)| *g < f);
+        if self.items.get(at).is_some_and(|(g, e)| *g == f && *e == d) {
+            return;
+        }
+        self.items.insert(at, (f, d));
+        self.items.truncate(self.cap);
+    }
+
+    /// Best first.
+    fn sorted(&self) -> impl Iterator<Item = Design> + '_ {
+        self.items.iter().map(|(_, d)| *d)
+    }
 }
 
 /// Margins of every constraint at a design (positive: satisfied), and which are active.

@@ -662,3 +662,19 @@ fn throughput_figures() {
         );
     }
 }
+
+/// The optimiser on the f32 GPU engine: its optimum lies on the stroke limit, where f32 and f64
+/// verdicts can differ, so the result is polished in f64 and must be feasible for the reference.
+#[test]
+fn optimiser_on_the_f32_engine_returns_a_reference_feasible_optimum() {
+    let Some(e) = gpu_f32() else { return };
+    let start = Problem::new(Design::paper_initial());
+    let opts = hsm_gpu::optimise::OptimiseOptions {
+        seed: 2,
+        ..Default::default()
+    };
+    let r = hsm_gpu::optimise::optimise(&start, e, &opts, |_| {}).unwrap();
+    let check = assess_reference(&r.best, EafMethod::Svd);
+    assert!(check.feasible(), "{:?}", check.violations);
+    assert!(r.geaf <= 3.92e-8, "GEAF {:e}", r.geaf);
+}
