@@ -173,21 +173,31 @@ pub struct GeafResult {
 impl GeafResult {
     /// Accumulate one pose.
     pub fn add(&mut self, s: &EafSample, lambda_max: Real) {
+        let excess = s.lambda.map_or(0.0, |l| {
+            l.iter()
+                .fold(0.0, |m: Real, &v| m.max(-v).max(v - lambda_max))
+        });
+        self.record(s.status, s.in_stroke, excess, s.eaf);
+    }
+
+    /// Accumulate one pose from its status, stroke flag, stroke excess (mm; ignored when
+    /// unreachable) and EAF. Every engine's census counts through here.
+    #[inline(always)]
+    pub fn record(&mut self, status: PoseStatus, in_stroke: bool, stroke_excess: Real, eaf: Real) {
         self.poses += 1;
-        match s.status {
-            PoseStatus::Unreachable => self.unreachable += 1,
+        self.geaf += eaf;
+        match status {
+            PoseStatus::Unreachable => {
+                self.unreachable += 1;
+                return;
+            }
             PoseStatus::Singular => self.singular += 1,
             PoseStatus::OutOfStroke | PoseStatus::Ok => {}
         }
-        if s.status.reachable() && !s.in_stroke {
+        if !in_stroke {
             self.out_of_stroke += 1;
         }
-        if let Some(l) = s.lambda {
-            for v in l {
-                self.stroke_excess = self.stroke_excess.max(-v).max(v - lambda_max);
-            }
-        }
-        self.geaf += s.eaf;
+        self.stroke_excess = self.stroke_excess.max(stroke_excess);
     }
 
     /// An empty accumulator.

@@ -401,7 +401,6 @@ fn census_generic<const N: usize>(
 ) -> GeafResult {
     t.fill(&g.bp, points);
     let mut acc = GeafResult::empty();
-    let mut sum = 0.0;
     let mut p = 0;
     while p < t.npose {
         let s = p % t.nrot;
@@ -414,25 +413,21 @@ fn census_generic<const N: usize>(
         }
         let e = eval_batch(g, &b);
         for j in 0..N.min(t.npose - p) {
-            acc.poses += 1;
             let code = e.code[j];
-            if code & code::UNREACHABLE != 0 {
-                acc.unreachable += 1;
-                sum += f64::INFINITY;
-                continue;
-            }
-            if code & code::SINGULAR != 0 {
-                acc.singular += 1;
-            }
-            if code & code::OUT_OF_STROKE != 0 {
-                acc.out_of_stroke += 1;
-            }
-            acc.stroke_excess = acc.stroke_excess.max(e.excess[j]);
-            sum += e.eaf[j];
+            let in_stroke = code & code::OUT_OF_STROKE == 0;
+            let (status, eaf) = if code & code::UNREACHABLE != 0 {
+                (PoseStatus::Unreachable, f64::INFINITY)
+            } else if code & code::SINGULAR != 0 {
+                (PoseStatus::Singular, e.eaf[j])
+            } else if in_stroke {
+                (PoseStatus::Ok, e.eaf[j])
+            } else {
+                (PoseStatus::OutOfStroke, e.eaf[j])
+            };
+            acc.record(status, in_stroke, e.excess[j], eaf);
         }
         p += N;
     }
-    acc.geaf = sum;
     acc.finish()
 }
 

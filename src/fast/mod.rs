@@ -313,25 +313,13 @@ pub fn region_census(g: &FlatGeometry, p: &Problem, geom: &Geometry) -> Option<G
         .map(|r| g.bp.each_ref().map(|b| mat_vec(r, b)))
         .collect();
     let mut acc = GeafResult::empty();
-    let mut sum = 0.0;
     for pt in points {
         let oc = [pt.x, pt.y, pt.z];
         for rb in &rbs {
             let e = eval_pose(g, &oc, rb);
-            acc.poses += 1;
-            match e.status {
-                PoseStatus::Unreachable => acc.unreachable += 1,
-                PoseStatus::Singular => acc.singular += 1,
-                _ => {}
-            }
-            if e.status != PoseStatus::Unreachable && !e.in_stroke {
-                acc.out_of_stroke += 1;
-            }
-            acc.stroke_excess = acc.stroke_excess.max(e.stroke_excess);
-            sum += e.eaf;
+            acc.record(e.status, e.in_stroke, e.stroke_excess, e.eaf);
         }
     }
-    acc.geaf = sum;
     Some(acc.finish())
 }
 
