@@ -2,7 +2,7 @@
 //! bounds, each violation named, with a scalar measure of how far a design is from feasible.
 
 use crate::accuracy::GeafResult;
-use crate::design::{Problem, Var};
+use crate::design::{Design, Problem, Var};
 use crate::geometry::Geometry;
 use crate::math::Real;
 use serde::Serialize;
@@ -119,6 +119,15 @@ impl fmt::Display for Violation {
     }
 }
 
+/// The chords between neighbouring spherical joints: within a pair, 2 R_B sin(psi/2), and
+/// between pairs, 2 R_B sin((120 deg - psi)/2) (mm).
+pub fn joint_chords(d: &Design) -> (Real, Real) {
+    (
+        2.0 * d.r_b * (d.psi / 2.0).sin(),
+        2.0 * d.r_b * (((120.0 as Real).to_radians() - d.psi) / 2.0).sin(),
+    )
+}
+
 /// The constraints that do not need the region poses (bounds, R_0 >= R_B, spacing).
 pub fn static_violations(p: &Problem, g: &Geometry) -> Vec<Violation> {
     let mut v = Vec::new();
@@ -140,8 +149,7 @@ pub fn static_violations(p: &Problem, g: &Geometry) -> Vec<Violation> {
         v.push(Violation::ArchitectureSingularity { r0, r_b: d.r_b });
     }
     let min = p.limits.joint_spacing;
-    let pair = 2.0 * d.r_b * (d.psi / 2.0).sin();
-    let between = 2.0 * d.r_b * (((120.0 as Real).to_radians() - d.psi) / 2.0).sin();
+    let (pair, between) = joint_chords(d);
     if pair < min {
         v.push(Violation::JointSpacing {
             chord: "pair",

@@ -20,7 +20,6 @@ use crate::error::EngineError;
 use crate::fast::FastEngine;
 use crate::geometry::Geometry;
 use crate::kinematics::inverse;
-use crate::math::Real;
 use crate::region::Region;
 use serde::Serialize;
 use std::time::Instant;
@@ -362,15 +361,11 @@ pub fn margins(p: &Problem) -> Vec<Margin> {
     }
     push("R_0 >= R_B".into(), g.r0() - d.r_b, "mm", 0.5);
     let min = p.limits.joint_spacing;
-    push(
-        format!("pair chord >= {min}"),
-        2.0 * d.r_b * (d.psi / 2.0).sin() - min,
-        "mm",
-        0.5,
-    );
+    let (pair, between) = crate::constraints::joint_chords(d);
+    push(format!("pair chord >= {min}"), pair - min, "mm", 0.5);
     push(
         format!("between-pairs chord >= {min}"),
-        2.0 * d.r_b * (((120.0 as Real).to_radians() - d.psi) / 2.0).sin() - min,
+        between - min,
         "mm",
         0.5,
     );
