@@ -67,6 +67,19 @@ impl PoseStatus {
         }
     }
 
+    /// The status of a reachable pose: singular first, then in or out of stroke. Every engine
+    /// classifies its poses through here (unreachable poses have no IK and are named directly).
+    #[inline(always)]
+    pub fn of_reachable(singular: bool, in_stroke: bool) -> PoseStatus {
+        if singular {
+            PoseStatus::Singular
+        } else if in_stroke {
+            PoseStatus::Ok
+        } else {
+            PoseStatus::OutOfStroke
+        }
+    }
+
     /// Whether the IK has a solution.
     pub fn reachable(self) -> bool {
         !matches!(self, PoseStatus::Unreachable)
@@ -95,13 +108,7 @@ pub enum EafMethod {
 }
 
 fn classify(sol: &IkSolution, singular: bool) -> PoseStatus {
-    if singular {
-        PoseStatus::Singular
-    } else if sol.in_stroke {
-        PoseStatus::Ok
-    } else {
-        PoseStatus::OutOfStroke
-    }
+    PoseStatus::of_reachable(singular, sol.in_stroke)
 }
 
 /// EAF at `pose` by the chosen method.

@@ -8,6 +8,84 @@ use crate::math::Real;
 use serde::Serialize;
 use std::fmt;
 
+/// The constraints, one variant each: the single place that names and numbers them (tables,
+/// sweep cells and their bit masks, map shading and the optimiser's margins all go through it).
+/// A new constraint is a new variant here; codes are stable (they are stored in sweep results).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ConstraintKind {
+    /// Every region pose in the workspace (reachable, in stroke, not singular).
+    Workspace,
+    /// R_0 >= R_B.
+    ArchitectureSingularity,
+    /// Both chords between neighbouring spherical joints >= `joint_spacing`.
+    JointSpacing,
+    /// A free variable inside its bounds.
+    Bound(Var),
+}
+
+impl ConstraintKind {
+    /// Number of constraint kinds (bounds counted per variable).
+    pub const COUNT: usize = 9;
+
+    /// Every kind in code order.
+    pub const ALL: [ConstraintKind; ConstraintKind::COUNT] = [
+        ConstraintKind::Workspace,
+        ConstraintKind::ArchitectureSingularity,
+        ConstraintKind::JointSpacing,
+        ConstraintKind::Bound(Var::H),
+        ConstraintKind::Bound(Var::Beta),
+        ConstraintKind::Bound(Var::Psi),
+        ConstraintKind::Bound(Var::L),
+        ConstraintKind::Bound(Var::RB),
+        ConstraintKind::Bound(Var::Alpha),
+    ];
+
+    /// Stable code: the index in [`ConstraintKind::ALL`].
+    pub fn code(self) -> usize {
+        match self {
+            ConstraintKind::Workspace => 0,
+            ConstraintKind::ArchitectureSingularity => 1,
+            ConstraintKind::JointSpacing => 2,
+            ConstraintKind::Bound(v) => 3 + v.index(),
+        }
+    }
+
+    /// Inverse of [`ConstraintKind::code`].
+    pub fn from_code(code: usize) -> Option<ConstraintKind> {
+        ConstraintKind::ALL.get(code).copied()
+    }
+
+    /// Name as written in tables and reports.
+    pub const fn name(self) -> &'static str {
+        match self {
+            ConstraintKind::Workspace => "workspace",
+            ConstraintKind::ArchitectureSingularity => "architecture_singularity",
+            ConstraintKind::JointSpacing => "joint_spacing",
+            ConstraintKind::Bound(Var::H) => "bound_h",
+            ConstraintKind::Bound(Var::Beta) => "bound_beta",
+            ConstraintKind::Bound(Var::Psi) => "bound_psi",
+            ConstraintKind::Bound(Var::L) => "bound_l",
+            ConstraintKind::Bound(Var::RB) => "bound_r_b",
+            ConstraintKind::Bound(Var::Alpha) => "bound_alpha",
+        }
+    }
+
+    /// Inverse of [`ConstraintKind::name`].
+    pub fn from_name(name: &str) -> Option<ConstraintKind> {
+        ConstraintKind::ALL.into_iter().find(|k| k.name() == name)
+    }
+
+    /// Short label for legends.
+    pub fn label(self) -> &'static str {
+        match self {
+            ConstraintKind::Workspace => "workspace",
+            ConstraintKind::ArchitectureSingularity => "arch. singularity",
+            ConstraintKind::JointSpacing => "joint spacing",
+            ConstraintKind::Bound(_) => "bounds",
+        }
+    }
+}
+
 /// One violated constraint.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "constraint", rename_all = "snake_case")]
@@ -42,14 +120,21 @@ pub enum Violation {
 }
 
 impl Violation {
+    /// The constraint this violates.
+    pub fn kind(&self) -> ConstraintKind {
+        match self {
+            Violation::NoRegion | Violation::Workspace { .. } => ConstraintKind::Workspace,
+            Violation::ArchitectureSingularity { .. } => ConstraintKind::ArchitectureSingularity,
+            Violation::JointSpacing { .. } => ConstraintKind::JointSpacing,
+            Violation::Bound { var, .. } => {
+                ConstraintKind::Bound(Var::from_name(var).expect("bound of a known variable"))
+            }
+        }
+    }
+
     /// Short name of the constraint (used in tables).
     pub fn name(&self) -> String {
-        match self {
-            Violation::NoRegion | Violation::Workspace { .. } => "workspace".into(),
-            Violation::ArchitectureSingularity { .. } => "architecture_singularity".into(),
-            Violation::JointSpacing { .. } => "joint_spacing".into(),
-            Violation::Bound { var, .. } => format!("bound_{var}"),
-        }
+        self.kind().name().to_string()
     }
 
     /// A non-negative, dimensionless measure of the violation (for optimisers).

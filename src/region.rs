@@ -34,23 +34,30 @@ pub fn centre_height(z_limits: (Real, Real), spec: &RegionSpec) -> Real {
     z_limits.0 + (z_limits.1 - z_limits.0) * spec.height_fraction
 }
 
+/// The region's orientations (theta, psi, phi), phi varying fastest: the one enumeration of
+/// region orientations every engine uses.
+pub fn orientations(spec: &RegionSpec) -> impl Iterator<Item = [Real; 3]> {
+    let levels = spec.angle_levels();
+    let n = levels.len();
+    (0..n * n * n).map(move |k| [levels[k / (n * n)], levels[(k / n) % n], levels[k % n]])
+}
+
+/// The region poses around `centre` in [`Region`] order: each of the 9 points
+/// ([`region_points`]), every orientation ([`orientations`]) at each. With `centre` at the
+/// origin these are the poses relative to the region centre.
+pub fn poses_around(centre: Vec3, spec: &RegionSpec) -> impl Iterator<Item = Pose> + '_ {
+    region_points(centre, spec).into_iter().flat_map(move |p| {
+        orientations(spec).map(move |[t, s, f]| Pose::new(p.x, p.y, p.z, t, s, f))
+    })
+}
+
 impl Region {
     /// The region of a geometry, or `None` when its z limits do not exist (a link cannot reach
     /// the centred pose at lambda = 0 or lambda_max).
     pub fn new(g: &Geometry, spec: &RegionSpec) -> Option<Region> {
         let z_limits = g.z_limits()?;
         let centre = Vec3::new(0.0, 0.0, centre_height(z_limits, spec));
-        let levels = spec.angle_levels();
-        let mut poses = Vec::with_capacity(spec.pose_count());
-        for p in region_points(centre, spec) {
-            for &t in &levels {
-                for &s in &levels {
-                    for &f in &levels {
-                        poses.push(Pose::new(p.x, p.y, p.z, t, s, f));
-                    }
-                }
-            }
-        }
+        let poses = poses_around(centre, spec).collect();
         Some(Region {
             z_limits,
             centre,

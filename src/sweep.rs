@@ -15,7 +15,7 @@
 //! in the output folder with a matching parameter fingerprint are skipped on `resume`; the full
 //! grid writes a checkpoint (chunks done and the accumulated state) every so often.
 
-use crate::constraints::Violation;
+use crate::constraints::{ConstraintKind, Violation};
 use crate::design::{Design, Problem, Var};
 use crate::engine::{Assessment, Engine};
 use crate::error::EngineError;
@@ -303,26 +303,19 @@ pub use crate::design::DesignValues;
 // Cells
 
 /// Constraint names as in [`Violation::name`], in code order.
-pub const CONSTRAINTS: [&str; 9] = [
-    "workspace",
-    "architecture_singularity",
-    "joint_spacing",
-    "bound_h",
-    "bound_beta",
-    "bound_psi",
-    "bound_l",
-    "bound_r_b",
-    "bound_alpha",
-];
+pub const CONSTRAINTS: [&str; ConstraintKind::COUNT] = {
+    let mut names = [""; ConstraintKind::COUNT];
+    let mut k = 0;
+    while k < ConstraintKind::COUNT {
+        names[k] = ConstraintKind::ALL[k].name();
+        k += 1;
+    }
+    names
+};
 
 /// The code (index in [`CONSTRAINTS`]) of a violation.
 pub fn constraint_code(v: &Violation) -> usize {
-    match v {
-        Violation::NoRegion | Violation::Workspace { .. } => 0,
-        Violation::ArchitectureSingularity { .. } => 1,
-        Violation::JointSpacing { .. } => 2,
-        Violation::Bound { var, .. } => 3 + Var::from_name(var).map_or(0, |v| v.index()),
-    }
+    v.kind().code()
 }
 
 /// The result of one design, compactly: GEAF and the violated constraints.

@@ -223,13 +223,7 @@ impl Lane {
             return super::UNREACHABLE;
         }
         let in_stroke = self.code & code::OUT_OF_STROKE == 0;
-        let status = if self.code & code::SINGULAR != 0 {
-            PoseStatus::Singular
-        } else if in_stroke {
-            PoseStatus::Ok
-        } else {
-            PoseStatus::OutOfStroke
-        };
+        let status = PoseStatus::of_reachable(self.code & code::SINGULAR != 0, in_stroke);
         PoseEval {
             status,
             in_stroke,
@@ -417,12 +411,9 @@ fn census_generic<const N: usize>(
             let in_stroke = code & code::OUT_OF_STROKE == 0;
             let (status, eaf) = if code & code::UNREACHABLE != 0 {
                 (PoseStatus::Unreachable, f64::INFINITY)
-            } else if code & code::SINGULAR != 0 {
-                (PoseStatus::Singular, e.eaf[j])
-            } else if in_stroke {
-                (PoseStatus::Ok, e.eaf[j])
             } else {
-                (PoseStatus::OutOfStroke, e.eaf[j])
+                let singular = code & code::SINGULAR != 0;
+                (PoseStatus::of_reachable(singular, in_stroke), e.eaf[j])
             };
             acc.record(status, in_stroke, e.excess[j], eaf);
         }

@@ -185,13 +185,7 @@ pub fn eval_pose_pivoting(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> PoseE
     // Not `det > bound` (NaN included): singular.
     let regular = det.partial_cmp(&(SINGULAR_RATIO * rows.sqrt())) == Some(Ordering::Greater);
     let singular = min_c < SINGULAR_COS || !regular;
-    let status = if singular {
-        PoseStatus::Singular
-    } else if in_stroke {
-        PoseStatus::Ok
-    } else {
-        PoseStatus::OutOfStroke
-    };
+    let status = PoseStatus::of_reachable(singular, in_stroke);
     let eaf = if singular {
         f64::INFINITY
     } else {
@@ -247,16 +241,9 @@ fn to_value(e: PoseEval) -> EafValue {
 /// The region's rotations (rows of R, in [`crate::region::Region`] order: theta, psi, phi with
 /// phi fastest), which depend on the region spec only.
 pub fn region_rotations(spec: &RegionSpec) -> Vec<[V3; 3]> {
-    let levels = spec.angle_levels();
-    let mut out = Vec::with_capacity(levels.len().pow(3));
-    for &t in &levels {
-        for &s in &levels {
-            for &f in &levels {
-                out.push(FlatPose::new(&Pose::new(0.0, 0.0, 0.0, t, s, f)).r);
-            }
-        }
-    }
-    out
+    crate::region::orientations(spec)
+        .map(|[t, s, f]| FlatPose::new(&Pose::new(0.0, 0.0, 0.0, t, s, f)).r)
+        .collect()
 }
 
 /// Assesses designs of one problem on one thread: the region rotations are computed once and

@@ -31,7 +31,7 @@ use crate::geometry::Geometry;
 use crate::kinematics::Pose;
 use crate::math::{Mat6x48, Vec3};
 use crate::montecarlo::{region_error_matrices, report_from_sums, McReport, McSums};
-use crate::region::{centre_height, region_points};
+use crate::region::centre_height;
 use bytemuck::{Pod, Zeroable};
 use layout::{
     EafParams, GeafParams, McParams, PhiloxParams, EAF_WG, E_ENTRIES, MAX_WORKGROUPS_PER_DIM,
@@ -272,18 +272,7 @@ variant!(V64, f64_layout);
 /// The region poses of `spec` relative to the region centre (centre at the origin): the
 /// shader adds the design's centre height, as [`crate::region::Region::new`] does.
 fn relative_region(spec: &RegionSpec) -> Vec<Pose> {
-    let levels = spec.angle_levels();
-    let mut poses = Vec::with_capacity(spec.pose_count());
-    for p in region_points(Vec3::zeros(), spec) {
-        for &t in &levels {
-            for &s in &levels {
-                for &f in &levels {
-                    poses.push(Pose::new(p.x, p.y, p.z, t, s, f));
-                }
-            }
-        }
-    }
-    poses
+    crate::region::poses_around(Vec3::zeros(), spec).collect()
 }
 
 fn status_of(code: u32) -> Result<PoseStatus, EngineError> {
