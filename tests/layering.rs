@@ -36,9 +36,7 @@ const LAYERS: &[(&str, &[&str])] = &[
 ];
 
 fn layer_of(module: &str) -> Option<usize> {
-    LAYERS
-        .iter()
-        .position(|(_, mods)| mods.contains(&module))
+    LAYERS.iter().position(|(_, mods)| mods.contains(&module))
 }
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
@@ -100,7 +98,9 @@ fn import_graph() -> BTreeMap<String, BTreeSet<String>> {
     rust_files(&src, &mut files);
     let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
     for f in files {
-        let Some(m) = module_of(&src, &f) else { continue };
+        let Some(m) = module_of(&src, &f) else {
+            continue;
+        };
         let text = std::fs::read_to_string(&f).unwrap();
         let refs = graph.entry(m.clone()).or_default();
         for r in references(&text) {
@@ -135,7 +135,11 @@ fn no_module_imports_a_higher_layer() {
             }
         }
     }
-    assert!(bad.is_empty(), "imports that go up a layer:\n{}", bad.join("\n"));
+    assert!(
+        bad.is_empty(),
+        "imports that go up a layer:\n{}",
+        bad.join("\n")
+    );
 }
 
 #[test]
@@ -181,6 +185,9 @@ fn the_checker_sees_references() {
     let r = references("use crate::{a, b::c};\nlet x = crate::gpu::X; // crate::plot\n");
     assert_eq!(
         r,
-        ["a", "b", "gpu"].into_iter().map(String::from).collect::<BTreeSet<_>>()
+        ["a", "b", "gpu"]
+            .into_iter()
+            .map(String::from)
+            .collect::<BTreeSet<_>>()
     );
 }

@@ -2,6 +2,8 @@
 //! distances that excuse a status mismatch, and the shared GPU engines.
 #![allow(dead_code)]
 
+pub mod conformance;
+
 use hsm_gpu::design::{Bounds, Design};
 use hsm_gpu::engine::Precision;
 use hsm_gpu::error::EngineError;

@@ -1,0 +1,423 @@
+//! The conformance suite: one set of checks written over `&dyn Engine`, each engine's results
+//! against the f64 reference path with the tolerance profile of its precision. Instantiated for
+//! every engine by `tests/conformance.rs` (the reference itself, each fast-CPU kernel build, GPU
+//! f32 and f64).
+
+use super::*;
+use hsm_gpu::accuracy::{eaf_determinant, EafMethod, PoseStatus};
+use hsm_gpu::design::{Design, Problem};
+use hsm_gpu::engine::{assess_reference, Assessment, EafValue, Engine, ReferenceEngine};
+use hsm_gpu::geometry::Geometry;
+use hsm_gpu::kinematics::Pose;
+use hsm_gpu::montecarlo;
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// Tolerances of an engine's precision.
+#[derive(Debug, Clone, Copy)]
+pub struct Tol {
+    /// EAF / GEAF relative error.
+    pub rel: f64,
+    /// Fraction of reachable pairs that must be within `rel`.
+    pub within: f64,
+    /// A pair beyond `rel` must have a Hadamard ratio below this (near-singular).
+    pub near_singular: f64,
+    /// Status may differ when |disc| / l^2 is below this ...
+    pub disc: f64,
+    /// ... or a slider is within this of 0 or lambda_max (mm) ...
+    pub stroke: f64,
+    /// ... or the Hadamard ratio is below this.
+    pub ratio: f64,
+    /// ... or min |c_i| is below this.
+    pub min_c: f64,
+    /// Stroke excess (mm).
+    pub excess: f64,
+}
+
+pub const F32_TOL: Tol = Tol {
+    rel: 1e-3,
+    within: 0.999,
+    near_singular: 1e-6,
+    disc: 1e-5,
+    stroke: 1e-2,
+    ratio: 1e-4,
+    min_c: 1e-6,
+    excess: 1e-2,
+};
+
+pub const F64_TOL: Tol = Tol {
+    rel: 1e-9,
+    within: 1.0,
+    near_singular: 1e-6,
+    disc: 1e-12,
+    stroke: 1e-8,
+    ratio: 1e-10,
+    min_c: 1e-6,
+    excess: 1e-8,
+};
+
+/// The f64 CPU engines (the reference itself, every fast-CPU kernel build): statuses identical to
+/// the reference everywhere (no boundary excuses), values within 1e-10.
+pub const EXACT_TOL: Tol = Tol {
+    rel: 1e-10,
+    within: 1.0,
+    near_singular: 0.0,
+    disc: -1.0,
+    stroke: -1.0,
+    ratio: -1.0,
+    min_c: -1.0,
+    excess: 1e-9,
+};
+
+pub fn near_boundary(b: &Boundary, t: &Tol) -> bool {
+    b.disc <= t.disc || b.stroke <= t.stroke || b.ratio <= t.ratio || b.min_c <= t.min_c
+}
+
+pub fn rel_err(got: f64, want: f64) -> f64 {
+    (got - want).abs() / want.abs()
+}
+
+/// Compare samples with the f64 reference; panics with index, both values and the error.
+pub fn compare_samples(
+    what: &str,
+    designs: &[Design],
+    poses: &[Pose],
+    got: &[EafValue],
+    want: &[EafValue],
+    t: &Tol,
+) {
+    assert_eq!(got.len(), want.len());
+    let mut reachable = 0usize;
+    let mut within = 0usize;
+    let mut status_excused = 0usize;
+    let mut worst_ok = 0.0f64;
+    let mut beyond: Vec<(usize, f64, Boundary)> = Vec::new();
+    for i in 0..got.len() {
+        let (g, w) = (got[i], want[i]);
+        let (d, p) = (&designs[i], &poses[i]);
+        if g.status != w.status {
+            let b = boundary(d, p);
+            assert!(
+                near_boundary(&b, t),
+                "{what} #{i}: status {:?} vs reference {:?} away from any boundary ({b:?}); eaf {} vs {}",
+                g.status, w.status, g.eaf, w.eaf
+            );
+            status_excused += 1;
+            continue;
+        }
+        match w.status {
+            PoseStatus::Unreachable | PoseStatus::Singular => {
+                assert!(
+                    g.eaf == f64::INFINITY,
+                    "{what} #{i}: {:?} with eaf {}",
+                    w.status,
+                    g.eaf
+                );
+            }
+            _ => {
+                reachable += 1;
+                let e = rel_err(g.eaf, w.eaf);
+                if e <= t.rel {
+                    within += 1;
+                    worst_ok = worst_ok.max(e);
+                } else {
+                    beyond.push((i, e, boundary(d, p)));
+                }
+            }
+        }
+    }
+    let frac = within as f64 / reachable.max(1) as f64;
+    let max_ratio = beyond.iter().map(|b| b.2.ratio).fold(0.0, f64::max);
+    eprintln!(
+        "{what}: {} samples, {reachable} reachable with equal status, {within} within {:e} \
+         ({:.5}%), worst within {worst_ok:.2e}; {} beyond, largest Hadamard ratio among them \
+         {max_ratio:.2e}; {status_excused} status differences at a boundary",
+        got.len(),
+        t.rel,
+        100.0 * frac,
+        beyond.len()
+    );
+    for (i, e, b) in beyond.iter().take(5) {
+        eprintln!(
+            "  beyond #{i}: eaf {} vs {}, error {e:.2e}, {b:?}",
+            got[*i].eaf, want[*i].eaf
+        );
+    }
+    assert!(
+        frac >= t.within,
+        "{what}: only {:.5}% within {:e}",
+        100.0 * frac,
+        t.rel
+    );
+    for (i, e, b) in &beyond {
+        assert!(
+            b.ratio <= t.near_singular,
+            "{what} #{i}: eaf {} vs reference {}, error {e:.2e}, not near-singular ({b:?})",
+            got[*i].eaf,
+            want[*i].eaf
+        );
+    }
+    assert!(
+        status_excused * 1000 <= got.len().max(1000),
+        "{what}: too many status differences ({status_excused})"
+    );
+}
+
+pub fn reference_pairs(designs: &[Design], poses: &[Pose]) -> Vec<EafValue> {
+    designs
+        .par_iter()
+        .zip(poses)
+        .map(|(d, p)| {
+            let s = eaf_determinant(&Geometry::from_design(d), p);
+            EafValue {
+                status: s.status,
+                eaf: s.eaf,
+            }
+        })
+        .collect()
+}
+
+pub fn random_pairs(n: usize, seed: u64) -> (Vec<Design>, Vec<Pose>) {
+    let mut r = rng(seed);
+    (0..n).map(|_| random_pair(&mut r)).unzip()
+}
+
+/// EAF of random pairs against the reference determinant path.
+pub fn check_pairs(e: &dyn Engine, n: usize, t: &Tol) {
+    let (designs, poses) = random_pairs(n, 1);
+    let t0 = Instant::now();
+    let got = e.eaf_pairs(&designs, &poses).unwrap();
+    let dt = t0.elapsed().as_secs_f64();
+    eprintln!(
+        "{} eaf_pairs: {n} pairs in {dt:.3} s ({:.3e} EAF/s, upload included)",
+        e.name(),
+        n as f64 / dt
+    );
+    let want = reference_pairs(&designs, &poses);
+    compare_samples(
+        &format!("{} {:?} pairs", e.name(), e.precision()),
+        &designs,
+        &poses,
+        &got,
+        &want,
+        t,
+    );
+}
+
+/// EAF over a designs x poses grid (design-major) against the reference.
+pub fn check_grid(e: &dyn Engine, nd: usize, np: usize, t: &Tol) {
+    let (designs, _) = random_pairs(nd, 2);
+    let (_, poses) = random_pairs(np, 3);
+    let t0 = Instant::now();
+    let got = e.eaf_grid(&designs, &poses).unwrap();
+    let dt = t0.elapsed().as_secs_f64();
+    eprintln!(
+        "{} eaf_grid: {nd} x {np} in {dt:.3} s ({:.3e} EAF/s)",
+        e.name(),
+        (nd * np) as f64 / dt
+    );
+    let (dd, pp): (Vec<Design>, Vec<Pose>) = designs
+        .iter()
+        .flat_map(|d| poses.iter().map(move |p| (*d, *p)))
+        .unzip();
+    let want = reference_pairs(&dd, &pp);
+    compare_samples(
+        &format!("{} {:?} grid", e.name(), e.precision()),
+        &dd,
+        &pp,
+        &got,
+        &want,
+        t,
+    );
+}
+
+/// Whether a census difference is excused by a region pose at a boundary.
+pub fn design_near_boundary(d: &Design, t: &Tol) -> bool {
+    match region_of(d) {
+        None => false,
+        Some(r) => r.poses.iter().any(|p| near_boundary(&boundary(d, p), t)),
+    }
+}
+
+pub fn compare_assessments(
+    what: &str,
+    designs: &[Design],
+    got: &[Assessment],
+    want: &[Assessment],
+    t: &Tol,
+) -> usize {
+    let mut excused = 0;
+    for i in 0..designs.len() {
+        let (g, w) = (&got[i], &want[i]);
+        let (gc, wc) = (&g.geaf, &w.geaf);
+        let names = |a: &Assessment| a.violations.iter().map(|v| v.name()).collect::<Vec<_>>();
+        let same_census = gc.poses == wc.poses
+            && gc.unreachable == wc.unreachable
+            && gc.out_of_stroke == wc.out_of_stroke
+            && gc.singular == wc.singular;
+        if !same_census || names(g) != names(w) {
+            assert!(
+                design_near_boundary(&designs[i], t),
+                "{what} design #{i} {:?}: census {gc:?} vs reference {wc:?}, violations {:?} vs {:?}",
+                designs[i], names(g), names(w)
+            );
+            excused += 1;
+            continue;
+        }
+        assert_eq!(g.feasible(), w.feasible(), "{what} design #{i}");
+        assert!(
+            (gc.stroke_excess - wc.stroke_excess).abs() <= t.excess,
+            "{what} design #{i}: stroke excess {} vs {}",
+            gc.stroke_excess,
+            wc.stroke_excess
+        );
+        if wc.geaf.is_finite() {
+            let e = rel_err(gc.geaf, wc.geaf);
+            assert!(
+                e <= t.rel,
+                "{what} design #{i}: geaf {} vs reference {}, error {e:.2e}",
+                gc.geaf,
+                wc.geaf
+            );
+        } else {
+            assert!(
+                gc.geaf == f64::INFINITY,
+                "{what} design #{i}: geaf {} vs inf",
+                gc.geaf
+            );
+        }
+        // Static violations are computed by the same host code: identical.
+        assert_eq!(g.violations.len(), w.violations.len());
+    }
+    excused
+}
+
+/// GEAF and feasibility of random designs against the reference.
+pub fn check_assess(e: &dyn Engine, n: usize, t: &Tol) {
+    let mut r = rng(4);
+    let mut designs: Vec<Design> = (0..n).map(|_| random_design(&mut r)).collect();
+    designs.push(Design::paper_initial());
+    designs.push(Design::paper_optimum());
+    let base = Problem::new(Design::paper_initial());
+    let t0 = Instant::now();
+    let got = e.assess(&base, &designs).unwrap();
+    let dt = t0.elapsed().as_secs_f64();
+    let want: Vec<Assessment> = designs
+        .par_iter()
+        .map(|d| assess_reference(&base.with_design(*d), EafMethod::Determinant))
+        .collect();
+    let feasible = want.iter().filter(|a| a.feasible()).count();
+    let excused = compare_assessments(
+        &format!("{} {:?} assess", e.name(), e.precision()),
+        &designs,
+        &got,
+        &want,
+        t,
+    );
+    eprintln!(
+        "{} assess: {} designs in {dt:.3} s, {feasible} feasible, {excused} census differences at a boundary",
+        e.name(),
+        designs.len()
+    );
+    assert!(excused * 100 <= designs.len());
+    // The SVD reference engine itself on a few designs.
+    let few = &designs[designs.len() - 12..];
+    let svd = ReferenceEngine.assess(&base, few).unwrap();
+    compare_assessments("vs SVD reference", few, &got[designs.len() - 12..], &svd, t);
+}
+
+/// A design-space map computed on the engine, cell by cell against the reference
+/// (the assessment of each cell's design): same verdict and GEAF within the tolerance, except
+/// for designs with a region pose within the stated epsilon of a boundary.
+pub fn check_sweep_map(e: &dyn Engine, t: &Tol) {
+    use hsm_gpu::design::Var;
+    let base = Problem::new(Design::paper_optimum());
+    for (x, y) in [(Var::L, Var::RB), (Var::Beta, Var::Alpha)] {
+        let n = 16;
+        let map = hsm_gpu::sweep::compute_map(e, &base, x, y, n, 100, &|_| {}).unwrap();
+        let designs: Vec<Design> = (0..n)
+            .flat_map(|i| (0..n).map(move |j| (i, j)))
+            .map(|(i, j)| map.design(&base.design, i, j))
+            .collect();
+        let cells: Vec<_> = (0..n)
+            .flat_map(|i| (0..n).map(move |j| (i, j)))
+            .map(|(i, j)| *map.cell(i, j))
+            .collect();
+        let mut excused = 0;
+        for (k, (d, c)) in designs.iter().zip(&cells).enumerate() {
+            let w = assess_reference(&base.with_design(*d), EafMethod::Determinant);
+            if c.feasible() != w.feasible() {
+                assert!(
+                    design_near_boundary(d, t),
+                    "{}-{} cell {k} {d:?}: feasible {} vs reference {}",
+                    x.name(),
+                    y.name(),
+                    c.feasible(),
+                    w.feasible()
+                );
+                excused += 1;
+                continue;
+            }
+            if w.geaf.geaf.is_finite() && c.geaf.is_finite() {
+                let err = rel_err(c.geaf, w.geaf.geaf);
+                assert!(
+                    err <= t.rel,
+                    "{}-{} cell {k}: GEAF {} vs reference {}, error {err:.2e}",
+                    x.name(),
+                    y.name(),
+                    c.geaf,
+                    w.geaf.geaf
+                );
+            }
+        }
+        assert!(
+            excused * 50 <= designs.len(),
+            "{excused} cells differ in verdict"
+        );
+    }
+}
+
+/// Monte Carlo 3 sigma against the CPU Monte Carlo and the analytic value.
+pub fn check_montecarlo(e: &dyn Engine, trials: u64) {
+    let p = Problem::new(Design::paper_initial());
+    let t0 = Instant::now();
+    let g = e.montecarlo(&p, trials, 11, &|_| {}).unwrap();
+    let dt = t0.elapsed().as_secs_f64();
+    let poses = p.region.pose_count() as f64;
+    eprintln!(
+        "{} montecarlo: {trials} trials x {poses} poses in {dt:.3} s ({:.3e} trial-poses/s)",
+        e.name(),
+        trials as f64 * poses / dt
+    );
+    let c = montecarlo::run(&p, trials, 11, &|_| {}).unwrap();
+    assert_eq!(g.trials, trials);
+    for j in 0..6 {
+        let (gm, cm, a) = (
+            g.three_sigma_mc[j],
+            c.three_sigma_mc[j],
+            g.three_sigma_analytic[j],
+        );
+        eprintln!("  component {j}: gpu {gm:.6e} cpu {cm:.6e} analytic {a:.6e}");
+        assert!(
+            rel_err(gm, cm) <= 0.01,
+            "component {j}: {} {gm} vs cpu {cm}",
+            e.name()
+        );
+        assert!(
+            rel_err(gm, a) <= 0.02,
+            "component {j}: {} {gm} vs analytic {a}",
+            e.name()
+        );
+        assert!(
+            rel_err(cm, a) <= 0.02,
+            "component {j}: cpu {cm} vs analytic {a}"
+        );
+        assert!(rel_err(g.three_sigma_analytic[j], c.three_sigma_analytic[j]) <= 1e-12);
+        assert!(
+            rel_err(g.max_abs[j], c.max_abs[j]) <= 1e-3,
+            "max_abs {j}: {} vs {}",
+            g.max_abs[j],
+            c.max_abs[j]
+        );
+    }
+}
