@@ -1,7 +1,10 @@
 //! One conformance suite, written once over `&dyn Engine` (`tests/common/conformance.rs`), run
 //! on every engine: the f64 reference engine (SVD) against the determinant path, each fast-CPU
-//! kernel build this CPU can run, and the GPU engine in f32 and f64 (lavapipe in CI; without an
-//! adapter the GPU instances skip, or fail under HSM_GPU_REQUIRE=1).
+//! kernel build this CPU can run, and the GPU engine in f32 and f64 (lavapipe in CI).
+//!
+//! The harness is libtest-mimic's, so that an engine this machine lacks (no GPU adapter, a CPU
+//! without AVX-512) shows as `ignored` in the test summary instead of passing silently; under
+//! HSM_GPU_REQUIRE=1 a missing GPU adapter fails instead.
 
 mod common;
 
@@ -9,52 +12,16 @@ use common::conformance::*;
 use common::*;
 use hsm_gpu::engine::{Engine, ReferenceEngine};
 use hsm_gpu::fast::{FastEngine, Kernel};
+use libtest_mimic::{Arguments, Trial};
 use std::sync::OnceLock;
 
 /// Sizes of one instance's workload.
+#[derive(Clone, Copy)]
 struct Sizes {
     pairs: usize,
     grid: (usize, usize),
     designs: usize,
     mc_trials: u64,
-}
-
-macro_rules! suite {
-    ($name:ident, $engine:expr, $tol:expr, $sizes:expr) => {
-        mod $name {
-            use super::*;
-
-            #[test]
-            fn eaf_pairs_match_the_reference() {
-                let Some(e) = $engine else { return };
-                check_pairs(e, $sizes.pairs, &$tol);
-            }
-
-            #[test]
-            fn eaf_grid_matches_the_reference() {
-                let Some(e) = $engine else { return };
-                check_grid(e, $sizes.grid.0, $sizes.grid.1, &$tol);
-            }
-
-            #[test]
-            fn geaf_and_feasibility_match_the_reference() {
-                let Some(e) = $engine else { return };
-                check_assess(e, $sizes.designs, &$tol);
-            }
-
-            #[test]
-            fn sweep_map_cells_match_the_reference() {
-                let Some(e) = $engine else { return };
-                check_sweep_map(e, &$tol);
-            }
-
-            #[test]
-            fn montecarlo_matches_the_cpu_and_the_analytic_value() {
-                let Some(e) = $engine else { return };
-                check_montecarlo(e, $sizes.mc_trials);
-            }
-        }
-    };
 }
 
 /// The fast engine with one kernel build (None, with a note, where this CPU cannot run it).
@@ -101,24 +68,66 @@ const GPU_F64: Sizes = Sizes {
     mc_trials: 20_000,
 };
 
-suite!(
-    reference,
-    Some(&ReferenceEngine as &dyn Engine),
-    EXACT_TOL,
-    REFERENCE
-);
-suite!(fast_portable, fast(Kernel::Portable), EXACT_TOL, FAST);
-suite!(fast_avx2, fast(Kernel::Avx2), EXACT_TOL, FAST);
-suite!(fast_avx512, fast(Kernel::Avx512), EXACT_TOL, FAST);
-suite!(
-    gpu_f32,
-    gpu_f32().map(|e| e as &dyn Engine),
-    F32_TOL,
-    GPU_F32
-);
-suite!(
-    gpu_f64,
-    gpu_f64().map(|e| e as &dyn Engine),
-    F64_TOL,
-    GPU_F64
-);
+/// The five checks of one engine, as trials named `<instance>::<check>`; all ignored when the
+/// engine is not available here.
+fn trials(
+    instance: &str,
+    engine: Option<&'static dyn Engine>,
+    tol: Tol,
+    sizes: Sizes,
+) -> Vec<Trial> {
+    type Check = fn(&'static dyn Engine, &Tol, Sizes);
+    let checks: [(&str, Check); 5] = [
+        ("eaf_pairs_match_the_reference", |e, t, s| {
+            check_pairs(e, s.pairs, t)
+        }),
+        ("eaf_grid_matches_the_reference", |e, t, s| {
+            check_grid(e, s.grid.0, s.grid.1, t)
+        }),
+        ("geaf_and_feasibility_match_the_reference", |e, t, s| {
+            check_assess(e, s.designs, t)
+        }),
+        ("sweep_map_cells_match_the_reference", |e, t, _| {
+            check_sweep_map(e, t)
+        }),
+        (
+            "montecarlo_matches_the_cpu_and_the_analytic_value",
+            |e, _, s| check_montecarlo(e, s.mc_trials),
+        ),
+    ];
+    checks
+        .into_iter()
+        .map(|(name, check)| {
+            Trial::test(format!("{instance}::{name}"), move || {
+                check(engine.expect("an available engine"), &tol, sizes);
+                Ok(())
+            })
+            .with_ignored_flag(engine.is_none())
+        })
+        .collect()
+}
+
+fn main() -> std::process::ExitCode {
+    let args = Arguments::from_args();
+    let mut all = trials("reference", Some(&ReferenceEngine), EXACT_TOL, REFERENCE);
+    for (instance, kernel) in [
+        ("fast_portable", Kernel::Portable),
+        ("fast_avx2", Kernel::Avx2),
+        ("fast_avx512", Kernel::Avx512),
+    ] {
+        all.extend(trials(instance, fast(kernel), EXACT_TOL, FAST));
+    }
+    all.extend(trials(
+        "gpu_f32",
+        gpu_f32().map(|e| e as &dyn Engine),
+        F32_TOL,
+        GPU_F32,
+    ));
+    all.extend(trials(
+        "gpu_f64",
+        gpu_f64().map(|e| e as &dyn Engine),
+        F64_TOL,
+        GPU_F64,
+    ));
+    libtest_mimic::run(&args, all).exit_code()
+}
