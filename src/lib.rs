@@ -11,6 +11,7 @@
 pub mod accuracy;
 pub mod bench;
 pub mod cmaes;
+pub mod collision;
 pub mod constraints;
 pub mod design;
 pub mod engine;

@@ -1,0 +1,406 @@
+//! The collision rules of MODEL.md ("Constraints"): exact segment-to-segment distance, the
+//! actuator spacing of neighbouring rails, and the interference of the links with the other
+//! chains' rails and with each other, at one pose and over a design's region.
+//!
+//! Chains are numbered as in [`crate::geometry`] (i = 2k + j). "Neighbouring rails" are chains
+//! i and i + 1 mod 6: the two rails of a pair and the facing rails of neighbouring pairs. A link
+//! is the segment A_i -> B_i (slider to platform joint); a rail is the segment
+//! A_i,0 -> A_i,1 = A_i,0 + lambda_max a_i.
+//!
+//! The per-pose functions work on plain `[f64; 3]` arrays and allocate nothing:
+//! [`link_clearance_flat`] evaluates every pair by the exact [`segment_distance_flat`] (the
+//! reference, also behind [`link_clearance`] and [`region_link_clearance`] on the model types);
+//! [`Rails::link_clearance`] is the fast census's form (rails prepared once per design, the
+//! quadratic form of the distance, far pairs skipped by a bounding-sphere test).
+
+use crate::geometry::Geometry;
+use crate::kinematics::{inverse, IkSolution};
+use crate::math::{Real, Vec3, CHAINS};
+use crate::region::Region;
+
+/// Default smallest distance between neighbouring rails (mm): `[limits] actuator_width`.
+pub const DEFAULT_ACTUATOR_WIDTH: Real = 100.0;
+/// Default smallest distance of a link from another chain's rail or link (mm):
+/// `[limits] link_clearance`.
+pub const DEFAULT_LINK_CLEARANCE: Real = 50.0;
+
+/// A point as a plain array.
+pub type P3 = [f64; 3];
+
+#[inline(always)]
+fn sub(a: &P3, b: &P3) -> P3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+#[inline(always)]
+fn dot(a: &P3, b: &P3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+#[inline(always)]
+fn at(p: &P3, d: &P3, s: f64) -> P3 {
+    [p[0] + s * d[0], p[1] + s * d[1], p[2] + s * d[2]]
+}
+
+#[inline(always)]
+fn dist2(a: &P3, b: &P3) -> f64 {
+    let d = sub(a, b);
+    dot(&d, &d)
+}
+
+/// Closest points of two segments: the distance and the parameters (0..=1) of the closest
+/// points on each.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Closest {
+    pub distance: Real,
+    /// Closest point on the first segment: p0 + s (p1 - p0).
+    pub s: Real,
+    /// Closest point on the second segment: q0 + t (q1 - q0).
+    pub t: Real,
+}
+
+/// Parameter (clamped to 0..=1) of the point of segment p0 + s d closest to `x`; 0 for a
+/// zero-length segment.
+#[inline(always)]
+fn project(p0: &P3, d: &P3, x: &P3) -> f64 {
+    let dd = dot(d, d);
+    if dd > 0.0 {
+        (dot(&sub(x, p0), d) / dd).clamp(0.0, 1.0)
+    } else {
+        0.0
+    }
+}
+
+/// Exact distance between segments p0-p1 and q0-q1, with the closest points.
+///
+/// The minimum of the (convex) squared distance over the unit square of parameters lies either
+/// inside the square, where it is the closest pair of the two lines, or on its boundary, where
+/// one point is an end point and the other its projection on the other segment. All five
+/// candidates that exist are evaluated as actual pairs of points on the segments and the
+/// nearest is kept: parallel segments (no interior candidate), crossing segments (interior,
+/// distance 0) and zero-length segments (end points only) need no special tolerance, and a
+/// badly conditioned interior solution of nearly parallel segments can only lose to a boundary
+/// candidate, never give a distance below the true one by more than rounding.
+#[inline(always)]
+pub fn segment_distance_flat(p0: &P3, p1: &P3, q0: &P3, q1: &P3) -> Closest {
+    let d1 = sub(p1, p0);
+    let d2 = sub(q1, q0);
+    let mut best = Closest {
+        distance: f64::INFINITY,
+        s: 0.0,
+        t: 0.0,
+    };
+    let consider = |s: f64, t: f64, best: &mut Closest| {
+        let e2 = dist2(&at(p0, &d1, s), &at(q0, &d2, t));
+        if e2 < best.distance {
+            *best = Closest { distance: e2, s, t };
+        }
+    };
+    // End points of one segment against the other.
+    consider(0.0, project(q0, &d2, p0), &mut best);
+    consider(1.0, project(q0, &d2, p1), &mut best);
+    consider(project(p0, &d1, q0), 0.0, &mut best);
+    consider(project(p0, &d1, q1), 1.0, &mut best);
+    // The lines' closest pair, when it falls inside both segments.
+    let a = dot(&d1, &d1);
+    let e = dot(&d2, &d2);
+    let b = dot(&d1, &d2);
+    let r = sub(p0, q0);
+    let c = dot(&d1, &r);
+    let f = dot(&d2, &r);
+    let denom = a * e - b * b;
+    if denom > 0.0 {
+        let s = (b * f - c * e) / denom;
+        let t = (a * f - b * c) / denom;
+        if (0.0..=1.0).contains(&s) && (0.0..=1.0).contains(&t) {
+            consider(s, t, &mut best);
+        }
+    }
+    best.distance = best.distance.sqrt();
+    best
+}
+
+/// [`segment_distance_flat`] on model vectors.
+pub fn segment_distance(p0: &Vec3, p1: &Vec3, q0: &Vec3, q1: &Vec3) -> Closest {
+    let f = |v: &Vec3| [v.x, v.y, v.z];
+    segment_distance_flat(&f(p0), &f(p1), &f(q0), &f(q1))
+}
+
+/// A smallest distance and the two chains it is between.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Clearance {
+    /// Distance (mm); +infinity when nothing was measured.
+    pub distance: Real,
+    /// The first chain (for link interference: the link's chain).
+    pub first: usize,
+    /// The second chain (for link interference: the other rail's or link's chain).
+    pub second: usize,
+}
+
+impl Clearance {
+    /// Nothing measured yet.
+    pub const NONE: Clearance = Clearance {
+        distance: Real::INFINITY,
+        first: 0,
+        second: 0,
+    };
+
+    #[inline(always)]
+    fn keep_min(&mut self, distance: Real, first: usize, second: usize) {
+        if distance < self.distance {
+            *self = Clearance {
+                distance,
+                first,
+                second,
+            };
+        }
+    }
+}
+
+/// The actuator spacing rule's measure: the smallest distance between neighbouring rails
+/// (chains i and i + 1 mod 6), as segments A_i,0 -> A_i,1. Zero when two rails cross.
+pub fn actuator_spacing(g: &Geometry) -> Clearance {
+    let ends: [(Vec3, Vec3); CHAINS] = std::array::from_fn(|i| (g.a0[i], g.rail_end(i)));
+    let mut out = Clearance::NONE;
+    for i in 0..CHAINS {
+        let j = (i + 1) % CHAINS;
+        let d = segment_distance(&ends[i].0, &ends[i].1, &ends[j].0, &ends[j].1);
+        out.keep_min(d.distance, i, j);
+    }
+    out
+}
+
+/// The link interference measures at one pose.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinkClearance {
+    /// Smallest distance of a link (chain `first`) from another chain's rail (`second`).
+    pub link_rail: Clearance,
+    /// Smallest distance between two links (`first` < `second`).
+    pub link_link: Clearance,
+}
+
+impl LinkClearance {
+    /// Nothing measured yet.
+    pub const NONE: LinkClearance = LinkClearance {
+        link_rail: Clearance::NONE,
+        link_link: Clearance::NONE,
+    };
+
+    /// The smaller of each measure.
+    pub fn min(&self, other: &LinkClearance) -> LinkClearance {
+        let pick = |a: Clearance, b: Clearance| if b.distance < a.distance { b } else { a };
+        LinkClearance {
+            link_rail: pick(self.link_rail, other.link_rail),
+            link_link: pick(self.link_link, other.link_link),
+        }
+    }
+}
+
+/// Link interference at one pose from flat arrays: rail start points `a0`, rail directions
+/// `a`, the stroke, the slider positions `lambda` and the platform joints `b` (base frame).
+/// Each link A_i -> B_i against the five other rails and the other links (15 pairs); no
+/// allocation (the fast census's per-pose form).
+#[inline(always)]
+pub fn link_clearance_flat(
+    a0: &[P3; CHAINS],
+    a: &[P3; CHAINS],
+    lambda_max: f64,
+    lambda: &[f64; CHAINS],
+    b: &[P3; CHAINS],
+) -> LinkClearance {
+    let slider: [P3; CHAINS] = std::array::from_fn(|i| at(&a0[i], &a[i], lambda[i]));
+    let rail_end: [P3; CHAINS] = std::array::from_fn(|i| at(&a0[i], &a[i], lambda_max));
+    let mut out = LinkClearance::NONE;
+    for i in 0..CHAINS {
+        for j in 0..CHAINS {
+            if j != i {
+                let d = segment_distance_flat(&slider[i], &b[i], &a0[j], &rail_end[j]);
+                out.link_rail.keep_min(d.distance, i, j);
+            }
+        }
+        for j in i + 1..CHAINS {
+            let d = segment_distance_flat(&slider[i], &b[i], &slider[j], &b[j]);
+            out.link_link.keep_min(d.distance, i, j);
+        }
+    }
+    out
+}
+
+/// Squared distance of segments p0 + s d1 and q0 + t d2 (0 <= s, t <= 1) from r = p0 - q0,
+/// with `inv_a` = 1/|d1|^2 and `inv_e` = 1/|d2|^2 given (0 for a zero-length segment): the
+/// candidates of [`segment_distance_flat`], each evaluated by the quadratic form
+/// |r + s d1 - t d2|^2 instead of the points. The form loses digits only when the segments
+/// nearly touch (an absolute error of about sqrt(eps) |r| in the distance, ~1e-5 mm for metre
+/// sized segments at distance 0); at distances of a clearance limit it is exact to ~1e-12.
+#[inline(always)]
+fn distance2_known_lengths(r: &P3, d1: &P3, inv_a: f64, d2: &P3, inv_e: f64) -> f64 {
+    let a = dot(d1, d1);
+    let e = dot(d2, d2);
+    let b = dot(d1, d2);
+    let c = dot(d1, r);
+    let f = dot(d2, r);
+    let rr = dot(r, r);
+    let q = |s: f64, t: f64| rr + s * (s * a + 2.0 * (c - t * b)) + t * (t * e - 2.0 * f);
+    let mut best = q(0.0, (f * inv_e).clamp(0.0, 1.0));
+    best = best.min(q(1.0, ((f + b) * inv_e).clamp(0.0, 1.0)));
+    best = best.min(q((-c * inv_a).clamp(0.0, 1.0), 0.0));
+    best = best.min(q(((b - c) * inv_a).clamp(0.0, 1.0), 1.0));
+    let denom = a * e - b * b;
+    if denom > 0.0 {
+        let inv = 1.0 / denom;
+        let s = (b * f - c * e) * inv;
+        let t = (a * f - b * c) * inv;
+        if (0.0..=1.0).contains(&s) && (0.0..=1.0).contains(&t) {
+            best = best.min(q(s, t));
+        }
+    }
+    best.max(0.0)
+}
+
+/// A design's rails prepared for the per-pose link interference of the fast census
+/// ([`Rails::link_clearance`]): start points, rail vectors lambda_max a_i, midpoints.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rails {
+    a0: [P3; CHAINS],
+    a: [P3; CHAINS],
+    d: [P3; CHAINS],
+    mid: [P3; CHAINS],
+    /// Half the rail length.
+    half: f64,
+    /// 1 / |rail|^2 (0 for a zero stroke).
+    inv_len2: f64,
+}
+
+/// The order in which a link meets the other chains' rails and links: neighbours first, so
+/// that the running minimum is small early and the bounding-sphere test skips far pairs.
+const OTHERS: [usize; 5] = [1, 5, 2, 4, 3];
+
+impl Rails {
+    /// From rail start points `a0`, unit directions `a` and the stroke.
+    pub fn new(a0: &[P3; CHAINS], a: &[P3; CHAINS], lambda_max: f64) -> Rails {
+        let d = a.map(|x| x.map(|c| c * lambda_max));
+        let len2 = lambda_max * lambda_max;
+        Rails {
+            a0: *a0,
+            a: *a,
+            d,
+            mid: std::array::from_fn(|i| at(&a0[i], &d[i], 0.5)),
+            half: 0.5 * lambda_max.abs(),
+            inv_len2: if len2 > 0.0 { 1.0 / len2 } else { 0.0 },
+        }
+    }
+
+    /// [`link_clearance_flat`] for this design's rails at one pose (slider positions `lambda`,
+    /// platform joints `b`): the same minima to ~1e-12 relative (see
+    /// [`distance2_known_lengths`]) and the same chains barring exact ties. Pairs whose
+    /// bounding spheres are farther apart than the running minimum are skipped. No allocation;
+    /// about 1.3 us per pose on one core (45 pairs before pruning; the exact
+    /// [`link_clearance_flat`] takes about 3 us).
+    #[inline]
+    pub fn link_clearance(&self, lambda: &[f64; CHAINS], b: &[P3; CHAINS]) -> LinkClearance {
+        let slider: [P3; CHAINS] = std::array::from_fn(|i| at(&self.a0[i], &self.a[i], lambda[i]));
+        let link: [P3; CHAINS] = std::array::from_fn(|i| sub(&b[i], &slider[i]));
+        let mid: [P3; CHAINS] = std::array::from_fn(|i| at(&slider[i], &link[i], 0.5));
+        let len2: [f64; CHAINS] = link.map(|v| dot(&v, &v));
+        let inv: [f64; CHAINS] = len2.map(|x| if x > 0.0 { 1.0 / x } else { 0.0 });
+        let half: [f64; CHAINS] = len2.map(|x| 0.5 * x.sqrt());
+        let mut out = LinkClearance::NONE;
+        // Squared running minima.
+        let (mut rail_best, mut link_best) = (f64::INFINITY, f64::INFINITY);
+        let far = |m1: &P3, m2: &P3, reach: f64, best2: f64| {
+            // |m1 - m2| - reach > sqrt(best2), without a root.
+            let c = dist2(m1, m2);
+            let lim = best2.sqrt() + reach;
+            best2.is_finite() && c > lim * lim
+        };
+        for i in 0..CHAINS {
+            for o in OTHERS {
+                let j = (i + o) % CHAINS;
+                if far(&mid[i], &self.mid[j], half[i] + self.half, rail_best) {
+                    continue;
+                }
+                let r = sub(&slider[i], &self.a0[j]);
+                let e2 = distance2_known_lengths(&r, &link[i], inv[i], &self.d[j], self.inv_len2);
+                if e2 < rail_best {
+                    rail_best = e2;
+                    out.link_rail = Clearance {
+                        distance: 0.0,
+                        first: i,
+                        second: j,
+                    };
+                }
+            }
+            for j in i + 1..CHAINS {
+                if far(&mid[i], &mid[j], half[i] + half[j], link_best) {
+                    continue;
+                }
+                let r = sub(&slider[i], &slider[j]);
+                let e2 = distance2_known_lengths(&r, &link[i], inv[i], &link[j], inv[j]);
+                if e2 < link_best {
+                    link_best = e2;
+                    out.link_link = Clearance {
+                        distance: 0.0,
+                        first: i,
+                        second: j,
+                    };
+                }
+            }
+        }
+        out.link_rail.distance = rail_best.sqrt();
+        out.link_link.distance = link_best.sqrt();
+        out
+    }
+}
+
+/// Link interference at one solved pose.
+pub fn link_clearance(g: &Geometry, sol: &IkSolution) -> LinkClearance {
+    let f = |v: &Vec3| [v.x, v.y, v.z];
+    link_clearance_flat(
+        &g.a0.each_ref().map(f),
+        &g.a.each_ref().map(f),
+        g.lambda_max,
+        &sol.lambda,
+        &sol.b.each_ref().map(f),
+    )
+}
+
+/// Link interference over a region: the smallest of each measure and the poses (indices into
+/// `region.poses`) where they occur.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RegionLinkClearance {
+    pub link_rail: Clearance,
+    /// Pose of the smallest link-to-rail distance.
+    pub link_rail_pose: usize,
+    pub link_link: Clearance,
+    /// Pose of the smallest link-to-link distance.
+    pub link_link_pose: usize,
+    /// Region poses without inverse kinematics (not measured; the workspace rule fails them).
+    pub unreachable: usize,
+}
+
+/// Link interference over every reachable pose of `region`.
+pub fn region_link_clearance(g: &Geometry, region: &Region) -> RegionLinkClearance {
+    let mut out = RegionLinkClearance {
+        link_rail: Clearance::NONE,
+        link_rail_pose: 0,
+        link_link: Clearance::NONE,
+        link_link_pose: 0,
+        unreachable: 0,
+    };
+    for (k, p) in region.poses.iter().enumerate() {
+        let Ok(sol) = inverse(g, p) else {
+            out.unreachable += 1;
+            continue;
+        };
+        let c = link_clearance(g, &sol);
+        if c.link_rail.distance < out.link_rail.distance {
+            out.link_rail = c.link_rail;
+            out.link_rail_pose = k;
+        }
+        if c.link_link.distance < out.link_link.distance {
+            out.link_link = c.link_link;
+            out.link_link_pose = k;
+        }
+    }
+    out
+}
