@@ -350,12 +350,14 @@ fn every_kernel_build_equals_the_portable_one_and_the_scalar_path() {
 #[test]
 fn kernels_fall_back_to_pivoting_where_the_division_free_determinant_fails() {
     let s = (0.3f64).hypot(0.95);
+    let bp = [-150.0, -90.0, -30.0, 30.0, 90.0, 150.0].map(|y| [0.0, y, 0.0]);
     let g = FlatGeometry {
         a0: [-500.0, -300.0, -100.0, 100.0, 300.0, 500.0].map(|y| [0.0, y, 0.0]),
         a: [[0.0, -0.3 / s, 0.95 / s]; 6],
-        bp: [-150.0, -90.0, -30.0, 30.0, 90.0, 150.0].map(|y| [0.0, y, 0.0]),
+        bp,
         l: 1000.0,
         lambda_max: 800.0,
+        platform_length: hsm_gpu::fast::platform_length(&bp),
     };
     let poses: Vec<_> = (0..11)
         .map(|k| {

@@ -16,7 +16,7 @@
 
 use super::{FlatGeometry, PoseEval, V3};
 use crate::accuracy::{GeafResult, PoseStatus};
-use crate::error_model::{SINGULAR_COS, SINGULAR_RATIO};
+use crate::error_model::{bound_flags, SINGULAR_COS};
 use crate::math::CHAINS;
 
 /// Poses per batch: 8 f64 fill one AVX-512 register (two AVX2 ones), and 8 independent
@@ -96,8 +96,8 @@ pub mod code {
     pub const SINGULAR: u64 = 2;
     /// Some slider outside [0, lambda_max].
     pub const OUT_OF_STROKE: u64 = 4;
-    /// The division-free determinant cannot be trusted (a singular matrix, in practice): the
-    /// lane must be recomputed by [`super::super::eval_pose_pivoting`]. Never in a finished
+    /// The division-free determinant cannot be trusted (a singular matrix, in practice), or the
+    /// condition-number bounds cannot decide the singularity verdict: the lane must be recomputed by [`super::super::eval_pose_pivoting`]. Never in a finished
     /// result.
     pub const RECOMPUTE: u64 = 8;
 }
@@ -147,7 +147,8 @@ fn chain<const I: usize>(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS], s: &mut L
         b[2] * n[0] - b[0] * n[2],
         b[0] * n[1] - b[1] * n[0],
     ];
-    s.rows *= (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) + (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+    s.nn += n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
+    s.ww += w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
     s.m[I] = [n[0], n[1], n[2], w[0], w[1], w[2]];
 }
 
@@ -156,7 +157,10 @@ struct LaneState {
     m: [[f64; 6]; 6],
     reachable: bool,
     num: f64,
-    rows: f64,
+    /// Sum of |n_i|^2 (the force block of G, squared Frobenius norm).
+    nn: f64,
+    /// Sum of |n_i x B_iC|^2 (the moment block, mm^2).
+    ww: f64,
     min_c: f64,
     excess: f64,
 }
@@ -169,7 +173,8 @@ pub fn eval_lane(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> Lane {
         m: [[0.0; 6]; 6],
         reachable: true,
         num: 1.0,
-        rows: 1.0,
+        nn: 0.0,
+        ww: 0.0,
         min_c: f64::INFINITY,
         excess: 0.0,
     };
@@ -180,17 +185,24 @@ pub fn eval_lane(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> Lane {
     chain::<4>(g, oc, rb, &mut s);
     chain::<5>(g, oc, rb, &mut s);
     let (inv_det, trusted) = abs_inv_det6(&mut s.m);
-    // |det| > SINGULAR_RATIO * sqrt(rows), squared and in terms of 1/|det| (false for NaN, and
-    // for 1/|det| = inf: a zero determinant).
-    let regular = SINGULAR_RATIO * SINGULAR_RATIO * s.rows * inv_det * inv_det < 1.0;
-    let singular = s.min_c < SINGULAR_COS || !regular;
+    // The unit-free verdict on G with its moment columns divided by the platform length L:
+    // F^2 = sum |n_i|^2 + sum |w_i|^2 / L^2, 1/|det| scaled by L^3. Type I, or the lower bound
+    // on kappa far above the threshold: singular; the upper bound below it: regular; neither
+    // (a pose with kappa near the threshold, rare): the lane is recomputed by the scalar path,
+    // whose verdict takes an SVD there.
+    let len = g.platform_length;
+    let (bound_regular, bound_singular) =
+        bound_flags(s.nn + s.ww / (len * len), inv_det * (len * len * len));
+    let type1 = !(s.min_c >= SINGULAR_COS);
+    let singular = type1 || bound_singular;
+    let undecided = !type1 && !bound_regular && !bound_singular;
     let e = s.num.sqrt() * inv_det;
     let eaf = sel(singular || !e.is_finite(), f64::INFINITY, e);
     let in_stroke = s.excess <= 0.0;
     let code = (!s.reachable as u64) * code::UNREACHABLE
         + (singular as u64) * code::SINGULAR
         + (!in_stroke as u64) * code::OUT_OF_STROKE
-        + (!trusted as u64) * code::RECOMPUTE;
+        + ((!trusted || undecided) as u64) * code::RECOMPUTE;
     Lane {
         code,
         eaf,

@@ -8,21 +8,30 @@
 //! 9 region points) into reusable tables, and runs the kernel over them. [`eval_pose`] is the
 //! kernel's arithmetic on a single pose (used for `eaf_pairs`); [`eval_pose_pivoting`] is the
 //! ordinary elimination with partial pivoting and divisions ([`det6`]), the kernel's fallback
-//! where its division-free determinant cannot be trusted.
+//! where its division-free determinant cannot be trusted or its singularity bounds cannot decide.
+//!
+//! The singularity verdict ([`singular_verdict`]) is the reference's
+//! ([`crate::error_model::is_singular`]): Type I when some |c_i| < SINGULAR_COS, Type II when the
+//! condition number of G with its moment columns divided by the platform length exceeds
+//! KAPPA_SINGULAR. The kernel decides it from det G and the Frobenius norm of the scaled G
+//! ([`crate::error_model::bound_flags`]) and hands the few poses those bounds leave open to the
+//! scalar path, which takes an SVD.
 
 use crate::accuracy::{GeafResult, PoseStatus};
 use crate::constraints::static_violations;
 use crate::design::{Design, Problem, RegionSpec};
 use crate::engine::{check_pairs, Assessment, EafValue, Engine, Precision};
 use crate::error::EngineError;
-use crate::error_model::{SINGULAR_COS, SINGULAR_RATIO};
+use crate::error_model::{
+    bound_verdict, condition_number, scaled_plucker_matrix, BoundVerdict, KAPPA_SINGULAR,
+    SINGULAR_COS,
+};
 use crate::geometry::Geometry;
 use crate::kinematics::Pose;
 use crate::math::CHAINS;
 use crate::montecarlo::McReport;
 use crate::region::{centre_height, region_points};
 use rayon::prelude::*;
-use std::cmp::Ordering;
 
 pub mod kernel;
 
@@ -58,6 +67,9 @@ pub struct FlatGeometry {
     pub bp: [V3; CHAINS],
     pub l: f64,
     pub lambda_max: f64,
+    /// The characteristic length of the singularity verdict: the RMS distance of the B'_i
+    /// from their centroid (R_B for a nominal design; [`crate::error_model::platform_length`]).
+    pub platform_length: f64,
 }
 
 impl FlatGeometry {
@@ -76,7 +88,57 @@ impl FlatGeometry {
             bp: g.bp.each_ref().map(v),
             l: g.l[0],
             lambda_max: g.lambda_max,
+            platform_length: platform_length(&g.bp.each_ref().map(v)),
         }
+    }
+}
+
+/// RMS distance of the points `bp` from their centroid.
+pub fn platform_length(bp: &[V3; CHAINS]) -> f64 {
+    let mut c = [0.0; 3];
+    for b in bp {
+        for (x, y) in c.iter_mut().zip(b) {
+            *x += y;
+        }
+    }
+    let c = c.map(|x| x / CHAINS as f64);
+    let sum: f64 = bp
+        .iter()
+        .map(|b| {
+            let d = [b[0] - c[0], b[1] - c[1], b[2] - c[2]];
+            dot(&d, &d)
+        })
+        .sum();
+    (sum / CHAINS as f64).sqrt()
+}
+
+/// The exact Type II verdict where the bounds cannot decide: the SVD condition number of the
+/// rows of G (`[n_i, w_i]`) with the moment columns divided by `length`, as the reference does.
+pub fn svd_singular(rows: &[[f64; 6]; 6], length: f64) -> bool {
+    let g = crate::math::Mat6::from_fn(|i, k| rows[i][k]);
+    !(condition_number(&scaled_plucker_matrix(&g, length)) <= KAPPA_SINGULAR)
+}
+
+/// The singularity verdict of the fast engines from what the elimination gives: min |c_i|, the
+/// rows of G, 1/|det G| (unscaled) and the sums of |n_i|^2 and |w_i|^2. Type I first, then the
+/// cheap condition-number bounds of [`crate::error_model::bound_flags`] on the length-scaled G,
+/// then (rarely) the SVD.
+pub fn singular_verdict(
+    g: &FlatGeometry,
+    min_c: f64,
+    rows: &[[f64; 6]; 6],
+    inv_abs_det: f64,
+    nn: f64,
+    ww: f64,
+) -> bool {
+    if !(min_c >= SINGULAR_COS) {
+        return true;
+    }
+    let len = g.platform_length;
+    match bound_verdict(nn + ww / (len * len), inv_abs_det * (len * len * len)) {
+        BoundVerdict::Regular => false,
+        BoundVerdict::Singular => true,
+        BoundVerdict::Undecided => svd_singular(rows, len),
     }
 }
 
@@ -149,7 +211,8 @@ pub fn eval_pose(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> PoseEval {
 pub fn eval_pose_pivoting(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> PoseEval {
     let mut m = [[0.0f64; 6]; 6];
     let mut num = 1.0;
-    let mut rows = 1.0;
+    let mut nn = 0.0;
+    let mut ww = 0.0;
     let mut min_c = f64::INFINITY;
     let mut excess = 0.0f64;
     let l2 = g.l * g.l;
@@ -177,14 +240,14 @@ pub fn eval_pose_pivoting(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> PoseE
         min_c = min_c.min(c.abs());
         num *= c * c + 3.0;
         let w = cross(&rb[i], &n); // n x (OC - B_i) = (R B'_i) x n
-        rows *= dot(&n, &n) + dot(&w, &w);
+        nn += dot(&n, &n);
+        ww += dot(&w, &w);
         m[i] = [n[0], n[1], n[2], w[0], w[1], w[2]];
     }
+    let rows = m;
     let det = det6(&mut m).abs();
     let in_stroke = excess <= 0.0;
-    // Not `det > bound` (NaN included): singular.
-    let regular = det.partial_cmp(&(SINGULAR_RATIO * rows.sqrt())) == Some(Ordering::Greater);
-    let singular = min_c < SINGULAR_COS || !regular;
+    let singular = singular_verdict(g, min_c, &rows, 1.0 / det, nn, ww);
     let status = PoseStatus::of_reachable(singular, in_stroke);
     let eaf = if singular {
         f64::INFINITY

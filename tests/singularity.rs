@@ -1,0 +1,391 @@
+//! The unit-free singularity verdict (MODEL.md, Singular configurations): invariant under a
+//! change of length unit, never singular at a condition number <= 1e6 of the length-scaled G,
+//! singular at genuinely singular poses; the reference and the fast engine agree.
+
+use hsm_gpu::accuracy::{eaf_determinant, eaf_svd, PoseStatus};
+use hsm_gpu::design::{Bounds, Design};
+use hsm_gpu::engine::{EafValue, Engine};
+use hsm_gpu::error_model::{
+    condition_number, is_singular, legacy_hadamard_singular, plucker_matrix, scaled_plucker_matrix,
+    KAPPA_SINGULAR,
+};
+use hsm_gpu::fast::FastEngine;
+use hsm_gpu::geometry::Geometry;
+use hsm_gpu::kinematics::{inverse, IkSolution, Pose};
+use hsm_gpu::region::centre_height;
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+fn rng(seed: u64) -> Xoshiro256PlusPlus {
+    Xoshiro256PlusPlus::seed_from_u64(seed)
+}
+
+/// A design uniform over `Bounds::default()` (copied from tests/common).
+fn random_design(r: &mut impl Rng) -> Design {
+    let b = Bounds::default();
+    let u = |r: &mut dyn rand::RngCore, [lo, hi]: [f64; 2]| lo + (hi - lo) * r.random::<f64>();
+    Design::from_degrees(
+        1000.0,
+        800.0,
+        u(r, b.h),
+        u(r, b.beta),
+        u(r, b.psi),
+        u(r, b.l),
+        u(r, b.r_b),
+        u(r, b.alpha),
+    )
+}
+
+/// A random design with a region, and a pose within +-100 mm and +-10 deg of its centre
+/// (copied from tests/common).
+fn random_pair(r: &mut impl Rng) -> (Design, Pose) {
+    loop {
+        let d = random_design(r);
+        let g = Geometry::from_design(&d);
+        let Some(z) = g.z_limits() else { continue };
+        let zc = centre_height(z, &Default::default());
+        let mut c = |a: f64| a * (2.0 * r.random::<f64>() - 1.0);
+        let pose = Pose::from_degrees(c(100.0), c(100.0), zc + c(100.0), c(10.0), c(10.0), c(10.0));
+        return (d, pose);
+    }
+}
+
+/// `n` random pairs whose pose is reachable.
+fn reachable_pairs(seed: u64, n: usize) -> Vec<(Design, Pose)> {
+    let mut r = rng(seed);
+    let mut out = Vec::with_capacity(n);
+    while out.len() < n {
+        let (d, p) = random_pair(&mut r);
+        if inverse(&Geometry::from_design(&d), &p).is_ok() {
+            out.push((d, p));
+        }
+    }
+    out
+}
+
+/// Every length of a design and a pose multiplied by `s`.
+fn scaled(d: &Design, p: &Pose, s: f64) -> (Design, Pose) {
+    let d = Design {
+        r_a: d.r_a * s,
+        lambda_max: d.lambda_max * s,
+        h: d.h * s,
+        l: d.l * s,
+        r_b: d.r_b * s,
+        ..*d
+    };
+    let p = Pose {
+        position: p.position * s,
+        ..*p
+    };
+    (d, p)
+}
+
+/// kappa of G with its moment columns divided by R_B (the design's, as the issue measures it).
+fn kappa(d: &Design, p: &Pose, sol: &IkSolution) -> f64 {
+    condition_number(&scaled_plucker_matrix(
+        &plucker_matrix(sol, &p.position),
+        d.r_b,
+    ))
+}
+
+fn fast_values(pairs: &[(Design, Pose)]) -> Vec<EafValue> {
+    let (d, p): (Vec<Design>, Vec<Pose>) = pairs.iter().copied().unzip();
+    FastEngine::with_threads(1)
+        .unwrap()
+        .eaf_pairs(&d, &p)
+        .unwrap()
+}
+
+/// How close a pose is to a reachability or stroke boundary (relative), where a change of unit
+/// may flip the status by rounding alone.
+fn near_status_boundary(d: &Design, p: &Pose) -> bool {
+    let g = Geometry::from_design(d);
+    let r = p.rotation();
+    (0..6).any(|i| {
+        let b = p.position + r * g.bp[i];
+        let dd = b - g.a0[i];
+        let ad = g.a[i].dot(&dd);
+        let disc = ad * ad - dd.norm_squared() + g.l[i] * g.l[i];
+        let lambda = ad - disc.max(0.0).sqrt();
+        disc.abs() < 1e-9 * g.l[i] * g.l[i]
+            || lambda.abs() < 1e-9 * g.lambda_max
+            || (lambda - g.lambda_max).abs() < 1e-9 * g.lambda_max
+    })
+}
+
+#[test]
+fn verdict_is_unit_free_and_eaf_scales_as_length_to_the_minus_three() {
+    // E's position rows are unit-free and its angle rows 1/length, so EAF = prod sigma(E)
+    // scales by s^-3 when every length does.
+    let pairs = reachable_pairs(21, 2000);
+    let base_fast = fast_values(&pairs);
+    let mut singular_seen = 0;
+    for s in [1000.0, 0.001] {
+        let sc: Vec<_> = pairs.iter().map(|(d, p)| scaled(d, p, s)).collect();
+        let fast = fast_values(&sc);
+        for (k, ((d, p), (ds, ps))) in pairs.iter().zip(&sc).enumerate() {
+            if near_status_boundary(d, p) {
+                continue;
+            }
+            let (g, gs) = (Geometry::from_design(d), Geometry::from_design(ds));
+            let a = eaf_svd(&g, p);
+            let b = eaf_svd(&gs, ps);
+            assert_eq!(a.status, b.status, "pair {k}, scale {s}: reference verdict");
+            assert_eq!(
+                eaf_determinant(&gs, ps).status,
+                b.status,
+                "pair {k}, scale {s}: determinant path"
+            );
+            assert_eq!(base_fast[k].status, a.status, "pair {k}: fast vs reference");
+            assert_eq!(
+                fast[k].status, a.status,
+                "pair {k}, scale {s}: fast verdict"
+            );
+            if a.status == PoseStatus::Singular {
+                singular_seen += 1;
+                continue;
+            }
+            let want = a.eaf * s.powi(-3);
+            for (what, got) in [("reference", b.eaf), ("fast", fast[k].eaf)] {
+                assert!(
+                    ((got - want) / want).abs() < 1e-9,
+                    "pair {k}, scale {s}: {what} EAF {got:e}, expected {want:e} = {:e} s^-3",
+                    a.eaf
+                );
+            }
+        }
+    }
+    // Random reachable poses are well conditioned: none is singular.
+    assert_eq!(singular_seen, 0);
+}
+
+#[test]
+fn no_pose_with_kappa_up_to_1e6_is_singular() {
+    let pairs = reachable_pairs(22, 10_000);
+    let fast = fast_values(&pairs);
+    let mut max_kappa: f64 = 0.0;
+    let mut legacy_singular = 0;
+    for (k, (d, p)) in pairs.iter().enumerate() {
+        let g = Geometry::from_design(d);
+        let sol = inverse(&g, p).unwrap();
+        let kap = kappa(d, p, &sol);
+        max_kappa = max_kappa.max(kap);
+        let reference = eaf_svd(&g, p);
+        if kap <= 1e6 {
+            assert_ne!(
+                reference.status,
+                PoseStatus::Singular,
+                "pair {k}: kappa {kap:e}"
+            );
+            assert_ne!(
+                fast[k].status,
+                PoseStatus::Singular,
+                "pair {k}: kappa {kap:e}"
+            );
+            assert!(
+                reference.eaf.is_finite() && fast[k].eaf.is_finite(),
+                "pair {k}"
+            );
+            let rel = ((fast[k].eaf - reference.eaf) / reference.eaf).abs();
+            assert!(
+                rel < 1e-10,
+                "pair {k}: fast EAF {} vs {}",
+                fast[k].eaf,
+                reference.eaf
+            );
+        }
+        let gm = plucker_matrix(&sol, &p.position);
+        if legacy_hadamard_singular(&sol, &gm, gm.determinant()) {
+            legacy_singular += 1;
+        }
+    }
+    eprintln!(
+        "max kappa {max_kappa:e}; the old Hadamard test called {legacy_singular} of 10^4 singular"
+    );
+    assert!(max_kappa < 1e6, "max kappa {max_kappa:e}");
+    // The old test did call some of these well-conditioned poses singular (issue 9).
+    assert!(legacy_singular > 0);
+}
+
+/// A reachable pose of `d` near its region centre where det G changes sign along a rotation
+/// phi about z, bisected to the sign change: a genuinely rank-deficient G.
+fn type2_singular_pose(d: &Design) -> Option<Pose> {
+    let g = Geometry::from_design(d);
+    let zc = centre_height(g.z_limits()?, &Default::default());
+    let det = |phi: f64| -> Option<f64> {
+        let p = Pose::new(0.0, 0.0, zc, 0.0, 0.0, phi);
+        let sol = inverse(&g, &p).ok()?;
+        Some(plucker_matrix(&sol, &p.position).determinant())
+    };
+    let steps = 400;
+    let (lo_end, hi_end) = (-1.5f64, 1.5f64);
+    let h = (hi_end - lo_end) / steps as f64;
+    for k in 0..steps {
+        let (a, b) = (lo_end + h * k as f64, lo_end + h * (k + 1) as f64);
+        let (Some(da), Some(db)) = (det(a), det(b)) else {
+            continue;
+        };
+        if da * db < 0.0 {
+            let (mut lo, mut hi, mut dlo) = (a, b, da);
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                let dm = det(mid)?;
+                if dm * dlo <= 0.0 {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                    dlo = dm;
+                }
+                if hi - lo <= f64::EPSILON * hi.abs().max(1.0) {
+                    break;
+                }
+            }
+            return Some(Pose::new(0.0, 0.0, zc, 0.0, 0.0, 0.5 * (lo + hi)));
+        }
+    }
+    None
+}
+
+#[test]
+fn genuinely_singular_poses_are_singular() {
+    // Type II: det G through zero along a rotation about z.
+    let mut r = rng(23);
+    let mut found = Vec::new();
+    while found.len() < 5 {
+        let d = random_design(&mut r);
+        if let Some(p) = type2_singular_pose(&d) {
+            found.push((d, p));
+        }
+    }
+    let fast = fast_values(&found);
+    for (k, (d, p)) in found.iter().enumerate() {
+        let g = Geometry::from_design(d);
+        let sol = inverse(&g, p).unwrap();
+        let kap = kappa(d, p, &sol);
+        assert!(kap > KAPPA_SINGULAR, "pose {k}: kappa {kap:e}");
+        assert_eq!(eaf_svd(&g, p).status, PoseStatus::Singular, "pose {k}");
+        assert_eq!(eaf_determinant(&g, p).status, PoseStatus::Singular);
+        assert_eq!(
+            fast[k].status,
+            PoseStatus::Singular,
+            "pose {k}: {:?}",
+            fast[k]
+        );
+        assert_eq!(fast[k].eaf, f64::INFINITY);
+        // Singular in metres too.
+        let (dm, pm) = scaled(d, p, 0.001);
+        assert_eq!(
+            eaf_svd(&Geometry::from_design(&dm), &pm).status,
+            PoseStatus::Singular
+        );
+    }
+    // Type I: a link perpendicular to its rail (c_0 = 0).
+    let (d, p) = reachable_pairs(24, 1)[0];
+    let g = Geometry::from_design(&d);
+    let mut sol = inverse(&g, &p).unwrap();
+    let gm = plucker_matrix(&sol, &p.position);
+    assert!(!is_singular(&sol, &gm));
+    sol.c[0] = 0.0;
+    assert!(is_singular(&sol, &gm));
+    // A rank-deficient G built directly: two equal rows.
+    let mut sol = inverse(&g, &p).unwrap();
+    sol.n[1] = sol.n[0];
+    sol.b[1] = sol.b[0];
+    let gm = plucker_matrix(&sol, &p.position);
+    assert!(is_singular(&sol, &gm));
+}
+
+#[test]
+fn fast_and_reference_agree_across_the_threshold() {
+    // Walk away from a Type II singular pose along phi: kappa ~ 1/offset spans the band where
+    // the fast engine's bounds cannot decide and it takes the SVD, on both sides of the
+    // threshold.
+    let mut r = rng(26);
+    let mut pairs = Vec::new();
+    let mut kappas = Vec::new();
+    while pairs.len() < 200 {
+        let d = random_design(&mut r);
+        let Some(p0) = type2_singular_pose(&d) else {
+            continue;
+        };
+        for e in 2..=12 {
+            for sign in [-1.0, 1.0] {
+                let mut p = p0;
+                p.angles.z += sign * 10f64.powi(-e) * (1.0 + 0.37 * e as f64);
+                let g = Geometry::from_design(&d);
+                let Ok(sol) = inverse(&g, &p) else { continue };
+                kappas.push(kappa(&d, &p, &sol));
+                pairs.push((d, p));
+            }
+        }
+    }
+    let fast = fast_values(&pairs);
+    let (mut below, mut above) = (0, 0);
+    for (k, ((d, p), kap)) in pairs.iter().zip(&kappas).enumerate() {
+        let reference = eaf_svd(&Geometry::from_design(d), p);
+        // Within rounding of the threshold the two may legitimately differ.
+        if (kap / KAPPA_SINGULAR - 1.0).abs() < 1e-6 {
+            continue;
+        }
+        assert_eq!(
+            fast[k].status, reference.status,
+            "pair {k}: kappa {kap:e}, fast {:?} vs reference {reference:?}",
+            fast[k]
+        );
+        if *kap <= 1e6 {
+            assert_ne!(
+                reference.status,
+                PoseStatus::Singular,
+                "pair {k}: kappa {kap:e}"
+            );
+            below += usize::from(*kap > 1e4);
+        } else {
+            assert_eq!(
+                reference.status,
+                PoseStatus::Singular,
+                "pair {k}: kappa {kap:e}"
+            );
+            above += 1;
+        }
+    }
+    eprintln!("{below} poses with kappa in 1e4..1e6, {above} above 1e6");
+    assert!(
+        below > 10 && above > 10,
+        "{below} poses in 1e4..1e6, {above} above"
+    );
+}
+
+/// How many of 10^5 random reachable poses the new verdict classifies differently from the
+/// old Hadamard test (a measurement for the record, run by hand:
+/// `cargo test --test singularity -- --ignored --nocapture`).
+#[test]
+#[ignore]
+fn count_verdict_changes_against_the_old_test() {
+    let pairs = reachable_pairs(25, 100_000);
+    let (mut old_only, mut new_only, mut both) = (0, 0, 0);
+    let mut kappas = Vec::new();
+    for (d, p) in &pairs {
+        let g = Geometry::from_design(d);
+        let sol = inverse(&g, p).unwrap();
+        let gm = plucker_matrix(&sol, &p.position);
+        let old = legacy_hadamard_singular(&sol, &gm, gm.determinant());
+        let new = is_singular(&sol, &gm);
+        match (old, new) {
+            (true, false) => {
+                old_only += 1;
+                kappas.push(kappa(d, p, &sol));
+            }
+            (false, true) => new_only += 1,
+            (true, true) => both += 1,
+            _ => {}
+        }
+    }
+    kappas.sort_by(f64::total_cmp);
+    eprintln!(
+        "of {} reachable poses: old-only singular {old_only}, new-only {new_only}, both {both}; \
+         kappa of the changed ones: {:e} .. {:e}",
+        pairs.len(),
+        kappas.first().unwrap_or(&0.0),
+        kappas.last().unwrap_or(&0.0)
+    );
+}
