@@ -11,7 +11,7 @@
 //! [`link_clearance_flat`] evaluates every pair by the exact [`segment_distance_flat`] (the
 //! reference, also behind [`link_clearance`] and [`region_link_clearance`] on the model types);
 //! [`Rails::link_clearance`] is the fast census's form (rails prepared once per design, the
-//! quadratic form of the distance, far pairs skipped by a bounding-sphere test).
+//! quadratic form of the distance, far pairs skipped by a separating-axis test).
 
 use crate::geometry::Geometry;
 use crate::kinematics::{inverse, IkSolution};
@@ -265,14 +265,12 @@ pub struct Rails {
     a: [P3; CHAINS],
     d: [P3; CHAINS],
     mid: [P3; CHAINS],
-    /// Half the rail length.
-    half: f64,
     /// 1 / |rail|^2 (0 for a zero stroke).
     inv_len2: f64,
 }
 
 /// The order in which a link meets the other chains' rails and links: neighbours first, so
-/// that the running minimum is small early and the bounding-sphere test skips far pairs.
+/// that the running minimum is small early and the separating-axis test skips far pairs.
 const OTHERS: [usize; 5] = [1, 5, 2, 4, 3];
 
 impl Rails {
@@ -285,15 +283,15 @@ impl Rails {
             a: *a,
             d,
             mid: std::array::from_fn(|i| at(&a0[i], &d[i], 0.5)),
-            half: 0.5 * lambda_max.abs(),
             inv_len2: if len2 > 0.0 { 1.0 / len2 } else { 0.0 },
         }
     }
 
     /// [`link_clearance_flat`] for this design's rails at one pose (slider positions `lambda`,
     /// platform joints `b`): the same minima to ~1e-12 relative (see
-    /// [`distance2_known_lengths`]) and the same chains barring exact ties. Pairs whose
-    /// bounding spheres are farther apart than the running minimum are skipped. No allocation;
+    /// [`distance2_known_lengths`]) and the same chains barring exact ties. Pairs that a
+    /// separating axis (the line of their midpoints) shows to be farther apart than the
+    /// running minimum are skipped. No allocation;
     /// about 1.3 us per pose on one core (45 pairs before pruning; the exact
     /// [`link_clearance_flat`] takes about 3 us).
     #[inline]
@@ -301,28 +299,39 @@ impl Rails {
         let slider: [P3; CHAINS] = std::array::from_fn(|i| at(&self.a0[i], &self.a[i], lambda[i]));
         let link: [P3; CHAINS] = std::array::from_fn(|i| sub(&b[i], &slider[i]));
         let mid: [P3; CHAINS] = std::array::from_fn(|i| at(&slider[i], &link[i], 0.5));
-        let len2: [f64; CHAINS] = link.map(|v| dot(&v, &v));
-        let inv: [f64; CHAINS] = len2.map(|x| if x > 0.0 { 1.0 / x } else { 0.0 });
-        let half: [f64; CHAINS] = len2.map(|x| 0.5 * x.sqrt());
+        let inv: [f64; CHAINS] = std::array::from_fn(|i| {
+            let x = dot(&link[i], &link[i]);
+            if x > 0.0 {
+                1.0 / x
+            } else {
+                0.0
+            }
+        });
         let mut out = LinkClearance::NONE;
-        // Squared running minima.
+        // Squared running minima and their roots.
         let (mut rail_best, mut link_best) = (f64::INFINITY, f64::INFINITY);
-        let far = |m1: &P3, m2: &P3, reach: f64, best2: f64| {
-            // |m1 - m2| - reach > sqrt(best2), without a root.
-            let c = dist2(m1, m2);
-            let lim = best2.sqrt() + reach;
-            best2.is_finite() && c > lim * lim
+        let (mut rail_root, mut link_root) = (f64::INFINITY, f64::INFINITY);
+        // Separating-axis bound along the line of the midpoints: segment k projects onto
+        // u = delta / |delta| as an interval of half-width |v_k . u| / 2 (v_k the segment
+        // vector) around its midpoint, so distance >= |delta| - (|v1.delta| + |v2.delta|) /
+        // (2 |delta|). Skip when that exceeds the running minimum `root`.
+        let far = |m1: &P3, v1: &P3, m2: &P3, v2: &P3, root: f64| {
+            let delta = sub(m1, m2);
+            let n2 = dot(&delta, &delta);
+            let reach = 0.5 * (dot(v1, &delta).abs() + dot(v2, &delta).abs());
+            n2 - reach > root * n2.sqrt()
         };
         for i in 0..CHAINS {
             for o in OTHERS {
                 let j = (i + o) % CHAINS;
-                if far(&mid[i], &self.mid[j], half[i] + self.half, rail_best) {
+                if far(&mid[i], &link[i], &self.mid[j], &self.d[j], rail_root) {
                     continue;
                 }
                 let r = sub(&slider[i], &self.a0[j]);
                 let e2 = distance2_known_lengths(&r, &link[i], inv[i], &self.d[j], self.inv_len2);
                 if e2 < rail_best {
                     rail_best = e2;
+                    rail_root = e2.sqrt();
                     out.link_rail = Clearance {
                         distance: 0.0,
                         first: i,
@@ -331,13 +340,14 @@ impl Rails {
                 }
             }
             for j in i + 1..CHAINS {
-                if far(&mid[i], &mid[j], half[i] + half[j], link_best) {
+                if far(&mid[i], &link[i], &mid[j], &link[j], link_root) {
                     continue;
                 }
                 let r = sub(&slider[i], &slider[j]);
                 let e2 = distance2_known_lengths(&r, &link[i], inv[i], &link[j], inv[j]);
                 if e2 < link_best {
                     link_best = e2;
+                    link_root = e2.sqrt();
                     out.link_link = Clearance {
                         distance: 0.0,
                         first: i,
