@@ -292,8 +292,8 @@ impl Rails {
     /// [`distance2_known_lengths`]) and the same chains barring exact ties. Pairs that a
     /// separating axis (the line of their midpoints) shows to be farther apart than the
     /// running minimum are skipped. No allocation;
-    /// about 1.3 us per pose on one core (45 pairs before pruning; the exact
-    /// [`link_clearance_flat`] takes about 3 us).
+    /// about 0.5 us of CPU per pose (45 pairs before pruning; the exact [`link_clearance_flat`]
+    /// takes about 1.3 us), so ~0.12 ms for a 243-pose region.
     #[inline]
     pub fn link_clearance(&self, lambda: &[f64; CHAINS], b: &[P3; CHAINS]) -> LinkClearance {
         let slider: [P3; CHAINS] = std::array::from_fn(|i| at(&self.a0[i], &self.a[i], lambda[i]));
