@@ -3,12 +3,14 @@
 //! Best Accuracy". See `../shared/spec/MODEL.md` (summarised in the README) for the model.
 //!
 //! The reference path ([`accuracy`], [`error_model`], f64 nalgebra, full SVD) is the judge of the
-//! throughput engines ([`engine`]).
+//! throughput engines ([`fast`], [`gpu`]), which implement the [`engine::Engine`] trait;
+//! [`backend`] chooses between them.
 
 // `!(x >= 0.0)` is used on purpose where NaN must take the failing branch.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod accuracy;
+pub mod backend;
 pub mod bench;
 pub mod cmaes;
 pub mod constraints;

@@ -1,11 +1,12 @@
 //! `hsm-gpu bench`: throughput of every available engine on one fixed, seeded workload.
 
-use super::{print_json, BackendArg, EngineArgs};
+use super::{print_json, warn_on_fallback, BackendArg, EngineArgs};
 use anyhow::Result;
 use clap::Args;
+use hsm_gpu::backend::{self, Backend};
 use hsm_gpu::bench::{measure, random_designs, EngineFigures, DESIGNS, SEED};
 use hsm_gpu::design::Problem;
-use hsm_gpu::engine::{self, Backend, Engine, Precision};
+use hsm_gpu::engine::{Engine, Precision, ReferenceEngine};
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
@@ -39,11 +40,11 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     let mut notes = Vec::new();
     let want = |b: BackendArg| a.engine.backend == BackendArg::Auto || a.engine.backend == b;
     if want(BackendArg::Cpu) {
-        engines.push(engine::select(Backend::Cpu, Precision::F64)?.engine);
+        engines.push(backend::select(Backend::Cpu, Precision::F64, warn_on_fallback())?.engine);
     }
     if want(BackendArg::Gpu) {
         for p in [Precision::F32, Precision::F64] {
-            match engine::select(Backend::Gpu, p) {
+            match backend::select(Backend::Gpu, p, warn_on_fallback()) {
                 Ok(s) => engines.push(s.engine),
                 Err(e) => notes.push(format!("gpu {p:?}: {e}")),
             }
@@ -52,7 +53,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     for n in &notes {
         eprintln!("note: {n}");
     }
-    let reference = engine::ReferenceEngine;
+    let reference = ReferenceEngine;
     let nref = a.reference_designs.clamp(1, designs.len());
     eprintln!(
         "bench: reference on {nref} designs x {} poses",

@@ -10,11 +10,15 @@ mod sweep;
 
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use hsm_gpu::backend::{self, Backend, FallbackReport, Selection};
 use hsm_gpu::design::Problem;
-use hsm_gpu::engine::{self, Backend, Precision, Selection};
+use hsm_gpu::engine::Precision;
+use hsm_gpu::error::{DesignError, EngineError, TableError};
+use hsm_gpu::sweep::SweepError;
 use std::path::Path;
 
-/// Bad input: exit code 2. Every other error exits with 1.
+/// Bad input the command line itself finds (a flag out of range, a missing option): exit
+/// code 2, see [`exit_code`].
 #[derive(Debug)]
 pub struct BadInput(pub String);
 
@@ -31,9 +35,19 @@ pub fn bad(e: impl std::fmt::Display) -> anyhow::Error {
     anyhow::Error::new(BadInput(e.to_string()))
 }
 
-/// The process exit code of an error.
+/// The process exit code of an error, decided here only (CLI.md): 2 for bad input (the command
+/// line's own [`BadInput`], a design file or table that cannot be used, a design the analysis
+/// is not defined for, bad sweep parameters), 1 for every other failure.
 pub fn exit_code(e: &anyhow::Error) -> u8 {
-    if e.downcast_ref::<BadInput>().is_some() {
+    let bad_input = e.is::<BadInput>()
+        || e.is::<DesignError>()
+        || e.is::<TableError>()
+        || matches!(
+            e.downcast_ref::<EngineError>(),
+            Some(EngineError::Analysis(_))
+        )
+        || matches!(e.downcast_ref::<SweepError>(), Some(SweepError::Input(_)));
+    if bad_input {
         2
     } else {
         1
@@ -110,13 +124,18 @@ impl EngineArgs {
             PrecisionArg::F32 => Precision::F32,
             PrecisionArg::F64 => Precision::F64,
         };
-        let s = engine::select(backend, precision).map_err(|e| anyhow::anyhow!(e))?;
+        let s = backend::select(backend, precision, warn_on_fallback())?;
         if let Some(why) = &s.fallback {
             eprintln!("note: {why}");
         }
         eprintln!("engine: {} on {}", s.engine.name(), s.engine.device());
         Ok(s)
     }
+}
+
+/// The fallback report of the command line: one warning on stderr.
+pub fn warn_on_fallback() -> FallbackReport {
+    Box::new(|event| eprintln!("warning: {event}"))
 }
 
 /// The engine as reported in `--json`.
@@ -129,9 +148,9 @@ pub fn engine_json(s: &Selection) -> serde_json::Value {
     })
 }
 
-/// Load a design file (bad input on failure).
+/// Load a design file (its [`DesignError`] is bad input).
 pub fn load_problem(path: &Path) -> Result<Problem> {
-    Problem::load(path).map_err(bad)
+    Ok(Problem::load(path)?)
 }
 
 /// A number for JSON: finite, or null.

@@ -1,0 +1,112 @@
+//! The engine interface: the [`Engine`] trait and the values it returns ([`EafValue`],
+//! [`Assessment`], [`Precision`]), with the f64 [`ReferenceEngine`] beside it (`reference.rs`).
+//!
+//! The throughput engines ([`crate::fast`], [`crate::gpu`]) implement the trait from their own
+//! modules; choosing between them, and falling back at run time, is [`crate::backend`]'s job,
+//! one layer up. This module imports neither.
+
+mod reference;
+
+pub use reference::{assess_reference, ReferenceEngine};
+
+use crate::accuracy::{GeafResult, PoseStatus};
+use crate::constraints::{total_violation, workspace_violation, Violation};
+use crate::design::{Design, Problem};
+use crate::error::EngineError;
+use crate::kinematics::Pose;
+use crate::math::Real;
+use crate::montecarlo::McReport;
+use serde::Serialize;
+
+/// EAF and status of one (design, pose) sample.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct EafValue {
+    pub status: PoseStatus,
+    /// +infinity when unreachable or singular.
+    pub eaf: Real,
+}
+
+/// GEAF and constraint verdict of one design.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Assessment {
+    pub geaf: GeafResult,
+    /// Violated constraints; empty when feasible.
+    pub violations: Vec<Violation>,
+}
+
+impl Assessment {
+    /// Whether every constraint holds.
+    pub fn feasible(&self) -> bool {
+        self.violations.is_empty()
+    }
+
+    /// Sum of the violation amounts (0 when feasible).
+    pub fn violation_amount(&self) -> Real {
+        total_violation(&self.violations)
+    }
+
+    /// GEAF as a number when finite.
+    pub fn geaf_value(&self) -> Option<Real> {
+        self.geaf.geaf.is_finite().then_some(self.geaf.geaf)
+    }
+
+    /// Build from a GEAF census (None: no region) and the static constraints.
+    pub fn from_parts(region: Option<GeafResult>, mut statics: Vec<Violation>) -> Assessment {
+        let (geaf, first) = match region {
+            None => (GeafResult::empty().finish(), Some(Violation::NoRegion)),
+            Some(r) => (r, workspace_violation(&r)),
+        };
+        if let Some(w) = first {
+            statics.insert(0, w);
+        }
+        Assessment {
+            geaf,
+            violations: statics,
+        }
+    }
+}
+
+/// Arithmetic precision of an engine.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Precision {
+    #[default]
+    F32,
+    F64,
+}
+
+/// One way of computing the model.
+pub trait Engine: Send + Sync {
+    /// Short name: "reference", "cpu" or "gpu".
+    fn name(&self) -> &'static str;
+    /// What it runs on (CPU model and threads, or the GPU adapter).
+    fn device(&self) -> String;
+    /// Arithmetic precision.
+    fn precision(&self) -> Precision;
+    /// EAF of the pairs (`designs[i]`, `poses[i]`); the slices have equal length.
+    fn eaf_pairs(&self, designs: &[Design], poses: &[Pose]) -> Result<Vec<EafValue>, EngineError>;
+    /// EAF over designs x poses, design-major (index d * poses.len() + p).
+    fn eaf_grid(&self, designs: &[Design], poses: &[Pose]) -> Result<Vec<EafValue>, EngineError>;
+    /// GEAF over each design's own region, and its constraints; region, bounds and limits are
+    /// those of `base`.
+    fn assess(&self, base: &Problem, designs: &[Design]) -> Result<Vec<Assessment>, EngineError>;
+    /// Monte Carlo of one problem; `progress` receives the trials done so far.
+    fn montecarlo(
+        &self,
+        problem: &Problem,
+        trials: u64,
+        seed: u64,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<McReport, EngineError>;
+}
+
+pub(crate) fn check_pairs(designs: &[Design], poses: &[Pose]) -> Result<(), EngineError> {
+    if designs.len() != poses.len() {
+        return Err(EngineError::Input(format!(
+            "eaf_pairs needs as many designs as poses, got {} and {}",
+            designs.len(),
+            poses.len()
+        )));
+    }
+    Ok(())
+}

@@ -1,0 +1,79 @@
+//! The f64 reference engine: clear and general, it builds E and takes its SVD, one thread. It
+//! is the judge the throughput engines are tested against, and the final check of the optimiser.
+
+use super::{check_pairs, Assessment, EafValue, Engine, Precision};
+use crate::accuracy::{self, EafMethod};
+use crate::constraints::static_violations;
+use crate::design::{Design, Problem};
+use crate::error::EngineError;
+use crate::geometry::Geometry;
+use crate::kinematics::Pose;
+use crate::montecarlo::McReport;
+use crate::region::Region;
+
+/// Assessment of one problem by the reference path with the given EAF method.
+pub fn assess_reference(p: &Problem, method: EafMethod) -> Assessment {
+    let g = Geometry::from_design(&p.design);
+    let statics = static_violations(p, &g);
+    let census = Region::new(&g, &p.region).map(|r| accuracy::geaf(&g, &r, method));
+    Assessment::from_parts(census, statics)
+}
+
+/// The f64 reference engine: clear and general, builds E and takes its SVD. Single-threaded.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ReferenceEngine;
+
+fn value(s: accuracy::EafSample) -> EafValue {
+    EafValue {
+        status: s.status,
+        eaf: s.eaf,
+    }
+}
+
+impl Engine for ReferenceEngine {
+    fn name(&self) -> &'static str {
+        "reference"
+    }
+    fn device(&self) -> String {
+        "CPU, 1 thread (f64, nalgebra SVD)".into()
+    }
+    fn precision(&self) -> Precision {
+        Precision::F64
+    }
+    fn eaf_pairs(&self, designs: &[Design], poses: &[Pose]) -> Result<Vec<EafValue>, EngineError> {
+        check_pairs(designs, poses)?;
+        Ok(designs
+            .iter()
+            .zip(poses)
+            .map(|(d, p)| value(accuracy::eaf_svd(&Geometry::from_design(d), p)))
+            .collect())
+    }
+    fn eaf_grid(&self, designs: &[Design], poses: &[Pose]) -> Result<Vec<EafValue>, EngineError> {
+        let mut out = Vec::with_capacity(designs.len() * poses.len());
+        for d in designs {
+            let g = Geometry::from_design(d);
+            out.extend(poses.iter().map(|p| value(accuracy::eaf_svd(&g, p))));
+        }
+        Ok(out)
+    }
+    fn assess(&self, base: &Problem, designs: &[Design]) -> Result<Vec<Assessment>, EngineError> {
+        Ok(designs
+            .iter()
+            .map(|d| assess_reference(&base.with_design(*d), EafMethod::Svd))
+            .collect())
+    }
+    fn montecarlo(
+        &self,
+        problem: &Problem,
+        trials: u64,
+        seed: u64,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<McReport, EngineError> {
+        // One thread, like the rest of the reference path (the result does not depend on it).
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .map_err(|e| EngineError::Device(format!("cannot start a thread: {e}")))?;
+        Ok(pool.install(|| crate::montecarlo::run(problem, trials, seed, progress))?)
+    }
+}
