@@ -1,10 +1,15 @@
 //! The design constraints of MODEL.md: workspace, architecture singularity, joint spacing and
-//! bounds, each violation named, with a scalar measure of how far a design is from feasible.
+//! bounds. Each is a [`ConstraintKind`]; each side of one is formulated once, as a [`Measure`]
+//! (value, limit, signed margin), from which both the [`Violation`]s of an assessment and the
+//! optimiser's [`Margin`]s derive. A violation is named and has a scalar measure of how far a
+//! design is from feasible.
 
 use crate::accuracy::GeafResult;
 use crate::design::{Design, Problem, Var};
 use crate::geometry::Geometry;
+use crate::kinematics::inverse;
 use crate::math::Real;
+use crate::region::Region;
 use serde::Serialize;
 use std::fmt;
 
@@ -213,43 +218,250 @@ pub fn joint_chords(d: &Design) -> (Real, Real) {
     )
 }
 
-/// The constraints that do not need the region poses (bounds, R_0 >= R_B, spacing).
-pub fn static_violations(p: &Problem, g: &Geometry) -> Vec<Violation> {
-    let mut v = Vec::new();
+/// What one [`Measure`] measures: one side of one constraint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Quantity {
+    /// A free variable against its lower bound (file units).
+    BoundLow(Var),
+    /// A free variable against its upper bound (file units).
+    BoundHigh(Var),
+    /// R_0 against R_B (the architecture singularity).
+    PlatformRadius,
+    /// The chord within a pair of spherical joints against `joint_spacing`.
+    PairChord,
+    /// The chord between neighbouring pairs against `joint_spacing`.
+    BetweenPairsChord,
+    /// The smallest slider position over the region against 0.
+    StrokeLow,
+    /// The largest slider position over the region against `lambda_max`.
+    StrokeHigh,
+}
+
+impl Quantity {
+    /// The constraint this is a side of.
+    pub fn kind(self) -> ConstraintKind {
+        match self {
+            Quantity::BoundLow(v) | Quantity::BoundHigh(v) => ConstraintKind::Bound(v),
+            Quantity::PlatformRadius => ConstraintKind::ArchitectureSingularity,
+            Quantity::PairChord | Quantity::BetweenPairsChord => ConstraintKind::JointSpacing,
+            Quantity::StrokeLow | Quantity::StrokeHigh => ConstraintKind::Workspace,
+        }
+    }
+
+    /// Whether the value must stay at or below the limit (else at or above).
+    pub fn is_upper_limit(self) -> bool {
+        matches!(self, Quantity::BoundHigh(_) | Quantity::StrokeHigh)
+    }
+}
+
+/// Bounds are met up to this much rounding (file units).
+const BOUND_SLACK: Real = 1e-9;
+
+/// One side of a constraint measured at a design: the single formulation from which both the
+/// [`Violation`]s ([`static_violations`]) and the optimiser's [`Margin`]s derive.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Measure {
+    pub quantity: Quantity,
+    /// The measured value, in `unit`.
+    pub value: Real,
+    /// The limit it is held against, in `unit`.
+    pub limit: Real,
+    pub unit: &'static str,
+    /// A margin below this counts as active (binding) in the optimiser's report.
+    pub tolerance: Real,
+}
+
+impl Measure {
+    /// The constraint this measures.
+    pub fn kind(&self) -> ConstraintKind {
+        self.quantity.kind()
+    }
+
+    /// Signed distance to the limit in `unit`: >= 0 when satisfied.
+    pub fn margin(&self) -> Real {
+        if self.quantity.is_upper_limit() {
+            self.limit - self.value
+        } else {
+            self.value - self.limit
+        }
+    }
+
+    /// Whether the constraint side holds. Bounds allow [`BOUND_SLACK`] of rounding and fail on
+    /// NaN; the other constraints fail only on a definite shortfall.
+    pub fn holds(&self) -> bool {
+        match self.quantity {
+            Quantity::BoundLow(_) => self.value >= self.limit - BOUND_SLACK,
+            Quantity::BoundHigh(_) => self.value <= self.limit + BOUND_SLACK,
+            q if q.is_upper_limit() => !(self.value > self.limit),
+            _ => !(self.value < self.limit),
+        }
+    }
+
+    /// The name of the side as the optimiser reports it ("bound h >= 150", "R_0 >= R_B", ...).
+    pub fn name(&self) -> String {
+        let limit = self.limit;
+        match self.quantity {
+            Quantity::BoundLow(v) => format!("bound {} >= {limit}", v.name()),
+            Quantity::BoundHigh(v) => format!("bound {} <= {limit}", v.name()),
+            Quantity::PlatformRadius => "R_0 >= R_B".into(),
+            Quantity::PairChord => format!("pair chord >= {limit}"),
+            Quantity::BetweenPairsChord => format!("between-pairs chord >= {limit}"),
+            Quantity::StrokeLow => "workspace lambda >= 0".into(),
+            Quantity::StrokeHigh => "workspace lambda <= lambda_max".into(),
+        }
+    }
+}
+
+/// The constraints that do not need the region poses, measured: both bounds of every free
+/// variable (in [`Var::ALL`] order), R_0 >= R_B, then the pair and between-pairs chords.
+pub fn static_measures(p: &Problem, g: &Geometry) -> Vec<Measure> {
     let d = &p.design;
+    let mut out = Vec::with_capacity(2 * Var::ALL.len() + 3);
     for var in Var::ALL {
         let [lo, hi] = p.bounds.of(var);
         let value = d.get(var);
-        if !(value >= lo - 1e-9 && value <= hi + 1e-9) {
-            v.push(Violation::Bound {
-                var: var.name(),
+        let tolerance = 1e-3 * (hi - lo);
+        for (quantity, limit) in [
+            (Quantity::BoundLow(var), lo),
+            (Quantity::BoundHigh(var), hi),
+        ] {
+            out.push(Measure {
+                quantity,
                 value,
-                lo,
-                hi,
+                limit,
+                unit: var.unit(),
+                tolerance,
             });
         }
     }
-    let r0 = g.r0();
-    if r0 < d.r_b {
-        v.push(Violation::ArchitectureSingularity { r0, r_b: d.r_b });
-    }
+    let mm = |quantity, value, limit| Measure {
+        quantity,
+        value,
+        limit,
+        unit: "mm",
+        tolerance: 0.5,
+    };
+    out.push(mm(Quantity::PlatformRadius, g.r0(), d.r_b));
     let min = p.limits.joint_spacing;
     let (pair, between) = joint_chords(d);
-    if pair < min {
-        v.push(Violation::JointSpacing {
-            chord: "pair",
-            length: pair,
-            min,
-        });
+    out.push(mm(Quantity::PairChord, pair, min));
+    out.push(mm(Quantity::BetweenPairsChord, between, min));
+    out
+}
+
+/// The stroke sides of the workspace constraint, measured over the region poses that have an
+/// inverse kinematics: the smallest slider position against 0 and the largest against
+/// `lambda_max`. Empty when the design has no region. (The workspace *violation* comes from the
+/// GEAF census, [`workspace_violation`], which also counts unreachable and singular poses.)
+pub fn workspace_measures(p: &Problem, g: &Geometry) -> Vec<Measure> {
+    let Some(r) = Region::new(g, &p.region) else {
+        return Vec::new();
+    };
+    let mut low = Real::INFINITY;
+    let mut high = Real::NEG_INFINITY;
+    for pose in &r.poses {
+        if let Ok(s) = inverse(g, pose) {
+            for l in s.lambda {
+                low = low.min(l);
+                high = high.max(l);
+            }
+        }
     }
-    if between < min {
-        v.push(Violation::JointSpacing {
-            chord: "between_pairs",
-            length: between,
-            min,
-        });
+    let mm = |quantity, value, limit| Measure {
+        quantity,
+        value,
+        limit,
+        unit: "mm",
+        tolerance: 0.5,
+    };
+    vec![
+        mm(Quantity::StrokeLow, low, 0.0),
+        mm(Quantity::StrokeHigh, high, p.design.lambda_max),
+    ]
+}
+
+/// The constraints that do not need the region poses (bounds, R_0 >= R_B, spacing), as
+/// violations derived from [`static_measures`]: a bound (two sides) is reported once per
+/// variable, the other constraints once per side that fails.
+pub fn static_violations(p: &Problem, g: &Geometry) -> Vec<Violation> {
+    let measures = static_measures(p, g);
+    let mut v = Vec::new();
+    for sides in measures.chunk_by(|a, b| a.kind() == b.kind()) {
+        if let ConstraintKind::Bound(var) = sides[0].kind() {
+            if !sides.iter().all(Measure::holds) {
+                v.push(Violation::Bound {
+                    var: var.name(),
+                    value: sides[0].value,
+                    lo: sides[0].limit,
+                    hi: sides[1].limit,
+                });
+            }
+            continue;
+        }
+        for m in sides.iter().filter(|m| !m.holds()) {
+            v.push(match m.quantity {
+                Quantity::PlatformRadius => Violation::ArchitectureSingularity {
+                    r0: m.value,
+                    r_b: m.limit,
+                },
+                Quantity::PairChord => Violation::JointSpacing {
+                    chord: "pair",
+                    length: m.value,
+                    min: m.limit,
+                },
+                Quantity::BetweenPairsChord => Violation::JointSpacing {
+                    chord: "between_pairs",
+                    length: m.value,
+                    min: m.limit,
+                },
+                q => unreachable!("{q:?} is not a static constraint"),
+            });
+        }
     }
     v
+}
+
+/// How close a constraint side is to binding at a design, as the optimiser reports it.
+#[derive(Debug, Clone, Serialize)]
+pub struct Margin {
+    pub constraint: String,
+    /// Distance to the limit, in `unit` (>= 0 when satisfied).
+    pub margin: f64,
+    pub unit: &'static str,
+    /// Whether the margin is below the activity tolerance.
+    pub active: bool,
+}
+
+impl From<&Measure> for Margin {
+    fn from(m: &Measure) -> Margin {
+        let margin = m.margin();
+        Margin {
+            constraint: m.name(),
+            margin,
+            unit: m.unit,
+            active: margin < m.tolerance,
+        }
+    }
+}
+
+/// Margins of every constraint side at a design (positive: satisfied), and which are active:
+/// [`static_measures`] then [`workspace_measures`].
+pub fn margins(p: &Problem) -> Vec<Margin> {
+    let g = Geometry::from_design(&p.design);
+    static_measures(p, &g)
+        .iter()
+        .chain(&workspace_measures(p, &g))
+        .map(Margin::from)
+        .collect()
+}
+
+/// Names of the active constraints.
+pub fn active(margins: &[Margin]) -> Vec<String> {
+    margins
+        .iter()
+        .filter(|m| m.active)
+        .map(|m| m.constraint.clone())
+        .collect()
 }
 
 /// The workspace violation of a GEAF census, if any.

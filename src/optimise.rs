@@ -14,13 +14,11 @@
 //! * IPOP restarts (population doubled) refine the result.
 
 use crate::cmaes::{minimize, CmaesError, CmaesOptions, Evaluation};
+use crate::constraints::Violation;
+pub use crate::constraints::{active, margins, Margin};
 use crate::design::{Design, Problem, Var};
 use crate::engine::{Assessment, Engine, Precision};
 use crate::error::EngineError;
-use crate::fast::FastEngine;
-use crate::geometry::Geometry;
-use crate::kinematics::inverse;
-use crate::region::Region;
 use serde::Serialize;
 use std::time::Instant;
 use thiserror::Error;
@@ -59,12 +57,22 @@ pub enum OptimiseError {
     #[error("optimiser: {0}")]
     Cmaes(#[from] CmaesError),
     #[error(
-        "no feasible design was found in {evaluations} evaluations (least violated: {violations})"
+        "no feasible design was found in {evaluations} evaluations (least violated: {})",
+        joined(.violations)
     )]
     NoFeasible {
         evaluations: usize,
-        violations: String,
+        /// The violations of the least violated design checked (empty: none was checked).
+        violations: Vec<Violation>,
     },
+}
+
+fn joined(violations: &[Violation]) -> String {
+    violations
+        .iter()
+        .map(|v| v.to_string())
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 /// One generation of the convergence log.
@@ -77,17 +85,6 @@ pub struct LogRow {
     pub sigma: f64,
     /// Best feasible GEAF so far (infinite before the first feasible design).
     pub best_geaf: f64,
-}
-
-/// How close a constraint is to binding at the optimum.
-#[derive(Debug, Clone, Serialize)]
-pub struct Margin {
-    pub constraint: String,
-    /// Distance to the limit, in `unit` (>= 0 when satisfied).
-    pub margin: f64,
-    pub unit: &'static str,
-    /// Whether the margin is below the activity tolerance.
-    pub active: bool,
 }
 
 /// The result of an optimisation.
@@ -188,14 +185,17 @@ fn search(
     }
 }
 
-/// Minimise GEAF from `start` (its design is the first mean). `progress` sees every generation.
+/// Minimise GEAF from `start` (its design is the first mean) on `engine`. `progress` sees every
+/// generation.
 ///
-/// On an f32 engine the result is polished by a short f64 search on the fast CPU engine from
-/// the f32 optimum: the optimum lies on constraint boundaries (the stroke limit), where f32
-/// verdicts can differ from the f64 reference's.
+/// On an f32 engine the result is polished by a short search on `polish` (an f64 engine, the
+/// fast CPU engine in the command line) from the f32 optimum: the optimum lies on constraint
+/// boundaries (the stroke limit), where f32 verdicts can differ from the f64 reference's. An
+/// f64 `engine` is not polished and `polish` is not used.
 pub fn optimise(
     start: &Problem,
     engine: &dyn Engine,
+    polish: &dyn Engine,
     opts: &OptimiseOptions,
     mut progress: impl FnMut(&LogRow),
 ) -> Result<OptimiseResult, OptimiseError> {
@@ -239,7 +239,7 @@ pub fn optimise(
         let mut polish_archive = Archive::new(ARCHIVE);
         let polish = search(
             start,
-            &FastEngine::new(),
+            polish,
             &first.best.x,
             &polish_opts,
             &mut polish_archive,
@@ -274,15 +274,7 @@ pub fn optimise(
     let Some((best, check)) = found else {
         return Err(OptimiseError::NoFeasible {
             evaluations,
-            violations: least
-                .map(|c| {
-                    c.violations
-                        .iter()
-                        .map(|v| v.to_string())
-                        .collect::<Vec<_>>()
-                        .join("; ")
-                })
-                .unwrap_or_default(),
+            violations: least.map(|c| c.violations).unwrap_or_default(),
         });
     };
     Ok(OptimiseResult {
@@ -337,60 +329,4 @@ impl Archive {
     fn sorted(&self) -> impl Iterator<Item = Design> + '_ {
         self.items.iter().map(|(_, d)| *d)
     }
-}
-
-/// Margins of every constraint at a design (positive: satisfied), and which are active.
-pub fn margins(p: &Problem) -> Vec<Margin> {
-    let d = &p.design;
-    let g = Geometry::from_design(d);
-    let mut out = Vec::new();
-    let mut push = |constraint: String, margin: f64, unit: &'static str, tol: f64| {
-        out.push(Margin {
-            constraint,
-            margin,
-            unit,
-            active: margin < tol,
-        });
-    };
-    for v in Var::ALL {
-        let [lo, hi] = p.bounds.of(v);
-        let x = d.get(v);
-        let tol = 1e-3 * (hi - lo);
-        push(format!("bound {} >= {lo}", v.name()), x - lo, v.unit(), tol);
-        push(format!("bound {} <= {hi}", v.name()), hi - x, v.unit(), tol);
-    }
-    push("R_0 >= R_B".into(), g.r0() - d.r_b, "mm", 0.5);
-    let min = p.limits.joint_spacing;
-    let (pair, between) = crate::constraints::joint_chords(d);
-    push(format!("pair chord >= {min}"), pair - min, "mm", 0.5);
-    push(
-        format!("between-pairs chord >= {min}"),
-        between - min,
-        "mm",
-        0.5,
-    );
-    if let Some(r) = Region::new(&g, &p.region) {
-        let mut low = f64::INFINITY;
-        let mut high = f64::INFINITY;
-        for pose in &r.poses {
-            if let Ok(s) = inverse(&g, pose) {
-                for l in s.lambda {
-                    low = low.min(l);
-                    high = high.min(d.lambda_max - l);
-                }
-            }
-        }
-        push("workspace lambda >= 0".into(), low, "mm", 0.5);
-        push("workspace lambda <= lambda_max".into(), high, "mm", 0.5);
-    }
-    out
-}
-
-/// Names of the active constraints.
-pub fn active(margins: &[Margin]) -> Vec<String> {
-    margins
-        .iter()
-        .filter(|m| m.active)
-        .map(|m| m.constraint.clone())
-        .collect()
 }

@@ -673,7 +673,9 @@ fn optimiser_on_the_f32_engine_returns_a_reference_feasible_optimum() {
         seed: 2,
         ..Default::default()
     };
-    let r = hsm_gpu::optimise::optimise(&start, e, &opts, |_| {}).unwrap();
+    let r =
+        hsm_gpu::optimise::optimise(&start, e, &hsm_gpu::fast::FastEngine::new(), &opts, |_| {})
+            .unwrap();
     let check = assess_reference(&r.best, EafMethod::Svd);
     assert!(check.feasible(), "{:?}", check.violations);
     assert!(r.geaf <= 3.92e-8, "GEAF {:e}", r.geaf);

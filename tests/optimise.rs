@@ -17,6 +17,7 @@ fn paper_problem_reaches_the_paper_optimum_for_five_seeds() {
         let r = optimise(
             &start,
             &engine,
+            &engine,
             &OptimiseOptions {
                 seed,
                 ..Default::default()
@@ -68,6 +69,7 @@ fn tighter_limits_are_respected_and_reported_active() {
     let r = optimise(
         &start,
         &FastEngine::new(),
+        &FastEngine::new(),
         &OptimiseOptions {
             seed: 3,
             ..Default::default()
@@ -90,6 +92,7 @@ fn an_infeasible_start_still_returns_a_feasible_design() {
     assert!(!assess_reference(&start, EafMethod::Svd).feasible());
     let r = optimise(
         &start,
+        &FastEngine::new(),
         &FastEngine::new(),
         &OptimiseOptions {
             seed: 2,

@@ -4,6 +4,7 @@ use super::{engine_json, load_problem, print_json, EngineArgs};
 use anyhow::{Context, Result};
 use clap::Args;
 use hsm_gpu::design::{Design, DesignValues, Problem, Var};
+use hsm_gpu::fast::FastEngine;
 use hsm_gpu::optimise::{active, optimise, LogRow, OptimiseOptions, OptimiseResult};
 use std::path::PathBuf;
 
@@ -87,7 +88,9 @@ pub fn run_optimiser(
         indicatif::ProgressStyle::with_template("{spinner} {msg} [{elapsed}]")
             .expect("valid template"),
     );
-    let r = optimise(start, sel.engine.as_ref(), opts, |row| {
+    // The f64 polish after an f32 search runs on the fast CPU engine.
+    let polish = FastEngine::new();
+    let r = optimise(start, sel.engine.as_ref(), &polish, opts, |row| {
         pb.set_message(format!(
             "run {} generation {} evaluations {} best GEAF {:.5e} sigma {:.2e}",
             row.run, row.generation, row.evaluations, row.best_geaf, row.sigma
