@@ -1,16 +1,29 @@
-//! Typed errors of the library.
+//! Typed errors of the library, one per domain: design files ([`DesignError`]), input tables
+//! ([`TableError`]), forward kinematics ([`ForwardError`]), engines ([`EngineError`]) and
+//! analyses ([`AnalysisError`]). Failures of other libraries are kept as sources, not text.
+//! Which of them are bad input (exit code 2) is decided in one place, the binary's
+//! `cli::exit_code`.
 
 use thiserror::Error;
 
 /// A design file or design value that cannot be used.
-#[derive(Debug, Clone, Error, PartialEq)]
+#[derive(Debug, Error)]
 pub enum DesignError {
     /// The file could not be read.
-    #[error("cannot read {file}: {message}")]
-    Io { file: String, message: String },
-    /// The file is not valid TOML for a design (unknown key, missing field, wrong type).
-    #[error("{file}: {message}")]
-    Parse { file: String, message: String },
+    #[error("cannot read {file}")]
+    Io {
+        file: String,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file is not valid TOML for a design (unknown key, missing field, wrong type). The
+    /// TOML error is the message itself (it quotes the line at fault), so it is shown, not
+    /// chained as a source.
+    #[error("{file}: {error}")]
+    Parse {
+        file: String,
+        error: Box<toml::de::Error>,
+    },
     /// A field has a value that describes no buildable HexaSlide.
     #[error("field `{field}` = {value}: {reason}")]
     Invalid {
@@ -48,10 +61,14 @@ impl DesignError {
 }
 
 /// A malformed row or field of an input table (CSV).
-#[derive(Debug, Clone, Error, PartialEq)]
+#[derive(Debug, Error)]
 pub enum TableError {
-    #[error("{file}: cannot read: {message}")]
-    Io { file: String, message: String },
+    #[error("{file}: cannot read")]
+    Io {
+        file: String,
+        #[source]
+        source: csv::Error,
+    },
     #[error("{file}: header is missing column `{column}` (expected {expected})")]
     MissingColumn {
         file: String,
@@ -71,11 +88,19 @@ pub enum TableError {
         column: String,
         reason: String,
     },
-    #[error("{file}: row {row}: {reason}")]
-    BadRow {
+    /// A row the CSV reader rejects.
+    #[error("{file}: row {row}: {error}")]
+    BadRecord {
         file: String,
         row: usize,
-        reason: String,
+        error: csv::Error,
+    },
+    #[error("{file}: row {row}: has {fields} fields, the header has {header}")]
+    RowLength {
+        file: String,
+        row: usize,
+        fields: usize,
+        header: usize,
     },
 }
 

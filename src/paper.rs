@@ -1,6 +1,46 @@
-//! The numbers the paper reports, for `reproduce`.
+//! The paper's numbers, in one place: its two designs (Table 1, in file units), the GEAF it
+//! reports for them, and the figures `reproduce` sets beside this engine's. The sample files
+//! `data/paper_initial.toml` and `data/paper_optimum.toml` hold the same designs (a test checks
+//! that they agree with this module).
 
-use crate::design::Design;
+use crate::design::{Design, DesignValues};
+
+/// The paper's initial design (Table 1), with the reconstructed R_A = 1000 mm and
+/// lambda_max = 800 mm (file units: mm, degrees).
+pub const INITIAL: DesignValues = DesignValues {
+    r_a: 1000.0,
+    lambda_max: 800.0,
+    h: 220.0,
+    beta: 30.0,
+    psi: 83.6,
+    l: 992.8,
+    r_b: 165.0,
+    alpha: 0.0,
+};
+
+/// The paper's optimum design (Table 1), with the same R_A and stroke (file units).
+pub const OPTIMUM: DesignValues = DesignValues {
+    r_a: 1000.0,
+    lambda_max: 800.0,
+    h: 188.9,
+    beta: 56.4,
+    psi: 105.6,
+    l: 927.9,
+    r_b: 630.1,
+    alpha: 26.88,
+};
+
+impl Design {
+    /// The paper's initial design, [`INITIAL`].
+    pub fn paper_initial() -> Design {
+        INITIAL.to_design()
+    }
+
+    /// The paper's optimum design, [`OPTIMUM`].
+    pub fn paper_optimum() -> Design {
+        OPTIMUM.to_design()
+    }
+}
 
 /// GEAF of the paper's Table 1.
 pub const GEAF_INITIAL: f64 = 0.7287e-5;

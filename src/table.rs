@@ -24,34 +24,35 @@ impl Table {
     /// Read a CSV file.
     pub fn read(path: &Path) -> Result<Table, TableError> {
         let file = path.display().to_string();
-        let io = |e: &dyn std::fmt::Display| TableError::Io {
+        let io = |source| TableError::Io {
             file: file.clone(),
-            message: e.to_string(),
+            source,
         };
         let mut rdr = csv::ReaderBuilder::new()
             .trim(csv::Trim::All)
             .flexible(true)
             .comment(Some(b'#'))
             .from_path(path)
-            .map_err(|e| io(&e))?;
+            .map_err(io)?;
         let header: Vec<String> = rdr
             .headers()
-            .map_err(|e| io(&e))?
+            .map_err(io)?
             .iter()
             .map(|h| h.to_string())
             .collect();
         let mut rows = Vec::new();
         for (k, rec) in rdr.records().enumerate() {
-            let rec = rec.map_err(|e| TableError::BadRow {
+            let rec = rec.map_err(|error| TableError::BadRecord {
                 file: file.clone(),
                 row: k + 1,
-                reason: e.to_string(),
+                error,
             })?;
             if rec.len() != header.len() {
-                return Err(TableError::BadRow {
+                return Err(TableError::RowLength {
                     file: file.clone(),
                     row: k + 1,
-                    reason: format!("has {} fields, the header has {}", rec.len(), header.len()),
+                    fields: rec.len(),
+                    header: header.len(),
                 });
             }
             rows.push(rec.iter().map(|s| s.to_string()).collect());

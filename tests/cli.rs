@@ -214,11 +214,23 @@ fn geaf_one_design() {
 fn geaf_design_table() {
     let dir = tempfile::tempdir().unwrap();
     let t = dir.path().join("d.csv");
-    std::fs::write(
-        &t,
-        "h,beta,psi,l,r_b,alpha\n220,30,83.6,992.8,165,0\n188.9,56.4,105.6,927.9,630.1,26.88\n220,30,83.6,992.8,900,0\n220,30,83.6,-5,165,0\n",
-    )
-    .unwrap();
+    // The paper's two designs (from hsm_gpu::paper), then the initial one with r_b out of
+    // bounds and with an invalid link length.
+    let row = |d: &hsm_gpu::design::DesignValues| {
+        format!(
+            "{},{},{},{},{},{}\n",
+            d.h, d.beta, d.psi, d.l, d.r_b, d.alpha
+        )
+    };
+    let (a, b) = (hsm_gpu::paper::INITIAL, hsm_gpu::paper::OPTIMUM);
+    let text = format!(
+        "h,beta,psi,l,r_b,alpha\n{}{}{}{}",
+        row(&a),
+        row(&b),
+        row(&hsm_gpu::design::DesignValues { r_b: 900.0, ..a }),
+        row(&hsm_gpu::design::DesignValues { l: -5.0, ..a }),
+    );
+    std::fs::write(&t, text).unwrap();
     let out = dir.path().join("o.csv");
     hsm()
         .args([

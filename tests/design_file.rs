@@ -1,7 +1,7 @@
 //! Design files: the shipped files load, and each kind of bad input is a clear error naming the
 //! field and the reason.
 
-use hsm_gpu::design::{Design, Problem};
+use hsm_gpu::design::{Design, DesignFile, Problem};
 use hsm_gpu::error::DesignError;
 
 fn data(name: &str) -> std::path::PathBuf {
@@ -35,6 +35,24 @@ fn shipped_designs_load() {
     );
     let c = Problem::from_toml_str(&text, "x").unwrap();
     assert_eq!(c.budget, Problem::new(Design::paper_initial()).budget);
+}
+
+#[test]
+fn shipped_paper_designs_are_the_ones_in_paper_rs() {
+    // The sample files hold the paper's designs exactly as `hsm_gpu::paper` writes them (file
+    // units, no conversion in between).
+    for (file, values) in [
+        ("paper_initial.toml", hsm_gpu::paper::INITIAL),
+        ("paper_optimum.toml", hsm_gpu::paper::OPTIMUM),
+    ] {
+        let text = std::fs::read_to_string(data(file)).unwrap();
+        let f: DesignFile = toml::from_str(&text).unwrap();
+        assert_eq!(f.design, values, "{file}");
+        assert_eq!(f.region, None, "{file}");
+        assert_eq!(f.budget, None, "{file}");
+        assert_eq!(f.bounds, None, "{file}");
+        assert_eq!(f.limits, None, "{file}");
+    }
 }
 
 #[test]

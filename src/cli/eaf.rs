@@ -99,7 +99,7 @@ pub fn run(a: &EafArgs) -> Result<()> {
             }
         }
         (None, Some(path)) => {
-            let (table, poses) = read_poses(path).map_err(bad)?;
+            let (table, poses) = read_poses(path)?;
             let sel = a.engine.select()?;
             let designs = vec![problem.design; poses.len()];
             let values = sel.engine.eaf_pairs(&designs, &poses)?;

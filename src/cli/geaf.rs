@@ -80,7 +80,7 @@ pub fn run(a: &GeafArgs) -> Result<()> {
                 Some(b) => load_problem(b)?,
                 None => Problem::new(hsm_gpu::design::Design::paper_initial()),
             };
-            let (table, designs) = read_designs(path, &base.design).map_err(bad)?;
+            let (table, designs) = read_designs(path, &base.design)?;
             let sel = a.engine.select()?;
             let valid: Vec<usize> = (0..designs.len())
                 .filter(|&i| designs[i].validate().is_ok())

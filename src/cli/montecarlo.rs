@@ -74,13 +74,10 @@ pub fn run(a: &McArgs) -> Result<()> {
     }
     let sel = a.engine.select()?;
     let pb = progress_bar(a.trials, "trials");
+    // An analysis error (a region pose where the model is undefined) is bad input, exit 2.
     let report = sel
         .engine
-        .montecarlo(&p, a.trials, a.seed, &|done| pb.set_position(done))
-        .map_err(|e| match e {
-            hsm_gpu::error::EngineError::Analysis(e) => bad(e),
-            e => anyhow::anyhow!(e),
-        })?;
+        .montecarlo(&p, a.trials, a.seed, &|done| pb.set_position(done))?;
     pb.finish_and_clear();
     if a.json {
         let mut v = serde_json::to_value(&report)?;

@@ -1,0 +1,281 @@
+//! The problem around a design: the central region ([`RegionSpec`]), the error budget
+//! ([`ErrorBudget`]), the bounds of the free variables ([`Bounds`]) and the other limits
+//! ([`Limits`]), each with MODEL.md's defaults and its validation.
+
+use super::{Design, Var};
+use crate::error::DesignError;
+use crate::math::Real;
+use serde::{Deserialize, Serialize};
+
+/// The central region over which GEAF is averaged (MODEL.md defaults).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RegionSpec {
+    /// Half-width of the box in x (mm).
+    pub half_x: Real,
+    /// Half-width of the box in y (mm).
+    pub half_y: Real,
+    /// Half-width of the box in z (mm).
+    pub half_z: Real,
+    /// Largest orientation angle, degrees.
+    pub angle: Real,
+    /// Orientation levels per axis, evenly spaced over [-angle, angle].
+    pub levels: usize,
+    /// Height of the centre as a fraction of the way from z_min to z_max.
+    pub height_fraction: Real,
+}
+
+impl Default for RegionSpec {
+    fn default() -> Self {
+        RegionSpec {
+            half_x: 50.0,
+            half_y: 50.0,
+            half_z: 50.0,
+            angle: 5.0,
+            levels: 3,
+            height_fraction: 1.0 / 3.0,
+        }
+    }
+}
+
+impl RegionSpec {
+    /// Number of poses: 9 points times levels^3 orientations.
+    pub fn pose_count(&self) -> usize {
+        9 * self.levels.pow(3)
+    }
+
+    /// The orientation levels in radians.
+    pub fn angle_levels(&self) -> Vec<Real> {
+        let a = self.angle.to_radians();
+        if self.levels == 1 {
+            return vec![0.0];
+        }
+        (0..self.levels)
+            .map(|k| -a + 2.0 * a * k as Real / (self.levels - 1) as Real)
+            .collect()
+    }
+
+    fn validate(&self) -> Result<(), DesignError> {
+        let bad = |field: &str, value: Real, reason: &str| DesignError::Invalid {
+            field: format!("region.{field}"),
+            value,
+            reason: reason.to_string(),
+        };
+        for (n, v) in [
+            ("half_x", self.half_x),
+            ("half_y", self.half_y),
+            ("half_z", self.half_z),
+            ("angle", self.angle),
+        ] {
+            if !v.is_finite() || v < 0.0 {
+                return Err(bad(n, v, "must be a finite, non-negative number"));
+            }
+        }
+        if self.angle >= 90.0 {
+            return Err(bad("angle", self.angle, "must be below 90 degrees"));
+        }
+        if self.levels == 0 || self.levels > 64 {
+            return Err(bad(
+                "levels",
+                self.levels as Real,
+                "must be between 1 and 64",
+            ));
+        }
+        if !(self.height_fraction.is_finite() && (0.0..=1.0).contains(&self.height_fraction)) {
+            return Err(bad(
+                "height_fraction",
+                self.height_fraction,
+                "must be in [0, 1]",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Structural error budget of the paper's Table 2 (micrometres).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ErrorBudget {
+    /// Half-width of the uniform actuator error dLambda_i.
+    pub actuator: Real,
+    /// Half-width of the uniform link-length error dl_i.
+    pub link: Real,
+    /// Radius of the ball of the platform-joint error dCB'_i.
+    pub platform_joint: Real,
+    /// Radius of the ball of the base-joint error dOA_i,0.
+    pub base_joint: Real,
+    /// Radius of the ball of the rail-alignment error lambda_i da_i.
+    pub rail_alignment: Real,
+}
+
+impl Default for ErrorBudget {
+    fn default() -> Self {
+        ErrorBudget {
+            actuator: 1.0,
+            link: 10.0,
+            platform_joint: 10.0,
+            base_joint: 10.0,
+            rail_alignment: 10.0,
+        }
+    }
+}
+
+impl ErrorBudget {
+    fn validate(&self) -> Result<(), DesignError> {
+        for (n, v) in [
+            ("actuator", self.actuator),
+            ("link", self.link),
+            ("platform_joint", self.platform_joint),
+            ("base_joint", self.base_joint),
+            ("rail_alignment", self.rail_alignment),
+        ] {
+            if !v.is_finite() || v < 0.0 {
+                return Err(DesignError::Invalid {
+                    field: format!("budget.{n}"),
+                    value: v,
+                    reason: "must be a finite, non-negative error size (um)".into(),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Variance of each of the 48 error sources (um^2), in the column order of E:
+    /// U(-a, a) has a^2/3; each component of a ball of radius r has r^2/5.
+    pub fn variances(&self) -> [Real; 48] {
+        let mut s = [0.0; 48];
+        let ball = |r: Real| r * r / 5.0;
+        for i in 0..6 {
+            s[i] = self.actuator * self.actuator / 3.0;
+            s[6 + i] = self.link * self.link / 3.0;
+        }
+        for k in 0..18 {
+            s[12 + k] = ball(self.platform_joint);
+            s[30 + k] = ball(self.base_joint) + ball(self.rail_alignment);
+        }
+        s
+    }
+}
+
+/// Bounds of the six free variables, file units (mm, degrees).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Bounds {
+    pub h: [Real; 2],
+    pub beta: [Real; 2],
+    pub psi: [Real; 2],
+    pub l: [Real; 2],
+    pub r_b: [Real; 2],
+    pub alpha: [Real; 2],
+}
+
+impl Default for Bounds {
+    fn default() -> Self {
+        Bounds {
+            h: [150.0, 400.0],
+            beta: [10.0, 70.0],
+            psi: [20.0, 110.0],
+            l: [600.0, 1400.0],
+            r_b: [100.0, 700.0],
+            alpha: [-40.0, 40.0],
+        }
+    }
+}
+
+impl Bounds {
+    /// The [lo, hi] of a variable.
+    pub fn of(&self, v: Var) -> [Real; 2] {
+        match v {
+            Var::H => self.h,
+            Var::Beta => self.beta,
+            Var::Psi => self.psi,
+            Var::L => self.l,
+            Var::RB => self.r_b,
+            Var::Alpha => self.alpha,
+        }
+    }
+
+    /// Lower bounds in [`Var::ALL`] order.
+    pub fn lower(&self) -> [Real; 6] {
+        Var::ALL.map(|v| self.of(v)[0])
+    }
+
+    /// Upper bounds in [`Var::ALL`] order.
+    pub fn upper(&self) -> [Real; 6] {
+        Var::ALL.map(|v| self.of(v)[1])
+    }
+
+    fn validate(&self) -> Result<(), DesignError> {
+        for v in Var::ALL {
+            let [lo, hi] = self.of(v);
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return Err(DesignError::Invalid {
+                    field: format!("bounds.{}", v.name()),
+                    value: if lo.is_finite() { hi } else { lo },
+                    reason: format!("must be finite with lo < hi, got [{lo}, {hi}]"),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Other design limits.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Limits {
+    /// Smallest allowed chord between neighbouring spherical joints (mm).
+    pub joint_spacing: Real,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            joint_spacing: 100.0,
+        }
+    }
+}
+
+/// A design with the problem around it: what a design file holds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Problem {
+    pub design: Design,
+    pub region: RegionSpec,
+    pub budget: ErrorBudget,
+    pub bounds: Bounds,
+    pub limits: Limits,
+}
+
+impl Problem {
+    /// A problem with MODEL.md defaults around `design`.
+    pub fn new(design: Design) -> Problem {
+        Problem {
+            design,
+            region: RegionSpec::default(),
+            budget: ErrorBudget::default(),
+            bounds: Bounds::default(),
+            limits: Limits::default(),
+        }
+    }
+
+    /// The same problem around another design.
+    pub fn with_design(&self, design: Design) -> Problem {
+        Problem { design, ..*self }
+    }
+
+    /// Validate the design and every table.
+    pub fn validate(&self) -> Result<(), DesignError> {
+        self.design.validate()?;
+        self.region.validate()?;
+        self.budget.validate()?;
+        self.bounds.validate()?;
+        if !(self.limits.joint_spacing.is_finite() && self.limits.joint_spacing >= 0.0) {
+            return Err(DesignError::Invalid {
+                field: "limits.joint_spacing".into(),
+                value: self.limits.joint_spacing,
+                reason: "must be a finite, non-negative length (mm)".into(),
+            });
+        }
+        Ok(())
+    }
+}
