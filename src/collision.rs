@@ -18,11 +18,8 @@ use crate::kinematics::{inverse, IkSolution};
 use crate::math::{Real, Vec3, CHAINS};
 use crate::region::Region;
 
-/// Default smallest distance between neighbouring rails (mm): `[limits] actuator_width`.
-pub const DEFAULT_ACTUATOR_WIDTH: Real = 100.0;
-/// Default smallest distance of a link from another chain's rail or link (mm):
-/// `[limits] link_clearance`.
-pub const DEFAULT_LINK_CLEARANCE: Real = 50.0;
+// The limits these rules are held to are `[limits] actuator_width` and `link_clearance`
+// (`crate::design::Limits`, MODEL.md's defaults 100 and 50 mm).
 
 /// A point as a plain array.
 pub type P3 = [f64; 3];
@@ -388,29 +385,41 @@ pub struct RegionLinkClearance {
     pub unreachable: usize,
 }
 
-/// Link interference over every reachable pose of `region`.
-pub fn region_link_clearance(g: &Geometry, region: &Region) -> RegionLinkClearance {
-    let mut out = RegionLinkClearance {
+impl RegionLinkClearance {
+    /// Nothing measured yet.
+    pub const NONE: RegionLinkClearance = RegionLinkClearance {
         link_rail: Clearance::NONE,
         link_rail_pose: 0,
         link_link: Clearance::NONE,
         link_link_pose: 0,
         unreachable: 0,
     };
-    for (k, p) in region.poses.iter().enumerate() {
-        let Ok(sol) = inverse(g, p) else {
-            out.unreachable += 1;
-            continue;
+
+    /// Accumulate region pose `pose`: its clearances, or None when it has no inverse
+    /// kinematics. Every engine's region minimum goes through here.
+    #[inline]
+    pub fn record(&mut self, pose: usize, c: Option<&LinkClearance>) {
+        let Some(c) = c else {
+            self.unreachable += 1;
+            return;
         };
-        let c = link_clearance(g, &sol);
-        if c.link_rail.distance < out.link_rail.distance {
-            out.link_rail = c.link_rail;
-            out.link_rail_pose = k;
+        if c.link_rail.distance < self.link_rail.distance {
+            self.link_rail = c.link_rail;
+            self.link_rail_pose = pose;
         }
-        if c.link_link.distance < out.link_link.distance {
-            out.link_link = c.link_link;
-            out.link_link_pose = k;
+        if c.link_link.distance < self.link_link.distance {
+            self.link_link = c.link_link;
+            self.link_link_pose = pose;
         }
+    }
+}
+
+/// Link interference over every reachable pose of `region`.
+pub fn region_link_clearance(g: &Geometry, region: &Region) -> RegionLinkClearance {
+    let mut out = RegionLinkClearance::NONE;
+    for (k, p) in region.poses.iter().enumerate() {
+        let c = inverse(g, p).ok().map(|sol| link_clearance(g, &sol));
+        out.record(k, c.as_ref());
     }
     out
 }

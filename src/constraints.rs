@@ -5,6 +5,7 @@
 //! design is from feasible.
 
 use crate::accuracy::GeafResult;
+use crate::collision::{actuator_spacing, region_link_clearance, Clearance, RegionLinkClearance};
 use crate::design::{Design, Problem, Var};
 use crate::geometry::Geometry;
 use crate::kinematics::inverse;
@@ -26,11 +27,16 @@ pub enum ConstraintKind {
     JointSpacing,
     /// A free variable inside its bounds.
     Bound(Var),
+    /// Neighbouring rails at least `actuator_width` apart (rails that cross are 0 apart).
+    ActuatorSpacing,
+    /// At every region pose each link at least `link_clearance` from the other chains' rails
+    /// and links.
+    LinkInterference,
 }
 
 impl ConstraintKind {
     /// Number of constraint kinds (bounds counted per variable).
-    pub const COUNT: usize = 9;
+    pub const COUNT: usize = 11;
 
     /// Every kind in code order.
     pub const ALL: [ConstraintKind; ConstraintKind::COUNT] = [
@@ -43,6 +49,8 @@ impl ConstraintKind {
         ConstraintKind::Bound(Var::L),
         ConstraintKind::Bound(Var::RB),
         ConstraintKind::Bound(Var::Alpha),
+        ConstraintKind::ActuatorSpacing,
+        ConstraintKind::LinkInterference,
     ];
 
     /// Stable code: the index in [`ConstraintKind::ALL`].
@@ -52,6 +60,8 @@ impl ConstraintKind {
             ConstraintKind::ArchitectureSingularity => 1,
             ConstraintKind::JointSpacing => 2,
             ConstraintKind::Bound(v) => 3 + v.index(),
+            ConstraintKind::ActuatorSpacing => 9,
+            ConstraintKind::LinkInterference => 10,
         }
     }
 
@@ -72,6 +82,8 @@ impl ConstraintKind {
             ConstraintKind::Bound(Var::L) => "bound_l",
             ConstraintKind::Bound(Var::RB) => "bound_r_b",
             ConstraintKind::Bound(Var::Alpha) => "bound_alpha",
+            ConstraintKind::ActuatorSpacing => "actuator_spacing",
+            ConstraintKind::LinkInterference => "link_interference",
         }
     }
 
@@ -87,6 +99,8 @@ impl ConstraintKind {
             ConstraintKind::ArchitectureSingularity => "arch. singularity",
             ConstraintKind::JointSpacing => "joint spacing",
             ConstraintKind::Bound(_) => "bounds",
+            ConstraintKind::ActuatorSpacing => "actuator spacing",
+            ConstraintKind::LinkInterference => "link interference",
         }
     }
 }
@@ -122,6 +136,28 @@ pub enum Violation {
         lo: Real,
         hi: Real,
     },
+    /// Two neighbouring rails closer than `actuator_width` (0 when they cross).
+    ActuatorSpacing {
+        /// The two rails' chains, 1 to 6.
+        rails: [usize; 2],
+        /// Their segment-to-segment distance (mm).
+        gap: Real,
+        min: Real,
+    },
+    /// A link closer than `link_clearance` to another chain's rail or link at a region pose.
+    LinkInterference {
+        /// The link's chain, 1 to 6.
+        link: usize,
+        /// "rail" or "link": what it comes too close to.
+        other: &'static str,
+        /// That rail's or link's chain, 1 to 6.
+        other_chain: usize,
+        /// The region pose (index in the region's pose order) where the distance is smallest.
+        pose: usize,
+        /// The smallest distance (mm).
+        clearance: Real,
+        min: Real,
+    },
 }
 
 impl Violation {
@@ -134,6 +170,8 @@ impl Violation {
             Violation::Bound { var, .. } => {
                 ConstraintKind::Bound(Var::from_name(var).expect("bound of a known variable"))
             }
+            Violation::ActuatorSpacing { .. } => ConstraintKind::ActuatorSpacing,
+            Violation::LinkInterference { .. } => ConstraintKind::LinkInterference,
         }
     }
 
@@ -162,6 +200,8 @@ impl Violation {
                 let w = (hi - lo).abs().max(1e-12);
                 ((lo - value).max(value - hi)) / w
             }
+            Violation::ActuatorSpacing { gap, min, .. } => (min - gap) / min.max(1.0),
+            Violation::LinkInterference { clearance, min, .. } => (min - clearance) / min.max(1.0),
         }
     }
 }
@@ -205,6 +245,25 @@ impl fmt::Display for Violation {
             Violation::Bound { var, value, lo, hi } => {
                 write!(f, "bound: {var} = {value} outside [{lo}, {hi}]")
             }
+            Violation::ActuatorSpacing { rails, gap, min } => write!(
+                f,
+                "actuator spacing: rails {} and {} are {gap:.3} mm apart < {min} mm{}",
+                rails[0],
+                rails[1],
+                if *gap == 0.0 { " (they cross)" } else { "" }
+            ),
+            Violation::LinkInterference {
+                link,
+                other,
+                other_chain,
+                pose,
+                clearance,
+                min,
+            } => write!(
+                f,
+                "link interference: link {link} passes {clearance:.3} mm from {other} \
+                 {other_chain} at region pose {pose} < {min} mm"
+            ),
         }
     }
 }
@@ -235,6 +294,13 @@ pub enum Quantity {
     StrokeLow,
     /// The largest slider position over the region against `lambda_max`.
     StrokeHigh,
+    /// The smallest distance between neighbouring rails against `actuator_width`.
+    RailGap,
+    /// The smallest distance of a link from another chain's rail over the region against
+    /// `link_clearance`.
+    LinkRailClearance,
+    /// The smallest distance between two links over the region against `link_clearance`.
+    LinkLinkClearance,
 }
 
 impl Quantity {
@@ -245,6 +311,10 @@ impl Quantity {
             Quantity::PlatformRadius => ConstraintKind::ArchitectureSingularity,
             Quantity::PairChord | Quantity::BetweenPairsChord => ConstraintKind::JointSpacing,
             Quantity::StrokeLow | Quantity::StrokeHigh => ConstraintKind::Workspace,
+            Quantity::RailGap => ConstraintKind::ActuatorSpacing,
+            Quantity::LinkRailClearance | Quantity::LinkLinkClearance => {
+                ConstraintKind::LinkInterference
+            }
         }
     }
 
@@ -269,6 +339,8 @@ pub struct Measure {
     pub unit: &'static str,
     /// A margin below this counts as active (binding) in the optimiser's report.
     pub tolerance: Real,
+    /// The chains (0 to 5) of the closest pair, for the collision rules.
+    pub chains: Option<[usize; 2]>,
 }
 
 impl Measure {
@@ -308,7 +380,22 @@ impl Measure {
             Quantity::BetweenPairsChord => format!("between-pairs chord >= {limit}"),
             Quantity::StrokeLow => "workspace lambda >= 0".into(),
             Quantity::StrokeHigh => "workspace lambda <= lambda_max".into(),
+            Quantity::RailGap => format!("rail gap >= {limit}"),
+            Quantity::LinkRailClearance => format!("link-rail clearance >= {limit}"),
+            Quantity::LinkLinkClearance => format!("link-link clearance >= {limit}"),
         }
+    }
+}
+
+/// A length measure against a limit (mm; active within 0.5 mm).
+fn mm(quantity: Quantity, value: Real, limit: Real) -> Measure {
+    Measure {
+        quantity,
+        value,
+        limit,
+        unit: "mm",
+        tolerance: 0.5,
+        chains: None,
     }
 }
 
@@ -331,21 +418,20 @@ pub fn static_measures(p: &Problem, g: &Geometry) -> Vec<Measure> {
                 limit,
                 unit: var.unit(),
                 tolerance,
+                chains: None,
             });
         }
     }
-    let mm = |quantity, value, limit| Measure {
-        quantity,
-        value,
-        limit,
-        unit: "mm",
-        tolerance: 0.5,
-    };
     out.push(mm(Quantity::PlatformRadius, g.r0(), d.r_b));
     let min = p.limits.joint_spacing;
     let (pair, between) = joint_chords(d);
     out.push(mm(Quantity::PairChord, pair, min));
     out.push(mm(Quantity::BetweenPairsChord, between, min));
+    let gap = actuator_spacing(g);
+    out.push(Measure {
+        chains: Some([gap.first, gap.second]),
+        ..mm(Quantity::RailGap, gap.distance, p.limits.actuator_width)
+    });
     out
 }
 
@@ -367,16 +453,16 @@ pub fn workspace_measures(p: &Problem, g: &Geometry) -> Vec<Measure> {
             }
         }
     }
-    let mm = |quantity, value, limit| Measure {
-        quantity,
-        value,
-        limit,
-        unit: "mm",
-        tolerance: 0.5,
+    let links = region_link_clearance(g, &r);
+    let clearance = |quantity, c: Clearance| Measure {
+        chains: Some([c.first, c.second]),
+        ..mm(quantity, c.distance, p.limits.link_clearance)
     };
     vec![
         mm(Quantity::StrokeLow, low, 0.0),
         mm(Quantity::StrokeHigh, high, p.design.lambda_max),
+        clearance(Quantity::LinkRailClearance, links.link_rail),
+        clearance(Quantity::LinkLinkClearance, links.link_link),
     ]
 }
 
@@ -414,6 +500,14 @@ pub fn static_violations(p: &Problem, g: &Geometry) -> Vec<Violation> {
                     length: m.value,
                     min: m.limit,
                 },
+                Quantity::RailGap => {
+                    let [a, b] = m.chains.expect("a rail gap names its rails");
+                    Violation::ActuatorSpacing {
+                        rails: [a + 1, b + 1],
+                        gap: m.value,
+                        min: m.limit,
+                    }
+                }
                 q => unreachable!("{q:?} is not a static constraint"),
             });
         }
@@ -472,6 +566,25 @@ pub fn workspace_violation(r: &GeafResult) -> Option<Violation> {
         out_of_stroke: r.out_of_stroke,
         singular: r.singular,
         stroke_excess: r.stroke_excess,
+    })
+}
+
+/// The link interference violation of a region's clearances against `min` (mm), if any: the
+/// smaller of the link-to-rail and link-to-link distances, when it is below the limit. Every
+/// engine's census goes through here.
+pub fn link_interference_violation(c: &RegionLinkClearance, min: Real) -> Option<Violation> {
+    let (clearance, other, pose) = if c.link_rail.distance <= c.link_link.distance {
+        (c.link_rail, "rail", c.link_rail_pose)
+    } else {
+        (c.link_link, "link", c.link_link_pose)
+    };
+    (clearance.distance < min).then_some(Violation::LinkInterference {
+        link: clearance.first + 1,
+        other,
+        other_chain: clearance.second + 1,
+        pose,
+        clearance: clearance.distance,
+        min,
     })
 }
 

@@ -19,6 +19,40 @@ pub use values::DesignValues;
 use crate::error::DesignError;
 use crate::math::Real;
 
+/// An interval of valid values, each end open or closed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ValidRange {
+    pub lo: Real,
+    /// Whether `lo` itself is excluded.
+    pub lo_open: bool,
+    pub hi: Real,
+    /// Whether `hi` itself is excluded.
+    pub hi_open: bool,
+}
+
+impl ValidRange {
+    /// Whether `v` lies in the range (false for NaN).
+    pub fn contains(&self, v: Real) -> bool {
+        let above = if self.lo_open { v > self.lo } else { v >= self.lo };
+        let below = if self.hi_open { v < self.hi } else { v <= self.hi };
+        above && below
+    }
+}
+
+impl std::fmt::Display for ValidRange {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (l, r) = (
+            if self.lo_open { '(' } else { '[' },
+            if self.hi_open { ')' } else { ']' },
+        );
+        if self.hi.is_infinite() {
+            write!(f, "{l}{}, infinity)", self.lo)
+        } else {
+            write!(f, "{l}{}, {}{r}", self.lo, self.hi)
+        }
+    }
+}
+
 /// The eight architecture variables of MODEL.md. Lengths in mm, angles in radians.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Design {
@@ -83,6 +117,28 @@ impl Var {
             "deg"
         } else {
             "mm"
+        }
+    }
+
+    /// The range of values that describe a buildable HexaSlide (file units), given the design's
+    /// `r_a` (mm; `h` must stay below the diameter 2 r_a). Design files and `[bounds]` are
+    /// checked against it.
+    pub fn valid_range(self, r_a: Real) -> ValidRange {
+        let open = |lo: Real, hi: Real| ValidRange {
+            lo,
+            lo_open: true,
+            hi,
+            hi_open: true,
+        };
+        match self {
+            Var::H => open(0.0, 2.0 * r_a),
+            Var::Beta => ValidRange {
+                hi_open: false,
+                ..open(0.0, 90.0)
+            },
+            Var::Psi => open(0.0, 120.0),
+            Var::L | Var::RB => open(0.0, Real::INFINITY),
+            Var::Alpha => open(-90.0, 90.0),
         }
     }
 

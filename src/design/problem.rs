@@ -161,12 +161,30 @@ impl ErrorBudget {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Bounds {
+    #[serde(deserialize_with = "two_numbers")]
     pub h: [Real; 2],
+    #[serde(deserialize_with = "two_numbers")]
     pub beta: [Real; 2],
+    #[serde(deserialize_with = "two_numbers")]
     pub psi: [Real; 2],
+    #[serde(deserialize_with = "two_numbers")]
     pub l: [Real; 2],
+    #[serde(deserialize_with = "two_numbers")]
     pub r_b: [Real; 2],
+    #[serde(deserialize_with = "two_numbers")]
     pub alpha: [Real; 2],
+}
+
+/// A bound is exactly two numbers `[lo, hi]`: a longer or shorter list is an error, not
+/// silently cut (a fixed-size array alone would accept `[1, 2, 3]`).
+fn two_numbers<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[Real; 2], D::Error> {
+    let v = Vec::<Real>::deserialize(d)?;
+    <[Real; 2]>::try_from(v.as_slice()).map_err(|_| {
+        serde::de::Error::custom(format!(
+            "a bound is exactly two numbers [lo, hi], got {} ({v:?})",
+            v.len()
+        ))
+    })
 }
 
 impl Default for Bounds {
@@ -205,15 +223,33 @@ impl Bounds {
         Var::ALL.map(|v| self.of(v)[1])
     }
 
-    fn validate(&self) -> Result<(), DesignError> {
+    /// Every interval finite, lo < hi, and inside its variable's valid range
+    /// ([`Var::valid_range`], `r_a` of the design), so that nothing the optimiser or a sweep
+    /// picks inside the bounds is refused when read back.
+    fn validate(&self, r_a: Real) -> Result<(), DesignError> {
         for v in Var::ALL {
             let [lo, hi] = self.of(v);
+            let field = format!("bounds.{}", v.name());
             if !(lo.is_finite() && hi.is_finite() && lo < hi) {
                 return Err(DesignError::Invalid {
-                    field: format!("bounds.{}", v.name()),
+                    field,
                     value: if lo.is_finite() { hi } else { lo },
                     reason: format!("must be finite with lo < hi, got [{lo}, {hi}]"),
                 });
+            }
+            let range = v.valid_range(r_a);
+            for (end, value) in [("lower", lo), ("upper", hi)] {
+                if !range.contains(value) {
+                    return Err(DesignError::Invalid {
+                        field: field.clone(),
+                        value,
+                        reason: format!(
+                            "the {end} bound must lie in {}'s valid range {range} ({})",
+                            v.name(),
+                            v.unit()
+                        ),
+                    });
+                }
             }
         }
         Ok(())
@@ -226,13 +262,40 @@ impl Bounds {
 pub struct Limits {
     /// Smallest allowed chord between neighbouring spherical joints (mm).
     pub joint_spacing: Real,
+    /// Smallest allowed distance between neighbouring rails, the width of a prismatic actuator
+    /// (mm; the `actuator_spacing` constraint).
+    pub actuator_width: Real,
+    /// Smallest allowed distance of a link from another chain's rail or link at every region
+    /// pose (mm; the `link_interference` constraint).
+    pub link_clearance: Real,
 }
 
 impl Default for Limits {
     fn default() -> Self {
         Limits {
             joint_spacing: 100.0,
+            actuator_width: 100.0,
+            link_clearance: 50.0,
         }
+    }
+}
+
+impl Limits {
+    fn validate(&self) -> Result<(), DesignError> {
+        for (name, value) in [
+            ("joint_spacing", self.joint_spacing),
+            ("actuator_width", self.actuator_width),
+            ("link_clearance", self.link_clearance),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(DesignError::Invalid {
+                    field: format!("limits.{name}"),
+                    value,
+                    reason: "must be a finite, non-negative length (mm)".into(),
+                });
+            }
+        }
+        Ok(())
     }
 }
 
@@ -268,14 +331,7 @@ impl Problem {
         self.design.validate()?;
         self.region.validate()?;
         self.budget.validate()?;
-        self.bounds.validate()?;
-        if !(self.limits.joint_spacing.is_finite() && self.limits.joint_spacing >= 0.0) {
-            return Err(DesignError::Invalid {
-                field: "limits.joint_spacing".into(),
-                value: self.limits.joint_spacing,
-                reason: "must be a finite, non-negative length (mm)".into(),
-            });
-        }
-        Ok(())
+        self.bounds.validate(self.design.r_a)?;
+        self.limits.validate()
     }
 }

@@ -10,7 +10,8 @@ mod reference;
 pub use reference::{assess_reference, ReferenceEngine};
 
 use crate::accuracy::{GeafResult, PoseStatus};
-use crate::constraints::{total_violation, workspace_violation, Violation};
+use crate::collision::RegionLinkClearance;
+use crate::constraints::{link_interference_violation, total_violation, workspace_violation, Violation};
 use crate::design::{Design, Problem};
 use crate::error::EngineError;
 use crate::kinematics::Pose;
@@ -50,15 +51,26 @@ impl Assessment {
         self.geaf.geaf.is_finite().then_some(self.geaf.geaf)
     }
 
-    /// Build from a GEAF census (None: no region) and the static constraints.
-    pub fn from_parts(region: Option<GeafResult>, mut statics: Vec<Violation>) -> Assessment {
-        let (geaf, first) = match region {
-            None => (GeafResult::empty().finish(), Some(Violation::NoRegion)),
-            Some(r) => (r, workspace_violation(&r)),
+    /// Build from a GEAF census and the link clearances of its region (None: no region), the
+    /// static constraints and the link clearance limit (mm). Violations in the order: workspace,
+    /// the static ones, link interference.
+    pub fn from_parts(
+        region: Option<(GeafResult, RegionLinkClearance)>,
+        mut statics: Vec<Violation>,
+        link_clearance: Real,
+    ) -> Assessment {
+        let (geaf, first, last) = match region {
+            None => (GeafResult::empty().finish(), Some(Violation::NoRegion), None),
+            Some((r, links)) => (
+                r,
+                workspace_violation(&r),
+                link_interference_violation(&links, link_clearance),
+            ),
         };
         if let Some(w) = first {
             statics.insert(0, w);
         }
+        statics.extend(last);
         Assessment {
             geaf,
             violations: statics,

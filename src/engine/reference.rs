@@ -3,6 +3,7 @@
 
 use super::{check_pairs, Assessment, EafValue, Engine, Precision};
 use crate::accuracy::{self, EafMethod};
+use crate::collision::region_link_clearance;
 use crate::constraints::static_violations;
 use crate::design::{Design, Problem};
 use crate::error::EngineError;
@@ -15,8 +16,9 @@ use crate::region::Region;
 pub fn assess_reference(p: &Problem, method: EafMethod) -> Assessment {
     let g = Geometry::from_design(&p.design);
     let statics = static_violations(p, &g);
-    let census = Region::new(&g, &p.region).map(|r| accuracy::geaf(&g, &r, method));
-    Assessment::from_parts(census, statics)
+    let census = Region::new(&g, &p.region)
+        .map(|r| (accuracy::geaf(&g, &r, method), region_link_clearance(&g, &r)));
+    Assessment::from_parts(census, statics, p.limits.link_clearance)
 }
 
 /// The f64 reference engine: clear and general, builds E and takes its SVD. Single-threaded.

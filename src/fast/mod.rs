@@ -18,6 +18,7 @@
 //! scalar path, which takes an SVD.
 
 use crate::accuracy::{GeafResult, PoseStatus};
+use crate::collision::{Rails, RegionLinkClearance};
 use crate::constraints::static_violations;
 use crate::design::{Design, Problem, RegionSpec};
 use crate::engine::{check_pairs, Assessment, EafValue, Engine, Precision};
@@ -316,6 +317,7 @@ pub struct Assessor {
     base: Problem,
     kernel: Kernel,
     tables: RegionTables,
+    rotations: Vec<[V3; 3]>,
 }
 
 impl Assessor {
@@ -326,30 +328,71 @@ impl Assessor {
             base: *base,
             kernel,
             tables: RegionTables::new(&rotations, 9),
+            rotations,
         }
     }
 
     /// The region census of a design (None: no region).
     pub fn census(&mut self, d: &Design) -> Option<GeafResult> {
         let geom = Geometry::from_design(d);
-        self.census_of(&geom)
+        self.census_of(&geom).map(|(c, _)| c)
     }
 
-    fn census_of(&mut self, geom: &Geometry) -> Option<GeafResult> {
+    fn census_of(&mut self, geom: &Geometry) -> Option<(GeafResult, RegionLinkClearance)> {
         let z = geom.z_limits()?;
         let spec = &self.base.region;
         let centre = crate::math::Vec3::new(0.0, 0.0, centre_height(z, spec));
         let points = region_points(centre, spec).map(|p| [p.x, p.y, p.z]);
         let g = FlatGeometry::from_geometry(geom);
-        Some(kernel::census(self.kernel, &g, &mut self.tables, &points))
+        let census = kernel::census(self.kernel, &g, &mut self.tables, &points);
+        Some((census, region_links(&g, &points, &self.rotations)))
     }
 
     /// GEAF, census and constraints of a design.
     pub fn assess(&mut self, d: &Design) -> Assessment {
         let p = self.base.with_design(*d);
         let geom = Geometry::from_design(d);
-        Assessment::from_parts(self.census_of(&geom), static_violations(&p, &geom))
+        Assessment::from_parts(
+            self.census_of(&geom),
+            static_violations(&p, &geom),
+            p.limits.link_clearance,
+        )
     }
+}
+
+/// The link clearances of a design over its region (`points` x `rotations`, in
+/// [`crate::region::Region`] order), by [`Rails::link_clearance`] at every reachable pose: the
+/// fast census's form of [`crate::collision::region_link_clearance`].
+pub fn region_links(g: &FlatGeometry, points: &[V3], rotations: &[[V3; 3]]) -> RegionLinkClearance {
+    let rails = Rails::new(&g.a0, &g.a, g.lambda_max);
+    let mut out = RegionLinkClearance::NONE;
+    let rbs: Vec<[V3; CHAINS]> = rotations
+        .iter()
+        .map(|r| g.bp.each_ref().map(|b| mat_vec(r, b)))
+        .collect();
+    let mut k = 0;
+    for oc in points {
+        for rb in &rbs {
+            let mut lambda = [0.0; CHAINS];
+            let mut b = [[0.0; 3]; CHAINS];
+            let mut reachable = true;
+            for i in 0..CHAINS {
+                b[i] = [oc[0] + rb[i][0], oc[1] + rb[i][1], oc[2] + rb[i][2]];
+                let dd = [b[i][0] - g.a0[i][0], b[i][1] - g.a0[i][1], b[i][2] - g.a0[i][2]];
+                let ad = dot(&g.a[i], &dd);
+                let disc = ad * ad - dot(&dd, &dd) + g.l * g.l;
+                if !(disc >= 0.0) {
+                    reachable = false;
+                    break;
+                }
+                lambda[i] = ad - disc.sqrt();
+            }
+            let c = reachable.then(|| rails.link_clearance(&lambda, &b));
+            out.record(k, c.as_ref());
+            k += 1;
+        }
+    }
+    out
 }
 
 /// Region census of one design by the scalar [`eval_pose`] (the batched kernel's yardstick).

@@ -1231,9 +1231,16 @@ impl Engine for GpuEngine {
         let mut census = census.into_iter();
         Ok(prep
             .into_iter()
-            .map(|(_, c, statics)| {
-                let region = c.and_then(|_| census.next());
-                Assessment::from_parts(region, statics)
+            .map(|(g, c, statics)| {
+                // TEMPORARY (until the shader measures them): link clearances on the host.
+                let region = c.and_then(|_| census.next()).map(|r| {
+                    let links = crate::collision::region_link_clearance(
+                        &g,
+                        &crate::region::Region::new(&g, &base.region).expect("a region"),
+                    );
+                    (r, links)
+                });
+                Assessment::from_parts(region, statics, base.limits.link_clearance)
             })
             .collect())
     }
