@@ -150,3 +150,43 @@ fn maps_without_feasible_or_finite_cells_still_draw() {
         check(&path, plot::overview_size(2));
     }
 }
+
+#[test]
+fn the_sweep_draws_through_the_png_renderer_and_reports_its_errors() {
+    use hsm_gpu::plot::{PlotError, PngMaps};
+    use hsm_gpu::sweep::{run_maps, MapRenderer, MapsOptions, NoPlots, SweepError};
+    let p = Problem::new(Design::paper_optimum());
+    let e = FastEngine::new();
+    let opts = MapsOptions {
+        grid: 4,
+        pairs: vec![(Var::H, Var::Beta)],
+        chunk: 100,
+        resume: false,
+    };
+    assert!(PngMaps.draws() && !NoPlots.draws());
+    let dir = tempfile::tempdir().unwrap();
+    let r = run_maps(&e, &p, dir.path(), &opts, &PngMaps, &|_| {}).unwrap();
+    assert_eq!(r.summary.maps[0].png.as_deref(), Some("h-beta.png"));
+    assert_eq!(r.summary.overview.as_deref(), Some("overview.png"));
+    check(&dir.path().join("h-beta.png"), plot::MAP_SIZE);
+    check(&dir.path().join("overview.png"), plot::overview_size(2));
+    // without plots: no images, and the summaries name none
+    let bare = tempfile::tempdir().unwrap();
+    let r = run_maps(&e, &p, bare.path(), &opts, &NoPlots, &|_| {}).unwrap();
+    assert_eq!(r.summary.maps[0].png, None);
+    assert_eq!(r.summary.overview, None);
+    assert!(!bare.path().join("h-beta.png").exists());
+    assert!(!bare.path().join("overview.png").exists());
+    // an image that cannot be written: the plot's own error, inside the sweep's
+    let blocked = tempfile::tempdir().unwrap();
+    std::fs::create_dir(blocked.path().join("h-beta.png")).unwrap();
+    let err = run_maps(&e, &p, blocked.path(), &opts, &PngMaps, &|_| {}).unwrap_err();
+    let SweepError::Render(render) = &err else {
+        panic!("expected a render error, got {err:?}");
+    };
+    let plot_err = render.downcast_ref::<PlotError>().expect("a PlotError");
+    assert!(matches!(plot_err, PlotError::Write { .. }), "{plot_err:?}");
+    let path = blocked.path().join("h-beta.png");
+    assert_eq!(err.to_string(), path.display().to_string());
+    assert!(std::error::Error::source(&err).is_some());
+}

@@ -5,9 +5,10 @@ use assert_cmd::Command;
 use hsm_gpu::design::{Design, Problem, Var};
 use hsm_gpu::engine::{assess_reference, Engine, ReferenceEngine};
 use hsm_gpu::fast::FastEngine;
+use hsm_gpu::plot::PngMaps;
 use hsm_gpu::sweep::{
     self, compute_map, run_full, run_maps, Cell, FullOptions, FullResult, MapResult, MapsOptions,
-    Shard,
+    NoPlots, Shard,
 };
 use hsm_gpu::EafMethod;
 use std::path::Path;
@@ -120,9 +121,8 @@ fn map_csv_cells_equal_the_reference() {
         pairs: vec![(Var::Beta, Var::RB)],
         chunk: 7,
         resume: false,
-        plots: false,
     };
-    let rep = run_maps(&FastEngine::new(), &p, dir.path(), &opts, &|_| {}).unwrap();
+    let rep = run_maps(&FastEngine::new(), &p, dir.path(), &opts, &NoPlots, &|_| {}).unwrap();
     assert_eq!(rep.computed, 1);
     let text = std::fs::read_to_string(dir.path().join("beta-r_b.csv")).unwrap();
     let mut lines = text.lines();
@@ -376,11 +376,18 @@ fn a_resumed_map_sweep_equals_an_uninterrupted_one() {
         pairs,
         chunk: 20,
         resume,
-        plots: true,
     };
     let whole = tempfile::tempdir().unwrap();
     let parts = tempfile::tempdir().unwrap();
-    let r = run_maps(&e, &p, whole.path(), &opts(all.clone(), false), &|_| {}).unwrap();
+    let r = run_maps(
+        &e,
+        &p,
+        whole.path(),
+        &opts(all.clone(), false),
+        &PngMaps,
+        &|_| {},
+    )
+    .unwrap();
     assert_eq!((r.computed, r.skipped), (3, 0));
     // "interrupted" after the first map
     run_maps(
@@ -388,6 +395,7 @@ fn a_resumed_map_sweep_equals_an_uninterrupted_one() {
         &p,
         parts.path(),
         &opts(vec![(Var::H, Var::Beta)], false),
+        &PngMaps,
         &|_| {},
     )
     .unwrap();
@@ -401,6 +409,7 @@ fn a_resumed_map_sweep_equals_an_uninterrupted_one() {
             grid: 5,
             ..opts(vec![(Var::H, Var::L)], false)
         },
+        &PngMaps,
         &|_| {},
     )
     .unwrap();
@@ -408,7 +417,7 @@ fn a_resumed_map_sweep_equals_an_uninterrupted_one() {
         std::fs::copy(stale.path().join(f), parts.path().join(f)).unwrap();
     }
     let done = std::sync::atomic::AtomicU64::new(0);
-    let r = run_maps(&e, &p, parts.path(), &opts(all, true), &|k| {
+    let r = run_maps(&e, &p, parts.path(), &opts(all, true), &PngMaps, &|k| {
         done.fetch_add(k, std::sync::atomic::Ordering::Relaxed);
     })
     .unwrap();

@@ -5,8 +5,10 @@ use super::{bad, engine_json, load_problem, montecarlo::progress_bar, print_json
 use anyhow::Result;
 use clap::Args;
 use hsm_gpu::design::Var;
+use hsm_gpu::plot::PngMaps;
 use hsm_gpu::sweep::{
-    self, FullOptions, FullResult, MapsOptions, Shard, SweepError, DEFAULT_CHUNK,
+    self, FullOptions, FullResult, MapRenderer, MapsOptions, NoPlots, Shard, SweepError,
+    DEFAULT_CHUNK,
 };
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -126,12 +128,14 @@ fn run_maps(a: &SweepArgs) -> Result<()> {
         pairs,
         chunk: a.chunk,
         resume: a.resume,
-        plots: !a.no_plots,
     };
+    let renderer: &dyn MapRenderer = if a.no_plots { &NoPlots } else { &PngMaps };
     let pb = progress_bar(sweep::maps_cells(&opts), "designs");
     let t0 = Instant::now();
-    let report = sweep::run_maps(sel.engine.as_ref(), &base, &a.out, &opts, &|k| pb.inc(k))
-        .map_err(sweep_err)?;
+    let report = sweep::run_maps(sel.engine.as_ref(), &base, &a.out, &opts, renderer, &|k| {
+        pb.inc(k)
+    })
+    .map_err(sweep_err)?;
     pb.finish_and_clear();
     let secs = t0.elapsed().as_secs_f64();
     let eaf = (report.designs * report.poses as u64) as f64;
