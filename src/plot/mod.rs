@@ -9,7 +9,7 @@
 //! * [`designs_png`] ([`designs`]): top and side views of HexaSlide designs at their
 //!   region-centre pose.
 //!
-//! [`colour`] holds viridis, the colour scale and the infeasibility shadings; [`legend`] the
+//! [`colour`] holds viridis, the colour scale and the infeasibility shadings; `legend` the
 //! colour bar, legend and markers the maps share; [`style`] the font, rendering, PNG encoding
 //! and [`PlotError`]. [`PngMaps`] is the sweep's [`MapRenderer`]: the map sweep job draws
 //! through that trait and does not import this layer.

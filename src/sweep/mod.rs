@@ -24,10 +24,10 @@
 //! * [`render`]: the trait through which the map sweep draws its images (implemented by
 //!   `crate::plot`, so that this job does not depend on the rendering layer);
 //! * [`tables`]: the CSV tables (map cells, best designs, marginals);
-//! * [`exact_sum`]: the order-independent exact sum; [`full_state`]: the full grid's
+//! * [`exact_sum`]: the order-independent exact sum; `full_state`: the full grid's
 //!   accumulated state; [`full`]: the full-grid job; [`checkpoint`]: its checkpoint and resume;
 //! * [`merge`]: combining shard results;
-//! * [`error`], [`files`]: the error type and the JSON/atomic file helpers.
+//! * [`error`], `files`: the error type and the JSON/atomic file helpers.
 
 pub mod args;
 pub mod cell;
