@@ -94,6 +94,24 @@ fn same_violations(i: usize, fast: &[Violation], reference: &[Violation]) {
                     stroke_excess: e2,
                 },
             ) => (a, b, c, d) == (a2, b2, c2, d2) && (e - e2).abs() <= 1e-9,
+            // The fast census measures segment distances by their quadratic form: exact to
+            // ~1e-12 at a clearance limit, ~1e-5 mm absolute where segments nearly touch, so
+            // which chains and pose hold the minimum may differ where the three-fold symmetric
+            // chains tie to that accuracy: the distance must agree.
+            (
+                Violation::LinkInterference {
+                    other,
+                    clearance,
+                    min,
+                    ..
+                },
+                Violation::LinkInterference {
+                    other: other2,
+                    clearance: clearance2,
+                    min: min2,
+                    ..
+                },
+            ) => (other, min) == (other2, min2) && (clearance - clearance2).abs() <= 1e-4,
             _ => f == r,
         };
         assert!(close, "design {i}: violation fast {f:?} vs reference {r:?}");

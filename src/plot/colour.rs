@@ -40,14 +40,18 @@ pub(super) enum Reason {
     Singularity,
     Spacing,
     Bound,
+    Rails,
+    Links,
 }
 
 impl Reason {
-    pub(super) const ALL: [Reason; 4] = [
+    pub(super) const ALL: [Reason; 6] = [
         Reason::Workspace,
         Reason::Singularity,
         Reason::Spacing,
         Reason::Bound,
+        Reason::Rails,
+        Reason::Links,
     ];
 
     /// The shading of a constraint (every bound shares one).
@@ -57,6 +61,8 @@ impl Reason {
             ConstraintKind::ArchitectureSingularity => Reason::Singularity,
             ConstraintKind::JointSpacing => Reason::Spacing,
             ConstraintKind::Bound(_) => Reason::Bound,
+            ConstraintKind::ActuatorSpacing => Reason::Rails,
+            ConstraintKind::LinkInterference => Reason::Links,
         }
     }
 
@@ -73,6 +79,8 @@ impl Reason {
             Reason::Singularity => ConstraintKind::ArchitectureSingularity,
             Reason::Spacing => ConstraintKind::JointSpacing,
             Reason::Bound => ConstraintKind::Bound(Var::H),
+            Reason::Rails => ConstraintKind::ActuatorSpacing,
+            Reason::Links => ConstraintKind::LinkInterference,
         }
         .label()
     }
@@ -84,11 +92,13 @@ impl Reason {
             Reason::Singularity => (RGBColor(250, 196, 196), RGBColor(190, 30, 30)),
             Reason::Spacing => (RGBColor(255, 221, 170), RGBColor(215, 110, 0)),
             Reason::Bound => (RGBColor(205, 205, 240), RGBColor(40, 40, 140)),
+            Reason::Rails => (RGBColor(200, 235, 200), RGBColor(20, 120, 40)),
+            Reason::Links => (RGBColor(235, 205, 240), RGBColor(130, 30, 150)),
         }
     }
 
     /// Whether pixel (x, y) is on the hatch: "/" workspace, "\" singularity, "x" spacing,
-    /// "-" bounds; period 7 px.
+    /// "-" bounds, "|" actuator spacing, "+" link interference; period 7 px.
     fn hatch(self, x: i32, y: i32) -> bool {
         let p = 7;
         match self {
@@ -96,6 +106,8 @@ impl Reason {
             Reason::Singularity => (x - y).rem_euclid(p) == 0,
             Reason::Spacing => (x + y).rem_euclid(p) == 0 || (x - y).rem_euclid(p) == 0,
             Reason::Bound => y.rem_euclid(p) == 0,
+            Reason::Rails => x.rem_euclid(p) == 0,
+            Reason::Links => x.rem_euclid(p) == 0 || y.rem_euclid(p) == 0,
         }
     }
 
