@@ -2,7 +2,7 @@
 // inverse kinematics, workspace flags and the determinant shortcut
 // EAF = prod_i sqrt(c_i^2 + 3) / |det G|, G rows [n_i^T, (n_i x B_iC)^T] (src/accuracy.rs).
 // Trigonometry is done on the host: designs arrive as per-chain geometry, poses as rotation
-// matrices. Struct layouts mirror src/gpu/layout.rs (checked by tests/gpu_layout.rs).
+// matrices. Struct layouts mirror src/gpu/layout.rs (checked by tests/gpu_shaders.rs).
 
 // One design's geometry (src/geometry.rs), chain i at [3i, 3i + 3).
 struct Design {

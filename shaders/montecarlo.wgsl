@@ -29,16 +29,17 @@ struct McParams {
 }
 
 @group(0) @binding(0) var<uniform> mp: McParams;
-// [pose][row j][column k], 6 x 48 per pose.
+// [pose][row j][column k], POSE_COMPONENTS x ERROR_SOURCES (E_ENTRIES) per pose.
 @group(0) @binding(1) var<storage, read> emat: array<f32>;
-// [block][pose][MC_PARTIAL_STRIDE]: sum[6], sum_sq[6], max_abs[6].
+// [block][pose][MC_PARTIAL_STRIDE]: sum at MC_SUM, sum_sq at MC_SUM_SQ, max_abs at MC_MAX_ABS
+// (POSE_COMPONENTS each).
 @group(0) @binding(2) var<storage, read_write> partials: array<f32>;
-// [pose][MC_ACC_STRIDE]: running value[18], then compensation[18].
+// [pose][MC_ACC_STRIDE]: running value[MC_PARTIAL_STRIDE], then compensation[MC_PARTIAL_STRIDE].
 @group(0) @binding(3) var<storage, read_write> acc: array<f32>;
-// [trial in chunk][48]: the error vectors of the chunk.
+// [trial in chunk][ERROR_SOURCES]: the error vectors of the chunk, in the column order of E.
 @group(0) @binding(4) var<storage, read_write> eps: array<f32>;
 
-var<workgroup> sh_eps: array<vec4<f32>, 12 * MC_BLOCK>;
+var<workgroup> sh_eps: array<vec4<f32>, EPS_VEC4 * MC_BLOCK>;
 
 struct Stream {
     key: vec2<u32>,
@@ -85,9 +86,9 @@ fn mc_draw(
     let t_lo = mp.first_lo + off;
     let t_hi = mp.first_hi + select(0u, 1u, t_lo < off);
     let valid = t_hi < mp.trials_hi || (t_hi == mp.trials_hi && t_lo < mp.trials_lo);
-    let o = off * 48u;
+    let o = off * ERROR_SOURCES;
     if (!valid) {
-        for (var k = 0u; k < 48u; k++) {
+        for (var k = 0u; k < ERROR_SOURCES; k++) {
             eps[o + k] = 0.0;
         }
         return;
@@ -96,27 +97,29 @@ fn mc_draw(
     s.key = vec2<u32>(mp.seed_lo, mp.seed_hi);
     s.counter = vec4<u32>(t_lo, t_hi, 0u, 0u);
     s.next = 4u;
-    for (var i = 0u; i < 6u; i++) {
-        eps[o + i] = mp.actuator * (2.0 * next_unit(&s) - 1.0);
+    for (var i = 0u; i < CHAINS; i++) {
+        eps[o + COL_ACTUATOR + i] = mp.actuator * (2.0 * next_unit(&s) - 1.0);
     }
-    for (var i = 0u; i < 6u; i++) {
-        eps[o + 6u + i] = mp.link * (2.0 * next_unit(&s) - 1.0);
+    for (var i = 0u; i < CHAINS; i++) {
+        eps[o + COL_LINK + i] = mp.link * (2.0 * next_unit(&s) - 1.0);
     }
-    for (var i = 0u; i < 6u; i++) {
+    for (var i = 0u; i < CHAINS; i++) {
         let p = ball(&s, mp.platform_joint);
-        eps[o + 12u + 3u * i] = p.x;
-        eps[o + 13u + 3u * i] = p.y;
-        eps[o + 14u + 3u * i] = p.z;
+        let c = o + COL_PLATFORM_JOINT + 3u * i;
+        eps[c] = p.x;
+        eps[c + 1u] = p.y;
+        eps[c + 2u] = p.z;
     }
-    var base: array<vec3<f32>, 6>;
-    for (var i = 0u; i < 6u; i++) {
+    var base: array<vec3<f32>, CHAINS>;
+    for (var i = 0u; i < CHAINS; i++) {
         base[i] = ball(&s, mp.base_joint);
     }
-    for (var i = 0u; i < 6u; i++) {
+    for (var i = 0u; i < CHAINS; i++) {
         let p = base[i] + ball(&s, mp.rail_alignment);
-        eps[o + 30u + 3u * i] = p.x;
-        eps[o + 31u + 3u * i] = p.y;
-        eps[o + 32u + 3u * i] = p.z;
+        let c = o + COL_BASE_JOINT + 3u * i;
+        eps[c] = p.x;
+        eps[c + 1u] = p.y;
+        eps[c + 2u] = p.z;
     }
 }
 
@@ -130,19 +133,20 @@ fn mc_rows(
     @builtin(local_invocation_index) lid: u32,
 ) {
     let block = wid.x;
-    for (var k = lid; k < 12u * MC_BLOCK; k += MC_ROWS_WG) {
-        let o = block * 48u * MC_BLOCK + 4u * k;
+    for (var k = lid; k < EPS_VEC4 * MC_BLOCK; k += MC_ROWS_WG) {
+        let o = block * ERROR_SOURCES * MC_BLOCK + 4u * k;
         sh_eps[k] = vec4<f32>(eps[o], eps[o + 1u], eps[o + 2u], eps[o + 3u]);
     }
     workgroupBarrier();
     let row = wid.y * MC_ROWS_WG + lid;
-    let p = row / 6u;
-    let j = row - 6u * p;
+    let p = row / POSE_COMPONENTS;
+    let j = row - POSE_COMPONENTS * p;
     if (p >= mp.n_poses) {
         return;
     }
-    // Row j of E at pose p, as 12 vec4 values held in registers (no dynamic indexing).
-    let eo = p * 288u + 48u * j;
+    // Row j of E at pose p, as EPS_VEC4 = 12 vec4 values held in registers (no dynamic
+    // indexing; src/gpu/layout.rs asserts EPS_VEC4 == 12 for this unrolled code).
+    let eo = p * E_ENTRIES + ERROR_SOURCES * j;
     let e0 = erow(eo);
     let e1 = erow(eo + 4u);
     let e2 = erow(eo + 8u);
@@ -159,7 +163,7 @@ fn mc_rows(
     var sq: f32 = 0.0;
     var mx: f32 = 0.0;
     for (var t = 0u; t < MC_BLOCK; t++) {
-        let b = 12u * t;
+        let b = EPS_VEC4 * t;
         let dx = ((dot(e0, sh_eps[b]) + dot(e1, sh_eps[b + 1u]))
             + (dot(e2, sh_eps[b + 2u]) + dot(e3, sh_eps[b + 3u])))
             + ((dot(e4, sh_eps[b + 4u]) + dot(e5, sh_eps[b + 5u]))
@@ -171,9 +175,9 @@ fn mc_rows(
         mx = max(mx, abs(dx));
     }
     let o = (block * mp.n_poses + p) * MC_PARTIAL_STRIDE;
-    partials[o + j] = sum;
-    partials[o + 6u + j] = sq;
-    partials[o + 12u + j] = mx;
+    partials[o + MC_SUM + j] = sum;
+    partials[o + MC_SUM_SQ + j] = sq;
+    partials[o + MC_MAX_ABS + j] = mx;
 }
 
 @compute @workgroup_size(MC_MERGE_WG)
@@ -193,8 +197,8 @@ fn mc_merge(
     var lo = acc[a + MC_PARTIAL_STRIDE];
     for (var b = 0u; b < mp.n_blocks; b++) {
         let v = partials[(b * mp.n_poses + p) * MC_PARTIAL_STRIDE + q];
-        if (q < 12u) {
-            // Neumaier's compensated sum.
+        if (q < MC_MAX_ABS) {
+            // sum and sum_sq: Neumaier's compensated sum.
             let s = hi + v;
             if (abs(hi) >= abs(v)) {
                 lo += (hi - s) + v;

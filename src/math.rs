@@ -19,8 +19,11 @@ pub type Vec6 = Vector6<Real>;
 
 /// Number of kinematic chains of a HexaSlide.
 pub const CHAINS: usize = 6;
-/// Number of error sources in the error model (columns of E).
+/// Number of error sources in the error model (columns of E; their blocks are
+/// [`crate::error_model::columns`]).
 pub const ERROR_SOURCES: usize = 48;
+/// Components of a pose error (dx, dy, dz, dtheta_x, dtheta_y, dtheta_z): the rows of E.
+pub const POSE_COMPONENTS: usize = 6;
 
 /// Rotation about x by `a` radians.
 pub fn rot_x(a: Real) -> Mat3 {

@@ -7,11 +7,11 @@
 
 use crate::design::{ErrorBudget, Problem};
 use crate::error::AnalysisError;
-use crate::error_model::error_matrix;
+use crate::error_model::{columns, error_matrix};
 use crate::geometry::Geometry;
 use crate::kinematics::inverse;
-use crate::math::{Mat6x48, Real, ERROR_SOURCES};
-use crate::philox::TrialStream;
+use crate::math::{Mat6x48, Real, CHAINS, ERROR_SOURCES};
+use crate::philox::{self, TrialStream};
 use crate::region::Region;
 use nalgebra::{DMatrix, Dyn, OMatrix, U6};
 use rayon::prelude::*;
@@ -39,29 +39,48 @@ pub fn ball_point(r: Real, u_r: Real, u_z: Real, u_phi: Real) -> [Real; 3] {
 /// lambda_i da_1..6; the last two are summed per chain.
 pub fn draw_errors(budget: &ErrorBudget, seed: u64, trial: u64) -> [Real; ERROR_SOURCES] {
     let mut s = TrialStream::new(seed, trial);
+    draw_errors_from(budget, || s.next_unit())
+}
+
+/// [`draw_errors`] with the uniforms the GPU's f32 Monte Carlo maps each Philox word to
+/// ([`philox::unit_f32`], exact in f64), the rest in f64: the CPU image of the device's draw,
+/// which differs from it only by the f32 rounding of the ball arithmetic (the read-back test of
+/// the draw buffer).
+#[doc(hidden)]
+pub fn draw_errors_f32_units(budget: &ErrorBudget, seed: u64, trial: u64) -> [Real; ERROR_SOURCES] {
+    let mut s = TrialStream::new(seed, trial);
+    draw_errors_from(budget, || philox::unit_f32(s.next_u32()) as Real)
+}
+
+/// The draw order of [`draw_errors`] over any stream of uniforms in (0, 1).
+pub fn draw_errors_from(
+    budget: &ErrorBudget,
+    mut next_unit: impl FnMut() -> Real,
+) -> [Real; ERROR_SOURCES] {
     let mut e = [0.0; ERROR_SOURCES];
-    for x in e.iter_mut().take(6) {
-        *x = budget.actuator * (2.0 * s.next_unit() - 1.0);
+    for x in &mut e[columns::ACTUATOR..columns::ACTUATOR + CHAINS] {
+        *x = budget.actuator * (2.0 * next_unit() - 1.0);
     }
-    for x in e.iter_mut().skip(6).take(6) {
-        *x = budget.link * (2.0 * s.next_unit() - 1.0);
+    for x in &mut e[columns::LINK..columns::LINK + CHAINS] {
+        *x = budget.link * (2.0 * next_unit() - 1.0);
     }
     let mut ball = |r: Real| {
-        let (a, b, c) = (s.next_unit(), s.next_unit(), s.next_unit());
+        let (a, b, c) = (next_unit(), next_unit(), next_unit());
         ball_point(r, a, b, c)
     };
-    for i in 0..6 {
-        let p = ball(budget.platform_joint);
-        e[12 + 3 * i..15 + 3 * i].copy_from_slice(&p);
+    for i in 0..CHAINS {
+        let c = columns::PLATFORM_JOINT + 3 * i;
+        e[c..c + 3].copy_from_slice(&ball(budget.platform_joint));
     }
-    for i in 0..6 {
-        let p = ball(budget.base_joint);
-        e[30 + 3 * i..33 + 3 * i].copy_from_slice(&p);
+    for i in 0..CHAINS {
+        let c = columns::BASE_JOINT + 3 * i;
+        e[c..c + 3].copy_from_slice(&ball(budget.base_joint));
     }
-    for i in 0..6 {
+    for i in 0..CHAINS {
         let p = ball(budget.rail_alignment);
+        let c = columns::BASE_JOINT + 3 * i;
         for k in 0..3 {
-            e[30 + 3 * i + k] += p[k];
+            e[c + k] += p[k];
         }
     }
     e

@@ -49,6 +49,14 @@ pub fn unit_f64(x: u32) -> f64 {
     (x as f64 + 0.5) * (1.0 / 4_294_967_296.0)
 }
 
+/// A u32 word to a uniform number in (0, 1) in f32, as the shaders map it (`unit_f32` of
+/// `shaders/philox.wgsl`): the top 23 bits, (floor(x / 2^9) + 0.5) / 2^23, exact in f32 and
+/// never 0 or 1; within 2^-24 of [`unit_f64`].
+#[inline]
+pub fn unit_f32(x: u32) -> f32 {
+    ((x >> 9) as f32 + 0.5) * (1.0 / 8_388_608.0)
+}
+
 /// The draws of one trial, generated block by block.
 #[derive(Debug, Clone)]
 pub struct TrialStream {

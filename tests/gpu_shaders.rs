@@ -1,9 +1,15 @@
-//! The WGSL shaders without a GPU: every kernel validates with naga at both precisions, and
-//! the host mirrors of the shader structs (src/gpu/layout.rs) have the WGSL member offsets and
-//! sizes.
+//! The WGSL shaders without a GPU: every kernel validates with naga at both precisions; the
+//! host mirrors of the shader structs (src/gpu/layout.rs) have the WGSL member offsets and
+//! sizes; the constants of the generated header are the Rust values they come from (the error
+//! columns of `error_model`, the Monte Carlo layouts, status codes), and the shader files write
+//! none of them as literals; the explicit bind-group layouts are the shaders' bindings.
 
+use hsm_gpu::accuracy::PoseStatus;
 use hsm_gpu::engine::Precision;
-use hsm_gpu::gpu::layout::{self, f32_layout, f64_layout, Kernel};
+use hsm_gpu::error_model::columns;
+use hsm_gpu::gpu::layout::{self, f32_layout, f64_layout, BindingKind, Kernel};
+use hsm_gpu::math::{CHAINS, ERROR_SOURCES, POSE_COMPONENTS};
+use hsm_gpu::montecarlo::DRAWS_PER_TRIAL;
 use naga::valid::{Capabilities, ValidationFlags, Validator};
 use std::mem::{offset_of, size_of};
 
@@ -154,4 +160,202 @@ fn the_header_carries_the_layout_constants() {
     assert!(h.contains(&format!("const MC_BLOCK: u32 = {}u;", layout::MC_BLOCK)));
     assert!(h.contains(&format!("const GEAF_WG: u32 = {}u;", layout::GEAF_WG)));
     assert!(layout::header(Precision::F32).contains("alias real = f32;"));
+}
+
+/// The value of the module constant `name` (a literal in the generated header).
+fn constant(m: &naga::Module, name: &str) -> naga::Literal {
+    let c = m
+        .constants
+        .iter()
+        .map(|(_, c)| c)
+        .find(|c| c.name.as_deref() == Some(name))
+        .unwrap_or_else(|| panic!("no constant {name}"));
+    match &m.global_expressions[c.init] {
+        naga::Expression::Literal(l) => *l,
+        e => panic!("{name}: not a literal ({e:?})"),
+    }
+}
+
+#[test]
+fn header_constants_are_the_rust_values() {
+    // The table the header is written from, against the Rust facts it names.
+    let table: std::collections::HashMap<&str, u32> =
+        layout::header_u32_constants().into_iter().collect();
+    let want: [(&str, usize); 20] = [
+        ("CHAINS", CHAINS),
+        ("POSE_COMPONENTS", POSE_COMPONENTS),
+        ("ERROR_SOURCES", ERROR_SOURCES),
+        ("E_ENTRIES", POSE_COMPONENTS * ERROR_SOURCES),
+        ("EPS_VEC4", ERROR_SOURCES / 4),
+        ("COL_ACTUATOR", columns::ACTUATOR),
+        ("COL_LINK", columns::LINK),
+        ("COL_PLATFORM_JOINT", columns::PLATFORM_JOINT),
+        ("COL_BASE_JOINT", columns::BASE_JOINT),
+        ("MC_SUM", 0),
+        ("MC_SUM_SQ", POSE_COMPONENTS),
+        ("MC_MAX_ABS", 2 * POSE_COMPONENTS),
+        ("MC_PARTIAL_STRIDE", 3 * POSE_COMPONENTS),
+        ("MC_ACC_STRIDE", 6 * POSE_COMPONENTS),
+        ("DRAWS_PER_TRIAL", DRAWS_PER_TRIAL),
+        ("DRAW_BLOCKS", DRAWS_PER_TRIAL.div_ceil(4)),
+        ("STATUS_OK", PoseStatus::Ok.code() as usize),
+        (
+            "STATUS_OUT_OF_STROKE",
+            PoseStatus::OutOfStroke.code() as usize,
+        ),
+        (
+            "STATUS_UNREACHABLE",
+            PoseStatus::Unreachable.code() as usize,
+        ),
+        ("STATUS_SINGULAR", PoseStatus::Singular.code() as usize),
+    ];
+    for (name, v) in want {
+        assert_eq!(table.get(name).copied(), Some(v as u32), "{name}");
+    }
+    // The paper's layout, stated once here as the check of the Rust side.
+    assert_eq!(
+        (
+            ERROR_SOURCES,
+            table["E_ENTRIES"],
+            columns::LINK,
+            columns::PLATFORM_JOINT,
+            columns::BASE_JOINT
+        ),
+        (48, 288, 6, 12, 30)
+    );
+    assert_eq!(
+        (layout::MC_SUM, layout::MC_SUM_SQ, layout::MC_MAX_ABS),
+        (0, 6, 12)
+    );
+    // Every generated constant reaches every kernel with its value, at both precisions.
+    for k in Kernel::ALL {
+        for p in [Precision::F32, Precision::F64] {
+            let m = parse(k, p);
+            for (name, v) in layout::header_u32_constants() {
+                assert_eq!(
+                    constant(&m, name),
+                    naga::Literal::U32(v),
+                    "{k:?} {p:?} {name}"
+                );
+            }
+            let real_p = if k.has_f64() { p } else { Precision::F32 };
+            for (name, v) in layout::header_real_constants() {
+                let want = match real_p {
+                    Precision::F32 => naga::Literal::F32(v as f32),
+                    Precision::F64 => naga::Literal::F64(v),
+                };
+                assert_eq!(constant(&m, name), want, "{k:?} {p:?} {name}");
+            }
+        }
+    }
+}
+
+/// The shader files (not the generated header) write no layout constant as a literal.
+#[test]
+fn shader_files_write_no_layout_literal() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    // 48 columns, 288 entries of E, the base-joint column 30, the 18-float partial and the
+    // 36-float accumulator (`36u` also offsets the unrolled row of E, so only as a stride).
+    let banned = ["48u", "288u", "30u", "18u", "66u"];
+    let mut files = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "wgsl") {
+            continue;
+        }
+        files += 1;
+        let text = std::fs::read_to_string(&path).unwrap();
+        for (line_no, line) in text.lines().enumerate() {
+            let code = line.split("//").next().unwrap_or("");
+            for token in code.split(|c: char| !c.is_ascii_alphanumeric()) {
+                assert!(
+                    !banned.contains(&token),
+                    "{}:{}: literal {token} (use the header constant): {line}",
+                    path.display(),
+                    line_no + 1
+                );
+            }
+        }
+    }
+    assert!(files >= 6, "shader files found: {files}");
+}
+
+#[test]
+fn bind_group_layouts_are_the_shader_bindings() {
+    for k in Kernel::ALL {
+        for p in [Precision::F32, Precision::F64] {
+            let m = parse(k, p);
+            let mut layouter = naga::proc::Layouter::default();
+            layouter.update(m.to_ctx()).unwrap();
+            let mut shader: Vec<(u32, String, BindingKind)> = m
+                .global_variables
+                .iter()
+                .filter_map(|(_, v)| {
+                    let b = v.binding.as_ref()?;
+                    assert_eq!(b.group, 0, "{k:?}: group");
+                    let kind = match v.space {
+                        naga::AddressSpace::Uniform => {
+                            BindingKind::Uniform(layouter[v.ty].size as u64)
+                        }
+                        naga::AddressSpace::Storage { access } => {
+                            if access.contains(naga::StorageAccess::STORE) {
+                                BindingKind::ReadWrite
+                            } else {
+                                BindingKind::ReadOnly
+                            }
+                        }
+                        s => panic!("{k:?}: binding {} in {s:?}", b.binding),
+                    };
+                    Some((b.binding, v.name.clone().unwrap_or_default(), kind))
+                })
+                .collect();
+            shader.sort_by_key(|b| b.0);
+            let host: Vec<(u32, String, BindingKind)> = k
+                .bindings()
+                .iter()
+                .map(|b| (b.binding, b.name.to_string(), b.kind))
+                .collect();
+            assert_eq!(
+                shader, host,
+                "{k:?} {p:?}: shader bindings vs layout::Kernel::bindings"
+            );
+            for (i, b) in k.bindings().iter().enumerate() {
+                assert_eq!(b.binding as usize, i, "{k:?}: bindings in order from 0");
+            }
+        }
+    }
+}
+
+/// Every struct that lives in a buffer has a host mirror checked by
+/// `host_structs_match_the_wgsl_layouts`.
+#[test]
+fn every_buffer_struct_has_a_checked_host_mirror() {
+    let mirrored = [
+        "Design",
+        "Pose",
+        "Census",
+        "EafParams",
+        "GeafParams",
+        "McParams",
+        "PhiloxParams",
+    ];
+    for k in Kernel::ALL {
+        let m = parse(k, Precision::F32);
+        for (_, v) in m.global_variables.iter() {
+            if v.binding.is_none() {
+                continue;
+            }
+            let mut ty = &m.types[v.ty];
+            if let naga::TypeInner::Array { base, .. } = ty.inner {
+                ty = &m.types[base];
+            }
+            if let naga::TypeInner::Struct { .. } = ty.inner {
+                let name = ty.name.as_deref().unwrap_or("");
+                assert!(
+                    mirrored.contains(&name),
+                    "{k:?}: buffer struct {name} has no checked host mirror"
+                );
+            }
+        }
+    }
 }

@@ -2,6 +2,7 @@
 
 use hsm_gpu::design::{Design, ErrorBudget, Problem};
 use hsm_gpu::engine::Engine;
+use hsm_gpu::error_model::columns;
 use hsm_gpu::fast::FastEngine;
 use hsm_gpu::montecarlo::{draw_errors, run};
 
@@ -47,12 +48,15 @@ fn draws_respect_the_budget() {
     let b = ErrorBudget::default();
     for t in 0..2000 {
         let e = draw_errors(&b, 9, t);
-        assert!(e[..6].iter().all(|x| x.abs() <= b.actuator));
-        assert!(e[6..12].iter().all(|x| x.abs() <= b.link));
+        let (act, link) = (columns::ACTUATOR, columns::LINK);
+        assert!(e[act..act + 6].iter().all(|x| x.abs() <= b.actuator));
+        assert!(e[link..link + 6].iter().all(|x| x.abs() <= b.link));
         for i in 0..6 {
-            let cb = &e[12 + 3 * i..15 + 3 * i];
+            let c = columns::PLATFORM_JOINT + 3 * i;
+            let cb = &e[c..c + 3];
             assert!(cb.iter().map(|x| x * x).sum::<f64>().sqrt() <= b.platform_joint);
-            let a = &e[30 + 3 * i..33 + 3 * i];
+            let c = columns::BASE_JOINT + 3 * i;
+            let a = &e[c..c + 3];
             assert!(a.iter().map(|x| x * x).sum::<f64>().sqrt() <= b.base_joint + b.rail_alignment);
         }
     }

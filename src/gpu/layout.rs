@@ -1,13 +1,18 @@
-//! Every layout constant shared by the host and the WGSL shaders, in one place: workgroup sizes,
-//! strides, status codes and singularity thresholds are substituted into the shader text by
-//! [`header`]; the structs are mirrored here as `#[repr(C)]` [`bytemuck::Pod`] types (one module
-//! per precision) and checked against the WGSL layouts by `tests/gpu_layout.rs` (naga).
+//! Every layout fact shared by the host and the WGSL shaders, in one place: workgroup sizes,
+//! the 48-column error layout of E, the Monte Carlo partial and accumulator layouts, status codes
+//! and singularity thresholds are substituted into the shader text by [`header`] (from
+//! [`header_u32_constants`]), so no shader or host code writes them as literals; the bindings of
+//! each kernel ([`Kernel::bindings`]) are the one source of the explicit bind-group layouts; the
+//! structs are mirrored here as `#[repr(C)]` [`bytemuck::Pod`] types (one module per precision).
+//! `tests/gpu_shaders.rs` reflects the shaders with naga and checks all three against this file.
 
 use crate::accuracy::PoseStatus;
 use crate::engine::Precision;
-use crate::error_model::{SINGULAR_COS, SINGULAR_RATIO};
+use crate::error_model::{columns, SINGULAR_COS, SINGULAR_RATIO};
+use crate::math::{CHAINS, ERROR_SOURCES, POSE_COMPONENTS};
 use crate::montecarlo::DRAWS_PER_TRIAL;
 use bytemuck::{Pod, Zeroable};
+use std::mem::size_of;
 
 /// Invocations per workgroup of the EAF kernels (one sample each).
 pub const EAF_WG: u32 = 64;
@@ -24,57 +29,108 @@ pub const MC_ROWS_WG: u32 = 256;
 pub const MC_MERGE_WG: u32 = 64;
 /// Invocations per workgroup of the Philox test kernel.
 pub const PHILOX_WG: u32 = 64;
+/// Offset of `sum[6]` (sum of dX per component) in a Monte Carlo (block, pose) partial.
+pub const MC_SUM: u32 = 0;
+/// Offset of `sum_sq[6]` (sum of dX^2) in a partial.
+pub const MC_SUM_SQ: u32 = MC_SUM + POSE_COMPONENTS as u32;
+/// Offset of `max_abs[6]` (largest |dX|) in a partial.
+pub const MC_MAX_ABS: u32 = MC_SUM_SQ + POSE_COMPONENTS as u32;
 /// Floats per (block, pose) partial: `sum[6]`, `sum_sq[6]`, `max_abs[6]`.
-pub const MC_PARTIAL_STRIDE: u32 = 18;
+pub const MC_PARTIAL_STRIDE: u32 = MC_MAX_ABS + POSE_COMPONENTS as u32;
 /// Floats per pose of the Monte Carlo accumulator: `value[18]` then `compensation[18]`.
-pub const MC_ACC_STRIDE: u32 = 36;
+pub const MC_ACC_STRIDE: u32 = 2 * MC_PARTIAL_STRIDE;
 /// Entries of E per pose (6 x 48, row-major).
-pub const E_ENTRIES: usize = 288;
+pub const E_ENTRIES: usize = POSE_COMPONENTS * ERROR_SOURCES;
+/// `vec4<f32>` per error vector (the Monte Carlo propagation holds a row of E as this many
+/// vec4 registers, unrolled in `mc_rows`).
+pub const EPS_VEC4: usize = ERROR_SOURCES / 4;
 /// Philox blocks (4 words) per trial.
 pub const DRAW_BLOCKS: u32 = DRAWS_PER_TRIAL.div_ceil(4) as u32;
 /// Most workgroups per dispatch dimension (WebGPU's guaranteed limit).
 pub const MAX_WORKGROUPS_PER_DIM: u32 = 65535;
+/// Bytes of one Monte Carlo block of f32 error vectors (the largest unit that cannot be split,
+/// and the workgroup-memory tile of `mc_rows`).
+pub const MC_EPS_BLOCK_BYTES: u64 =
+    MC_BLOCK as u64 * ERROR_SOURCES as u64 * size_of::<f32>() as u64;
 
 // Compile-time checks of the constants' relations.
 const _: () = {
     assert!(GEAF_WG.is_power_of_two());
     assert!(MC_ACC_STRIDE == 2 * MC_PARTIAL_STRIDE);
-    assert!(E_ENTRIES == 6 * crate::math::ERROR_SOURCES);
+    assert!(E_ENTRIES == CHAINS * ERROR_SOURCES);
     assert!(DRAW_BLOCKS as usize * 4 >= DRAWS_PER_TRIAL);
+    // `mc_rows` holds a row of E as 12 vec4 registers, written out (no dynamic indexing):
+    // a change of the error count must change that kernel too.
+    assert!(ERROR_SOURCES.is_multiple_of(4) && EPS_VEC4 == 12);
+    // The error blocks of E tile its 48 columns in order: 6 actuators, 6 links, 6 x 3 platform
+    // joints, 6 x 3 base joints.
+    assert!(columns::ACTUATOR == 0);
+    assert!(columns::LINK == columns::ACTUATOR + CHAINS);
+    assert!(columns::PLATFORM_JOINT == columns::LINK + CHAINS);
+    assert!(columns::BASE_JOINT == columns::PLATFORM_JOINT + 3 * CHAINS);
+    assert!(ERROR_SOURCES == columns::BASE_JOINT + 3 * CHAINS);
     // The error vectors of one block live in workgroup memory: within WebGPU's 16 KiB default.
-    assert!(MC_BLOCK * 48 * 4 <= 16384);
+    assert!(MC_EPS_BLOCK_BYTES <= 16384);
 };
+
+/// The `u32` constants of the generated shader header, by WGSL name (the one list the header
+/// is written from and the shader tests check).
+pub fn header_u32_constants() -> [(&'static str, u32); 28] {
+    [
+        ("EAF_WG", EAF_WG),
+        ("GEAF_WG", GEAF_WG),
+        ("MC_BLOCK", MC_BLOCK),
+        ("MC_DRAW_WG", MC_DRAW_WG),
+        ("MC_ROWS_WG", MC_ROWS_WG),
+        ("MC_MERGE_WG", MC_MERGE_WG),
+        ("PHILOX_WG", PHILOX_WG),
+        ("CHAINS", CHAINS as u32),
+        ("POSE_COMPONENTS", POSE_COMPONENTS as u32),
+        ("ERROR_SOURCES", ERROR_SOURCES as u32),
+        ("E_ENTRIES", E_ENTRIES as u32),
+        ("EPS_VEC4", EPS_VEC4 as u32),
+        ("COL_ACTUATOR", columns::ACTUATOR as u32),
+        ("COL_LINK", columns::LINK as u32),
+        ("COL_PLATFORM_JOINT", columns::PLATFORM_JOINT as u32),
+        ("COL_BASE_JOINT", columns::BASE_JOINT as u32),
+        ("MC_SUM", MC_SUM),
+        ("MC_SUM_SQ", MC_SUM_SQ),
+        ("MC_MAX_ABS", MC_MAX_ABS),
+        ("MC_PARTIAL_STRIDE", MC_PARTIAL_STRIDE),
+        ("MC_ACC_STRIDE", MC_ACC_STRIDE),
+        ("DRAW_BLOCKS", DRAW_BLOCKS),
+        ("STATUS_OK", PoseStatus::Ok.code()),
+        ("STATUS_OUT_OF_STROKE", PoseStatus::OutOfStroke.code()),
+        ("STATUS_UNREACHABLE", PoseStatus::Unreachable.code()),
+        ("STATUS_SINGULAR", PoseStatus::Singular.code()),
+        ("MAX_WORKGROUPS_PER_DIM", MAX_WORKGROUPS_PER_DIM),
+        ("DRAWS_PER_TRIAL", DRAWS_PER_TRIAL as u32),
+    ]
+}
+
+/// The `real` constants of the header (in the precision of the kernel).
+pub fn header_real_constants() -> [(&'static str, f64); 2] {
+    [
+        ("SINGULAR_COS", SINGULAR_COS),
+        ("SINGULAR_RATIO", SINGULAR_RATIO),
+    ]
+}
 
 /// The generated first lines of every shader: the `real` alias and the constants above.
 pub fn header(precision: Precision) -> String {
+    use std::fmt::Write;
     let real = match precision {
         Precision::F32 => "f32",
         Precision::F64 => "f64",
     };
-    format!(
-        "// Generated by src/gpu/layout.rs.\n\
-         alias real = {real};\n\
-         const EAF_WG: u32 = {EAF_WG}u;\n\
-         const GEAF_WG: u32 = {GEAF_WG}u;\n\
-         const MC_BLOCK: u32 = {MC_BLOCK}u;\n\
-         const MC_DRAW_WG: u32 = {MC_DRAW_WG}u;\n\
-         const MC_ROWS_WG: u32 = {MC_ROWS_WG}u;\n\
-         const MC_MERGE_WG: u32 = {MC_MERGE_WG}u;\n\
-         const PHILOX_WG: u32 = {PHILOX_WG}u;\n\
-         const MC_PARTIAL_STRIDE: u32 = {MC_PARTIAL_STRIDE}u;\n\
-         const MC_ACC_STRIDE: u32 = {MC_ACC_STRIDE}u;\n\
-         const DRAW_BLOCKS: u32 = {DRAW_BLOCKS}u;\n\
-         const STATUS_OK: u32 = {}u;\n\
-         const STATUS_OUT_OF_STROKE: u32 = {}u;\n\
-         const STATUS_UNREACHABLE: u32 = {}u;\n\
-         const STATUS_SINGULAR: u32 = {}u;\n\
-         const SINGULAR_COS: real = {SINGULAR_COS:e};\n\
-         const SINGULAR_RATIO: real = {SINGULAR_RATIO:e};\n",
-        PoseStatus::Ok.code(),
-        PoseStatus::OutOfStroke.code(),
-        PoseStatus::Unreachable.code(),
-        PoseStatus::Singular.code(),
-    )
+    let mut s = format!("// Generated by src/gpu/layout.rs.\nalias real = {real};\n");
+    for (name, v) in header_u32_constants() {
+        let _ = writeln!(s, "const {name}: u32 = {v}u;");
+    }
+    for (name, v) in header_real_constants() {
+        let _ = writeln!(s, "const {name}: real = {v:e};");
+    }
+    s
 }
 
 /// The shader programs (each a header plus WGSL files concatenated: WGSL has no includes).
@@ -114,6 +170,51 @@ impl Kernel {
         }
     }
 
+    /// The buffers of the kernel's bind group 0, in binding order (binding i is entry i): the
+    /// one source of the explicit bind-group layouts (`gpu/pipelines.rs`), checked against the
+    /// shaders' declarations by `tests/gpu_shaders.rs`. Every entry point of a kernel shares
+    /// this layout.
+    pub fn bindings(self) -> &'static [Binding] {
+        use BindingKind::{ReadOnly, ReadWrite, Uniform};
+        const fn b(binding: u32, name: &'static str, kind: BindingKind) -> Binding {
+            Binding {
+                binding,
+                name,
+                kind,
+            }
+        }
+        const EAF: [Binding; 5] = [
+            b(0, "params", Uniform(size_of::<EafParams>() as u64)),
+            b(1, "designs", ReadOnly),
+            b(2, "poses", ReadOnly),
+            b(3, "out_eaf", ReadWrite),
+            b(4, "out_status", ReadWrite),
+        ];
+        const GEAF: [Binding; 4] = [
+            b(0, "gp", Uniform(size_of::<GeafParams>() as u64)),
+            b(1, "designs", ReadOnly),
+            b(2, "region", ReadOnly),
+            b(3, "census", ReadWrite),
+        ];
+        const MONTECARLO: [Binding; 5] = [
+            b(0, "mp", Uniform(size_of::<McParams>() as u64)),
+            b(1, "emat", ReadOnly),
+            b(2, "partials", ReadWrite),
+            b(3, "acc", ReadWrite),
+            b(4, "eps", ReadWrite),
+        ];
+        const PHILOX: [Binding; 2] = [
+            b(0, "pp", Uniform(size_of::<PhiloxParams>() as u64)),
+            b(1, "words", ReadWrite),
+        ];
+        match self {
+            Kernel::Eaf => &EAF,
+            Kernel::Geaf => &GEAF,
+            Kernel::MonteCarlo => &MONTECARLO,
+            Kernel::Philox => &PHILOX,
+        }
+    }
+
     /// The full WGSL text of the kernel at `precision` (kernels without an f64 variant
     /// ignore it).
     pub fn source(self, precision: Precision) -> String {
@@ -135,6 +236,25 @@ impl Kernel {
         }
         s
     }
+}
+
+/// How a kernel binds one buffer (all in group 0, visible to compute).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BindingKind {
+    /// A uniform parameter block of this many bytes (`size_of` its host struct).
+    Uniform(u64),
+    /// A read-only storage array.
+    ReadOnly,
+    /// A read-write storage array.
+    ReadWrite,
+}
+
+/// One binding of a kernel: index, WGSL variable name and kind.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Binding {
+    pub binding: u32,
+    pub name: &'static str,
+    pub kind: BindingKind,
 }
 
 const MODEL_WGSL: &str = include_str!("../../shaders/model.wgsl");

@@ -1,0 +1,186 @@
+//! Buffers of the GPU engine: a pool of buffers by role that grow on demand and are reused
+//! across calls, uploads (storage and uniform), the read-back of results through one staging
+//! buffer (with the kernel timestamps), and the chunk arithmetic under the adapter's limits.
+
+use super::context::{device_err, GpuContext, TIMESTAMP_BYTES};
+use crate::error::EngineError;
+use std::mem::size_of;
+
+/// Pooled buffers by role, grown on demand.
+#[derive(Default)]
+pub(super) struct Pool {
+    buffers: Vec<(&'static str, wgpu::Buffer)>,
+}
+
+/// Read-back copies are placed at multiples of this (bytes).
+const READBACK_ALIGN: u64 = 256;
+
+/// Bytes of `n` elements of `T` (host mirror of a shader element).
+pub(super) fn bytes_of_n<T>(n: usize) -> u64 {
+    n as u64 * size_of::<T>() as u64
+}
+
+impl GpuContext {
+    /// How many items of `bytes` each fit in one binding (at least 1).
+    pub fn items_per_binding(&self, bytes: u64) -> u64 {
+        (self.limits.binding / bytes).max(1)
+    }
+
+    /// A pooled buffer of at least `size` bytes for `role`.
+    fn buffer(
+        &self,
+        role: &'static str,
+        size: u64,
+        usage: wgpu::BufferUsages,
+    ) -> Result<wgpu::Buffer, EngineError> {
+        let size = size.max(16).next_multiple_of(16);
+        let max_buffer = self.limits.max_buffer;
+        if size > max_buffer {
+            return Err(EngineError::Device(format!(
+                "{role}: {size} bytes exceed the adapter's largest buffer ({max_buffer} bytes)"
+            )));
+        }
+        let mut pool = self
+            .pool
+            .lock()
+            .map_err(|_| EngineError::Device("buffer pool poisoned".into()))?;
+        if let Some((_, b)) = pool
+            .buffers
+            .iter()
+            .find(|(r, b)| *r == role && b.size() >= size)
+        {
+            return Ok(b.clone());
+        }
+        pool.buffers.retain(|(r, _)| *r != role);
+        let alloc = size.next_power_of_two().min(max_buffer).max(size);
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let vscope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let b = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(role),
+            size: alloc,
+            usage,
+            mapped_at_creation: false,
+        });
+        let ev = pollster::block_on(vscope.pop());
+        let eo = pollster::block_on(scope.pop());
+        if let Some(e) = eo.or(ev) {
+            return Err(device_err(
+                &format!("cannot allocate {alloc} bytes for {role}"),
+                e,
+            ));
+        }
+        pool.buffers.push((role, b.clone()));
+        Ok(b)
+    }
+
+    /// A pooled storage buffer of at least `size` bytes (contents undefined).
+    pub fn storage(&self, role: &'static str, size: u64) -> Result<wgpu::Buffer, EngineError> {
+        self.buffer(
+            role,
+            size,
+            wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::COPY_DST
+                | wgpu::BufferUsages::COPY_SRC,
+        )
+    }
+
+    /// A pooled storage buffer holding `data`.
+    pub fn upload(&self, role: &'static str, data: &[u8]) -> Result<wgpu::Buffer, EngineError> {
+        let b = self.storage(role, data.len() as u64)?;
+        self.queue.write_buffer(&b, 0, data);
+        Ok(b)
+    }
+
+    /// A pooled uniform buffer holding the parameter struct `params`.
+    pub fn uniform<T: bytemuck::Pod>(
+        &self,
+        role: &'static str,
+        params: &T,
+    ) -> Result<wgpu::Buffer, EngineError> {
+        let data = bytemuck::bytes_of(params);
+        let b = self.buffer(
+            role,
+            data.len() as u64,
+            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        )?;
+        self.queue.write_buffer(&b, 0, data);
+        Ok(b)
+    }
+
+    /// Submit `enc` with copies of `reads` (buffer, bytes) into the staging buffer, wait, and
+    /// return their bytes. Adds the kernel time to the last-call total.
+    pub fn read_back(
+        &self,
+        mut enc: wgpu::CommandEncoder,
+        reads: &[(&wgpu::Buffer, u64)],
+    ) -> Result<Vec<Vec<u8>>, EngineError> {
+        let mut offsets = Vec::with_capacity(reads.len() + 1);
+        let mut total = 0u64;
+        for (_, size) in reads {
+            offsets.push(total);
+            total += size.next_multiple_of(READBACK_ALIGN);
+        }
+        let ts_offset = total;
+        if self.timer.is_some() {
+            total += READBACK_ALIGN;
+        }
+        let staging = self.buffer(
+            "staging",
+            total,
+            wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        )?;
+        for ((buf, size), off) in reads.iter().zip(&offsets) {
+            if *size > 0 {
+                enc.copy_buffer_to_buffer(buf, 0, &staging, *off, *size);
+            }
+        }
+        if let Some(t) = &self.timer {
+            enc.resolve_query_set(&t.set, 0..2, &t.resolve, 0);
+            enc.copy_buffer_to_buffer(&t.resolve, 0, &staging, ts_offset, TIMESTAMP_BYTES);
+        }
+        self.queue.submit([enc.finish()]);
+        let (tx, rx) = std::sync::mpsc::channel();
+        let slice = staging.slice(0..total.max(16));
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.wait()?;
+        match rx.try_recv() {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => return Err(device_err("cannot read results back", e)),
+            Err(_) => {
+                return Err(EngineError::Device(
+                    "results were not mapped after the queue finished".into(),
+                ))
+            }
+        }
+        let (out, ts) = {
+            let view = slice
+                .get_mapped_range()
+                .map_err(|e| device_err("cannot read results back", e))?;
+            let out: Vec<Vec<u8>> = reads
+                .iter()
+                .zip(&offsets)
+                .map(|((_, size), off)| view[*off as usize..(*off + *size) as usize].to_vec())
+                .collect();
+            let ts: Option<Vec<u64>> = self.timer.as_ref().map(|_| {
+                bytemuck::pod_collect_to_vec(
+                    &view[ts_offset as usize..(ts_offset + TIMESTAMP_BYTES) as usize],
+                )
+            });
+            (out, ts)
+        };
+        staging.unmap();
+        if let (Some(t), Some(ts)) = (&self.timer, ts) {
+            if ts.len() == 2 && ts[1] >= ts[0] {
+                self.add_kernel_ns((ts[1] - ts[0]) as f64 * t.period_ns);
+            }
+        }
+        Ok(out)
+    }
+
+    /// Submit `enc` and wait for it (no read-back).
+    pub fn submit_and_wait(&self, enc: wgpu::CommandEncoder) -> Result<(), EngineError> {
+        self.read_back(enc, &[]).map(|_| ())
+    }
+}
