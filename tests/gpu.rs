@@ -501,6 +501,82 @@ fn philox_words_are_bit_identical_to_the_cpu() {
     });
 }
 
+/// The Monte Carlo draw buffer read back: the error vectors `mc_draw` writes against the CPU
+/// draws of the same seed and trials. The kernel is f32 only: each Philox word becomes a
+/// uniform through `unit_f32` (top 23 bits) and the ball arithmetic is f32, so
+/// * against `draw_errors_f32_units` (the same uniforms, f64 arithmetic) the error is f32
+///   rounding: within 1e-5 of the column's radius (an f32 ulp is 6e-8 of it; sin, cos and
+///   pow(u, 1/3) on the device add a few ulp of their argument);
+/// * against `draw_errors` (the f64 uniforms (x + 0.5) / 2^32, within 2^-24 of the f32 ones)
+///   the error is that quantisation through the draw: within 1e-3 of the radius (the worst
+///   case is cbrt near u = 0, where 2^-24 moves r u^(1/3) by up to 6.5e-4 r).
+///
+/// A chunked read-back (one block per chunk) is bit-identical to one chunk.
+#[test]
+fn montecarlo_draw_buffer_matches_the_cpu_draws() {
+    use hsm_gpu::error_model::columns;
+    let (Some(e), Some(small)) = (gpu_f32(), gpu_small_chunks()) else {
+        return;
+    };
+    let b = hsm_gpu::design::ErrorBudget::default();
+    let seed = 0x0123_4567_89AB_CDEFu64;
+    // Not a multiple of the block, crossing into the high word of the trial counter.
+    let first = u32::MAX as u64 - 300;
+    let n = 1000usize;
+    let got = e.mc_draws(&b, seed, first, n).unwrap();
+    assert_eq!(got.len(), n);
+    let radius = |k: usize| {
+        if k < columns::LINK {
+            b.actuator
+        } else if k < columns::PLATFORM_JOINT {
+            b.link
+        } else if k < columns::BASE_JOINT {
+            b.platform_joint
+        } else {
+            b.base_joint + b.rail_alignment
+        }
+    };
+    let (mut worst32, mut worst64) = (0.0f64, 0.0f64);
+    for (i, g) in got.iter().enumerate() {
+        let t = first + i as u64;
+        let want32 = montecarlo::draw_errors_f32_units(&b, seed, t);
+        let want64 = montecarlo::draw_errors(&b, seed, t);
+        for k in 0..g.len() {
+            let r = radius(k);
+            let (e32, e64) = (
+                (g[k] as f64 - want32[k]).abs() / r,
+                (g[k] as f64 - want64[k]).abs() / r,
+            );
+            assert!(
+                e32 <= 1e-5,
+                "trial {t} column {k}: gpu {} vs cpu (f32 units) {}, {e32:.2e} of the radius",
+                g[k],
+                want32[k]
+            );
+            assert!(
+                e64 <= 1e-3,
+                "trial {t} column {k}: gpu {} vs cpu {}, {e64:.2e} of the radius",
+                g[k],
+                want64[k]
+            );
+            worst32 = worst32.max(e32);
+            worst64 = worst64.max(e64);
+        }
+    }
+    eprintln!(
+        "mc_draw read-back: {n} trials, worst error / radius {worst32:.2e} against the f32-unit \
+         draws, {worst64:.2e} against draw_errors"
+    );
+    assert!(worst32 > 0.0 || worst64 > 0.0, "suspiciously exact");
+    let chunked = small.mc_draws(&b, seed, first, n).unwrap();
+    assert!(
+        got.iter()
+            .zip(&chunked)
+            .all(|(x, y)| x.map(f32::to_bits) == y.map(f32::to_bits)),
+        "chunked draws differ"
+    );
+}
+
 #[test]
 fn batches_larger_than_one_binding_match_one_chunk() {
     let (Some(a), Some(b)) = (gpu_f32(), gpu_small_chunks()) else {
