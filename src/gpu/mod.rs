@@ -16,7 +16,7 @@
 //!   every region pose and reduced on the device per block of [`layout::MC_BLOCK`] trials, then
 //!   folded into per-pose sums in block order: the result does not depend on the chunk size.
 //!
-//! Files: [`adapter`] (which adapter, [`list_adapters`]), `context.rs` (the device context built
+//! Files: `adapter.rs` (which adapter, [`list_adapters`]), `context.rs` (the device context built
 //! once per engine: device, queue, limits, error capture, command encoding), `buffers.rs` (the
 //! buffer pool, uploads, read-back), `pipelines.rs` (shader modules and the explicit bind-group
 //! and pipeline layouts, built once), [`layout`] (every fact shared with the WGSL: constants of
