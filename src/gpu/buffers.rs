@@ -14,6 +14,9 @@ pub(super) struct Pool {
 
 /// Read-back copies are placed at multiples of this (bytes).
 const READBACK_ALIGN: u64 = 256;
+/// Buffers are allocated in multiples of this (bytes; a vec4 of f32, at least wgpu's copy
+/// alignment), and never smaller.
+const BUFFER_GRAIN: u64 = 16;
 
 /// Bytes of `n` elements of `T` (host mirror of a shader element).
 pub(super) fn bytes_of_n<T>(n: usize) -> u64 {
@@ -33,7 +36,7 @@ impl GpuContext {
         size: u64,
         usage: wgpu::BufferUsages,
     ) -> Result<wgpu::Buffer, EngineError> {
-        let size = size.max(16).next_multiple_of(16);
+        let size = size.max(BUFFER_GRAIN).next_multiple_of(BUFFER_GRAIN);
         let max_buffer = self.limits.max_buffer;
         if size > max_buffer {
             return Err(EngineError::Device(format!(
@@ -140,7 +143,7 @@ impl GpuContext {
         }
         self.queue.submit([enc.finish()]);
         let (tx, rx) = std::sync::mpsc::channel();
-        let slice = staging.slice(0..total.max(16));
+        let slice = staging.slice(0..total.max(BUFFER_GRAIN));
         slice.map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
         });

@@ -35,7 +35,7 @@ mod options;
 mod pipelines;
 
 pub use adapter::{list_adapters, AdapterDescription};
-pub use options::GpuOptions;
+pub use options::{GpuOptions, DEFAULT_MC_TRIALS_PER_CHUNK};
 
 use crate::accuracy::GeafResult;
 use crate::constraints::static_violations;

@@ -14,6 +14,7 @@ use super::super::layout::{
     McParams, E_ENTRIES, MAX_WORKGROUPS_PER_DIM, MC_ACC_STRIDE, MC_BLOCK, MC_DRAW_WG,
     MC_EPS_BLOCK_BYTES, MC_MAX_ABS, MC_MERGE_WG, MC_PARTIAL_STRIDE, MC_ROWS_WG, MC_SUM, MC_SUM_SQ,
 };
+use super::super::options::DEFAULT_MC_TRIALS_PER_CHUNK;
 use super::super::pipelines::Pipelines;
 use crate::design::{ErrorBudget, Problem};
 use crate::error::EngineError;
@@ -91,7 +92,7 @@ pub(in crate::gpu) fn run(
         .max(1);
     let blocks_total = trials.div_ceil(MC_BLOCK as u64);
     let chunk_trials = chunk_trials
-        .unwrap_or(1 << 18)
+        .unwrap_or(DEFAULT_MC_TRIALS_PER_CHUNK)
         .max(1)
         .next_multiple_of(MC_BLOCK as u64);
     let pose_chunks = n.div_ceil(pc) as u64;
