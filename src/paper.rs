@@ -53,12 +53,20 @@ pub const XY_REDUCTION: f64 = 0.40;
 /// Monte Carlo trials the paper used.
 pub const TRIALS: u64 = 5000;
 
-/// The paper's Table 3 (3 sigma: x, y, z um; theta_x, theta_y, theta_z deg) for the initial and
-/// optimum designs. The paper's table was not available when this engine was written
-/// (see MODEL.md): `None` until its values are added here.
-pub const TABLE3_INITIAL: Option<[f64; 6]> = None;
-/// See [`TABLE3_INITIAL`].
-pub const TABLE3_OPTIMUM: Option<[f64; 6]> = None;
+/// The paper's Table 3, "simulated maximum pose error" (3 sigma over 5000 trials: x, y, z in um;
+/// theta_x, theta_y, theta_z in deg), initial design (MODEL.md, Reproduction).
+pub const TABLE3_INITIAL: [f64; 6] = [52.470, 51.650, 14.328, 7.3796e-3, 8.9670e-3, 12.936e-3];
+/// The paper's Table 3 for its optimum design.
+pub const TABLE3_OPTIMUM: [f64; 6] = [29.449, 27.190, 11.838, 1.4893e-3, 1.3926e-3, 1.9005e-3];
+
+/// Why this engine's Table 3 differs from the paper's (MODEL.md, Reproduction).
+pub const TABLE3_RESIDUAL: &str = "The engine/paper ratios of Table 3 lie between about 0.7 and 2 \
+per component, every component smaller for the optimum as in the paper. A search over 565 \
+alternative geometry conventions (angle placements, splay modes and signs, rail frames, R_A, \
+lambda_max, region size and height, Table 3 readings) found none that fits Tables 1 and 3 within \
+20%: the paper's theta_x and theta_y differ by 21%, which no three-fold symmetric model over a \
+symmetric region reproduces. The residual is attributed to the paper's lost figures and unstated \
+details; the reconstructed geometry stays.";
 
 /// The two paper designs with their names.
 pub fn designs() -> [(&'static str, Design); 2] {

@@ -336,12 +336,30 @@ fn reproduce_json_within_ten_percent_of_the_paper() {
             .unwrap();
         assert!(info.info().width > 100, "{f}");
     }
+    // The engine's optimum under every constraint of MODEL.md (the collision rules included):
+    // h = 400, beta = 70, r_b = 700 and a 100 mm rail gap active (issue 9).
     assert!(
         rel(
             v["table1"]["engine_optimum"]["geaf"].as_f64().unwrap(),
-            1.8312e-8
+            1.9339e-8
         ) < 1e-3
     );
+    // Table 3 beside the paper's numbers, with the ratios.
+    for (name, paper) in [
+        ("initial", hsm_gpu::paper::TABLE3_INITIAL),
+        ("optimum", hsm_gpu::paper::TABLE3_OPTIMUM),
+    ] {
+        let t = &v["table3"][name];
+        for j in 0..6 {
+            assert_eq!(t["paper"][j].as_f64().unwrap(), paper[j], "{name} {j}");
+            let r = t["ratio"][j].as_f64().unwrap();
+            assert!(
+                (r - t["mc"][j].as_f64().unwrap() / paper[j]).abs() < 1e-12
+                    && (0.5..2.5).contains(&r),
+                "{name} component {j}: ratio {r}"
+            );
+        }
+    }
     assert!(v["table1"]["engine_optimum"]["geaf"].as_f64().unwrap() <= 3.92e-8);
     for (name, paper) in [("initial", 0.7287e-5), ("optimum", 0.3659e-7)] {
         let t = &v["table1"][name];

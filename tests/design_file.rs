@@ -128,3 +128,60 @@ fn unreadable_file() {
     assert!(matches!(e, DesignError::Io { .. }));
     assert!(e.to_string().contains("/nonexistent/d.toml"));
 }
+
+#[test]
+fn bounds_must_lie_in_each_variables_valid_range() {
+    for (table, field, needle) in [
+        ("beta = [0, 100]", "bounds.beta", "(0, 90]"),
+        ("beta = [10, 90.5]", "bounds.beta", "(0, 90]"),
+        ("psi = [20, 120]", "bounds.psi", "(0, 120)"),
+        ("psi = [0, 110]", "bounds.psi", "(0, 120)"),
+        ("alpha = [-90, 40]", "bounds.alpha", "(-90, 90)"),
+        ("h = [150, 2000]", "bounds.h", "(0, 2000)"),
+        ("l = [0, 1400]", "bounds.l", "(0, infinity)"),
+        ("r_b = [-5, 700]", "bounds.r_b", "(0, infinity)"),
+    ] {
+        let e = err(&format!("{GOOD}[bounds]\n{table}\n"));
+        assert!(
+            e.contains(field) && e.contains(needle) && e.contains("valid range"),
+            "{table}: {e}"
+        );
+    }
+    // Closed ends and interiors are accepted: beta may reach 90 degrees.
+    let p = Problem::from_toml_str(
+        &format!("{GOOD}[bounds]\nbeta = [1, 90]\npsi = [1, 119.9]\n"),
+        "x",
+    )
+    .unwrap();
+    assert_eq!(p.bounds.beta, [1.0, 90.0]);
+}
+
+#[test]
+fn a_bound_is_exactly_two_numbers() {
+    for table in ["h = [1, 2, 3]", "h = [150]", "h = []"] {
+        let e = err(&format!("{GOOD}[bounds]\n{table}\n"));
+        assert!(e.contains("exactly two numbers"), "{table}: {e}");
+    }
+}
+
+#[test]
+fn collision_limits_load_and_are_checked() {
+    let p = Problem::from_toml_str(
+        &format!("{GOOD}[limits]\nactuator_width = 80\nlink_clearance = 30\n"),
+        "x",
+    )
+    .unwrap();
+    assert_eq!(
+        (p.limits.actuator_width, p.limits.link_clearance),
+        (80.0, 30.0)
+    );
+    let d = Problem::new(Design::paper_initial());
+    assert_eq!(
+        (d.limits.actuator_width, d.limits.link_clearance),
+        (100.0, 50.0)
+    );
+    let e = err(&format!("{GOOD}[limits]\nlink_clearance = -1\n"));
+    assert!(e.contains("limits.link_clearance"), "{e}");
+    let e = err(&format!("{GOOD}[limits]\nrail_width = 1\n"));
+    assert!(e.contains("rail_width"), "{e}");
+}

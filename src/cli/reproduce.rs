@@ -59,13 +59,13 @@ pub fn run(a: &ReproduceArgs) -> Result<()> {
             "initial",
             Design::paper_initial(),
             Some(paper::GEAF_INITIAL),
-            paper::TABLE3_INITIAL,
+            Some(paper::TABLE3_INITIAL),
         ),
         (
             "paper_optimum",
             Design::paper_optimum(),
             Some(paper::GEAF_OPTIMUM),
-            paper::TABLE3_OPTIMUM,
+            Some(paper::TABLE3_OPTIMUM),
         ),
         ("engine_optimum", opt.best.design, None, None),
     ];
@@ -138,6 +138,7 @@ pub fn run(a: &ReproduceArgs) -> Result<()> {
             "trials": a.trials,
             "seed": a.seed,
             "units": "table3: x, y, z in um; theta_x, theta_y, theta_z in deg",
+            "table3_residual": paper::TABLE3_RESIDUAL,
             "reduction": {
                 "geaf_paper_optimum": reduction_paper_opt,
                 "geaf_engine_optimum": reduction_engine_opt,
@@ -206,26 +207,22 @@ pub fn run(a: &ReproduceArgs) -> Result<()> {
         print!("{:<12}", "component");
         for r in &rows {
             print!(" {:>24}", r.name);
+            if r.table3_paper.is_some() {
+                print!(" {:>10} {:>6}", "paper", "ratio");
+            }
         }
-        println!("  paper");
+        println!();
         for (j, label) in LABELS.iter().enumerate() {
             print!("{label:<12}");
             for r in &rows {
                 print!(" {:>24}", format!("{:.5} [{:.5}]", r.mc[j], r.analytic[j]));
-            }
-            let paper: Vec<String> = rows
-                .iter()
-                .filter_map(|r| r.table3_paper.map(|p| format!("{:.5}", p[j])))
-                .collect();
-            println!(
-                "  {}",
-                if paper.is_empty() {
-                    "n/a".into()
-                } else {
-                    paper.join(" / ")
+                if let Some(p) = r.table3_paper {
+                    print!(" {:>10} {:>6.3}", format!("{:.5}", p[j]), r.mc[j] / p[j]);
                 }
-            );
+            }
+            println!();
         }
+        println!("(ratio: this engine's Monte Carlo / the paper's)");
         let [x1, y1] = xy(1);
         let [x2, y2] = xy(2);
         println!(
@@ -236,9 +233,7 @@ pub fn run(a: &ReproduceArgs) -> Result<()> {
             100.0 * y2,
             100.0 * paper::XY_REDUCTION
         );
-        if rows.iter().all(|r| r.table3_paper.is_none()) {
-            println!("(the paper's Table 3 values were not available to this build: column 'paper' is n/a)");
-        }
+        println!("{}", paper::TABLE3_RESIDUAL);
         for f in &figures {
             println!("figure: {}", f.display());
         }
