@@ -27,9 +27,11 @@ pub mod optimise;
 pub mod paper;
 pub mod philox;
 pub mod plot;
+pub mod plot_workspace;
 pub mod region;
 pub mod sweep;
 pub mod table;
+pub mod workspace;
 
 pub use accuracy::{EafMethod, EafSample, GeafResult, PoseStatus};
 pub use design::{Design, Problem, Var};

@@ -42,7 +42,7 @@ const OVERVIEW_TOP: u32 = 50;
 
 type DrawResult<T = ()> = Result<T, Box<dyn Error>>;
 
-fn register_font() {
+pub(crate) fn register_font() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
         if plotters::style::register_font(SANS, FontStyle::Normal, FONT).is_err() {
@@ -51,7 +51,7 @@ fn register_font() {
     });
 }
 
-fn font(size: u32) -> TextStyle<'static> {
+pub(crate) fn font(size: u32) -> TextStyle<'static> {
     (SANS, size).into_font().color(&BLACK)
 }
 

@@ -7,6 +7,7 @@ mod montecarlo;
 mod optimise;
 mod reproduce;
 mod sweep;
+mod workspace;
 
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
@@ -70,6 +71,8 @@ enum Command {
     Sweep(sweep::SweepArgs),
     /// Combine the shards of a `sweep --full --shard I/N` into the result of one run.
     Merge(sweep::MergeArgs),
+    /// The constant-orientation workspace: volume, z range, sections (paper Fig. 6).
+    Workspace(workspace::WorkspaceArgs),
 }
 
 #[derive(Clone, Copy, ValueEnum, Debug, PartialEq, Eq)]
@@ -173,6 +176,7 @@ pub fn main() -> Result<()> {
         Command::Bench(a) => bench::run(&a),
         Command::Sweep(a) => sweep::run_sweep(&a),
         Command::Merge(a) => sweep::run_merge(&a),
+        Command::Workspace(a) => workspace::run(&a),
     }
 }
 

@@ -1,0 +1,61 @@
+//! `cargo bench --bench workspace`: the constant-orientation workspace grid (N = 64, paper
+//! initial design, R = I) on the fast CPU engine, reported as grid points per second: the
+//! engine's status of every cell centre through `Engine::eaf_grid` in slabs. Where there is an
+//! adapter (lavapipe included) the GPU f32 engine is measured too.
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use hsm_gpu::design::{Design, ErrorBudget};
+use hsm_gpu::engine::Engine;
+use hsm_gpu::fast::FastEngine;
+use hsm_gpu::geometry::Geometry;
+use hsm_gpu::gpu::{GpuEngine, GpuOptions};
+use hsm_gpu::math::{rotation_xyz, Vec3};
+use hsm_gpu::workspace::accuracy::PositionAccuracy;
+use hsm_gpu::workspace::bounds::workspace_box;
+use hsm_gpu::workspace::grid::PointJob;
+use std::hint::black_box;
+use std::time::Duration;
+
+const N: usize = 64;
+
+fn job(engine: &dyn Engine) -> PointJob<'_> {
+    let d = Design::paper_initial();
+    PointJob {
+        engine,
+        design: d,
+        geometry: Geometry::from_design(&d),
+        angles: Vec3::zeros(),
+        rotation: rotation_xyz(0.0, 0.0, 0.0),
+        accuracy: PositionAccuracy::new(&ErrorBudget::default()),
+        max_error_um: None,
+        link_clearance: 50.0,
+    }
+}
+
+fn grid(c: &mut Criterion) {
+    let mut group = c.benchmark_group("workspace");
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(5))
+        .throughput(Throughput::Elements((N * N * N) as u64));
+    let fast = FastEngine::new();
+    let j = job(&fast);
+    let bounds = workspace_box(&j.geometry, &j.rotation);
+    group.bench_function(format!("cpu/{N}^3"), |b| {
+        b.iter(|| black_box(j.grid_flags(black_box(&bounds), N).unwrap()))
+    });
+    let gpu = GpuEngine::new(&GpuOptions {
+        allow_software: true,
+        ..Default::default()
+    });
+    if let Ok(gpu) = gpu {
+        let j = job(&gpu);
+        group.bench_function(format!("gpu f32/{N}^3"), |b| {
+            b.iter(|| black_box(j.grid_flags(black_box(&bounds), N).unwrap()))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, grid);
+criterion_main!(benches);

@@ -1,0 +1,281 @@
+//! Chunked evaluation of workspace points on an engine: the N^3 grid in slabs of z layers
+//! (memory stays bounded: one slab of poses per worker, never all N^3), the plane sections,
+//! and the z range on the axis (a fine scan refined by subdivision).
+//!
+//! Every point is classified by the engine's [`EafValue::status`] through
+//! [`Engine::eaf_grid`]; inside points (status ok) then get the collision hook
+//! [`super::interferes`] and, where asked, the analytic 3 sigma of [`super::accuracy`] (f64).
+
+use super::accuracy::PositionAccuracy;
+use super::bounds::Aabb;
+use crate::accuracy::PoseStatus;
+use crate::design::Design;
+use crate::engine::{EafValue, Engine};
+use crate::error::EngineError;
+use crate::geometry::Geometry;
+use crate::kinematics::{Frame, Pose};
+use crate::math::{Mat3, Real, Vec3};
+use rayon::prelude::*;
+
+/// Poses per engine call (about 3 MB of poses): large enough for a GPU dispatch, small enough
+/// that a few slabs in flight stay cheap.
+pub const CHUNK_POINTS: usize = 1 << 16;
+
+/// Bits of a grid cell's flag byte.
+pub mod flag {
+    /// The two low bits hold [`crate::accuracy::PoseStatus::code`].
+    pub const STATUS: u8 = 0b0011;
+    /// Inside, but the link-interference rule fails.
+    pub const INTERFERING: u8 = 0b0100;
+    /// Inside and the largest 3 sigma position error is within the limit.
+    pub const ACCURATE: u8 = 0b1000;
+}
+
+/// What is evaluated at each point: the design at one orientation on one engine.
+#[derive(Clone, Copy)]
+pub struct PointJob<'a> {
+    pub engine: &'a dyn Engine,
+    pub design: Design,
+    pub geometry: Geometry,
+    /// Orientation angles (rad) and the rotation they make.
+    pub angles: Vec3,
+    pub rotation: Mat3,
+    /// The analytic 3 sigma model of the design's error budget.
+    pub accuracy: PositionAccuracy,
+    /// Largest 3 sigma position error allowed (um) on the grid, if asked for.
+    pub max_error_um: Option<Real>,
+    /// Link clearance of the interference rule (mm).
+    pub link_clearance: Real,
+}
+
+/// The verdict at one point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointState {
+    pub status: PoseStatus,
+    /// EAF from the engine (+infinity when unreachable or singular).
+    pub eaf: Real,
+    /// Inside and interfering (the collision hook).
+    pub interfering: bool,
+    /// Largest 3 sigma position error (um), inside points only, when computed.
+    pub error_um: Option<Real>,
+}
+
+impl PointState {
+    /// In the workspace (status ok).
+    pub fn inside(&self) -> bool {
+        self.status == PoseStatus::Ok
+    }
+
+    /// The flag byte of a grid cell; `limit` is the accuracy limit when there is one.
+    pub fn flags(&self, limit: Option<Real>) -> u8 {
+        let mut f = self.status.code() as u8 & flag::STATUS;
+        if self.inside() && self.interfering {
+            f |= flag::INTERFERING;
+        }
+        if let (Some(lim), Some(e)) = (limit, self.error_um) {
+            if self.inside() && e <= lim {
+                f |= flag::ACCURATE;
+            }
+        }
+        f
+    }
+}
+
+impl PointJob<'_> {
+    fn poses(&self, points: &[Vec3]) -> Vec<Pose> {
+        points
+            .iter()
+            .map(|p| Pose {
+                position: *p,
+                angles: self.angles,
+            })
+            .collect()
+    }
+
+    /// Status and EAF of the points from the engine only.
+    pub fn statuses(&self, points: &[Vec3]) -> Result<Vec<EafValue>, EngineError> {
+        self.engine
+            .eaf_grid(std::slice::from_ref(&self.design), &self.poses(points))
+    }
+
+    /// The full verdict at each point; `with_error` computes the 3 sigma error at inside points
+    /// (with or without a limit).
+    pub fn evaluate(
+        &self,
+        points: &[Vec3],
+        with_error: bool,
+    ) -> Result<Vec<PointState>, EngineError> {
+        let values = self.statuses(points)?;
+        let model = with_error.then_some(&self.accuracy);
+        Ok(values
+            .par_iter()
+            .zip(points)
+            .with_min_len(1024)
+            .map(|(v, p)| {
+                let inside = v.status == PoseStatus::Ok;
+                let frame = Frame {
+                    position: *p,
+                    rotation: self.rotation,
+                };
+                PointState {
+                    status: v.status,
+                    eaf: v.eaf,
+                    interfering: inside
+                        && super::interferes(&self.geometry, &frame, self.link_clearance),
+                    error_um: model
+                        .filter(|_| inside)
+                        .and_then(|m| m.max_three_sigma(&self.geometry, &frame)),
+                }
+            })
+            .collect())
+    }
+
+    /// The flag bytes of the N^3 cell centres of `bounds`, index (iz * N + iy) * N + ix,
+    /// evaluated in slabs of z layers, the slabs in parallel.
+    pub fn grid_flags(&self, bounds: &Aabb, n: usize) -> Result<Vec<u8>, EngineError> {
+        let layer = n * n;
+        let layers_per_chunk = (CHUNK_POINTS / layer).max(1);
+        let mut flags = vec![0u8; layer * n];
+        let h = cell_size(bounds, n);
+        let limit = self.max_error_um;
+        flags
+            .par_chunks_mut(layers_per_chunk * layer)
+            .enumerate()
+            .try_for_each(|(c, out)| -> Result<(), EngineError> {
+                let z0 = c * layers_per_chunk;
+                let points: Vec<Vec3> = (0..out.len())
+                    .map(|k| {
+                        let (iz, rest) = (z0 + k / layer, k % layer);
+                        let (iy, ix) = (rest / n, rest % n);
+                        centre(bounds, &h, [ix, iy, iz])
+                    })
+                    .collect();
+                let states = self.evaluate(&points, limit.is_some())?;
+                for (o, s) in out.iter_mut().zip(&states) {
+                    *o = s.flags(limit);
+                }
+                Ok(())
+            })?;
+        Ok(flags)
+    }
+
+    /// The intervals of the workspace on the axis x = y = 0 within [lo, hi], lowest first:
+    /// `samples` evenly spaced heights (ends included), then each end of every run of inside
+    /// samples refined by [`REFINE_ROUNDS`] rounds of [`REFINE_POINTS`] points in the bracketing
+    /// step (an end at lo or hi stays there: the box bounds the workspace). Gaps shorter than
+    /// one step can be missed.
+    pub fn axis_intervals(
+        &self,
+        lo: Real,
+        hi: Real,
+        samples: usize,
+    ) -> Result<Vec<[Real; 2]>, EngineError> {
+        let samples = samples.max(2);
+        let step = (hi - lo) / (samples - 1) as Real;
+        let z: Vec<Real> = (0..samples).map(|k| lo + step * k as Real).collect();
+        let inside = self.inside_on_axis(&z)?;
+        let mut out = Vec::new();
+        let mut k = 0;
+        while k < samples {
+            if !inside[k] {
+                k += 1;
+                continue;
+            }
+            let first = k;
+            while k + 1 < samples && inside[k + 1] {
+                k += 1;
+            }
+            let last = k;
+            let bottom = if first == 0 {
+                z[0]
+            } else {
+                self.refine(z[first - 1], z[first])?
+            };
+            let top = if last == samples - 1 {
+                z[samples - 1]
+            } else {
+                self.refine(z[last + 1], z[last])?
+            };
+            out.push([bottom, top]);
+            k += 1;
+        }
+        Ok(out)
+    }
+
+    fn inside_on_axis(&self, z: &[Real]) -> Result<Vec<bool>, EngineError> {
+        let pts: Vec<Vec3> = z.iter().map(|&z| Vec3::new(0.0, 0.0, z)).collect();
+        Ok(self
+            .statuses(&pts)?
+            .iter()
+            .map(|v| v.status == PoseStatus::Ok)
+            .collect())
+    }
+
+    /// The boundary between `out` (outside) and `inn` (inside) on the axis.
+    fn refine(&self, mut out: Real, mut inn: Real) -> Result<Real, EngineError> {
+        for _ in 0..REFINE_ROUNDS {
+            let z: Vec<Real> = (1..=REFINE_POINTS)
+                .map(|k| out + (inn - out) * k as Real / (REFINE_POINTS + 1) as Real)
+                .collect();
+            let inside = self.inside_on_axis(&z)?;
+            // the first inside point walking from `out` towards `inn`
+            match inside.iter().position(|&b| b) {
+                Some(0) => inn = z[0],
+                Some(k) => {
+                    out = z[k - 1];
+                    inn = z[k];
+                }
+                None => out = z[REFINE_POINTS - 1],
+            }
+        }
+        Ok(0.5 * (out + inn))
+    }
+}
+
+/// Rounds of [`PointJob::axis_intervals`]'s refinement.
+pub const REFINE_ROUNDS: usize = 4;
+/// Points per refinement round (each round shrinks the bracket by this + 1).
+pub const REFINE_POINTS: usize = 63;
+
+/// The side lengths of a cell of the N^3 grid over `b`.
+pub fn cell_size(b: &Aabb, n: usize) -> [Real; 3] {
+    std::array::from_fn(|k| (b.hi[k] - b.lo[k]) / n as Real)
+}
+
+/// The centre of cell `idx` (ix, iy, iz).
+pub fn centre(b: &Aabb, h: &[Real; 3], idx: [usize; 3]) -> Vec3 {
+    Vec3::from_fn(|k, _| b.lo[k] + (idx[k] as Real + 0.5) * h[k])
+}
+
+/// Cells of the N^3 flag grid with a face neighbour of the other class under `pred` (both
+/// sides of the interface; a neighbour beyond the grid counts as outside, since the box contains
+/// the workspace). Every cell the true boundary cuts, where the boundary is resolved by the
+/// grid, is among them: their count times the cell volume bounds the discretisation error.
+pub fn boundary_cells(flags: &[u8], n: usize, pred: impl Fn(u8) -> bool + Sync) -> u64 {
+    let layer = n * n;
+    let at = |ix: usize, iy: usize, iz: usize| pred(flags[iz * layer + iy * n + ix]);
+    (0..n)
+        .into_par_iter()
+        .map(|iz| {
+            let mut count = 0u64;
+            for iy in 0..n {
+                for ix in 0..n {
+                    let me = at(ix, iy, iz);
+                    let edge =
+                        ix == 0 || iy == 0 || iz == 0 || ix == n - 1 || iy == n - 1 || iz == n - 1;
+                    let differs = (edge && me)
+                        || (ix > 0 && at(ix - 1, iy, iz) != me)
+                        || (ix + 1 < n && at(ix + 1, iy, iz) != me)
+                        || (iy > 0 && at(ix, iy - 1, iz) != me)
+                        || (iy + 1 < n && at(ix, iy + 1, iz) != me)
+                        || (iz > 0 && at(ix, iy, iz - 1) != me)
+                        || (iz + 1 < n && at(ix, iy, iz + 1) != me);
+                    if differs {
+                        count += 1;
+                    }
+                }
+            }
+            count
+        })
+        .sum()
+}
