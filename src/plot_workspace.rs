@@ -21,7 +21,7 @@ use thiserror::Error;
 /// Pixel size of one section panel.
 pub const PANEL: u32 = 470;
 /// Width of the legend or colour-bar column beside a row of panels.
-const SIDE: u32 = 230;
+const SIDE: u32 = 250;
 /// Height of the title strip.
 const TOP: u32 = 64;
 
@@ -358,10 +358,15 @@ fn summary(label: &str, r: &WorkspaceResult) -> String {
         format!("z on axis {a:.1} .. {b:.1} mm")
     });
     let [t, p, f] = r.orientation_deg;
+    let err = r.discretisation_estimate_mm3.map_or(String::new(), |e| {
+        format!(
+            " (grid N/2 differs by {:.2}%)",
+            100.0 * e / r.volume_mm3.max(1e-300)
+        )
+    });
     format!(
-        "{label}: volume {} (+- {:.2}%), {z}; orientation ({t}, {p}, {f}) deg, grid {}^3",
+        "{label}: volume {}{err}, {z}; orientation ({t}, {p}, {f}) deg, grid {}^3",
         volume_text(r.volume_mm3),
-        100.0 * r.discretisation_bound_mm3 / r.volume_mm3.max(1e-300),
         r.grid
     )
 }

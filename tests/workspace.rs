@@ -168,7 +168,7 @@ fn the_volume_converges_from_n_to_2n_within_the_boundary_bound() {
         // the bound shrinks like the boundary band, about by half
         let ratio = fine.discretisation_bound_mm3 / coarse.discretisation_bound_mm3;
         assert!((0.4..0.6).contains(&ratio), "{name}: bound ratio {ratio}");
-        assert!(diff / fine.volume_mm3 < 0.02, "{name}: {diff}");
+        assert!(diff / fine.volume_mm3 < 0.005, "{name}: {diff}");
     }
 }
 
@@ -381,6 +381,29 @@ fn the_accuracy_constrained_workspace_grows_with_the_limit() {
     assert!(e > 10.0 && e < 60.0, "{e}");
 }
 
+#[test]
+fn the_comparison_picture_draws_both_designs_on_one_scale() {
+    let fast = FastEngine::new();
+    let s = WorkspaceSpec {
+        section_cells: 120,
+        ..spec(24, [0.0; 3])
+    };
+    let a = workspace(&fast, &Design::paper_initial(), &s);
+    let b = workspace(&fast, &Design::paper_optimum(), &s);
+    let dir = tempfile::tempdir().unwrap();
+    let path = match std::env::var_os("HSM_WORKSPACE_PNG") {
+        Some(p) => PathBuf::from(p),
+        None => dir.path().join("workspace.png"),
+    };
+    hsm_gpu::plot_workspace::workspace_comparison_png(&path, &[("initial", &a), ("optimum", &b)])
+        .unwrap();
+    let png = std::fs::read(&path).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    let (w, h) = hsm_gpu::plot_workspace::comparison_size(2);
+    assert_eq!(u32::from_be_bytes(png[16..20].try_into().unwrap()), w);
+    assert_eq!(u32::from_be_bytes(png[20..24].try_into().unwrap()), h);
+}
+
 // ---------------------------------------------------------------------------------------------
 // The command line
 
@@ -460,4 +483,67 @@ fn bad_input_exits_with_2_naming_the_flag() {
         assert!(err.contains(needle), "{args:?}: {err}");
         assert!(!err.contains("panicked"), "{err}");
     }
+}
+
+/// Where the grid's time goes (run by hand: `cargo test --test workspace -- --ignored timing`).
+#[test]
+#[ignore]
+fn timing_breakdown() {
+    use std::time::Instant;
+    let fast = FastEngine::new();
+    let d = Design::paper_initial();
+    let j = job(&fast, &d, [0.0; 3]);
+    let b = workspace_box(&j.geometry, &j.rotation);
+    let n = 64;
+    let t = Instant::now();
+    let f = j.grid_flags(&b, n).unwrap();
+    eprintln!("grid_flags {n}^3: {:.3} s", t.elapsed().as_secs_f64());
+    let h = hsm_gpu::workspace::grid::cell_size(&b, n);
+    let pts: Vec<Vec3> = (0..n * n * n)
+        .map(|k| hsm_gpu::workspace::grid::centre(&b, &h, [k % n, (k / n) % n, k / (n * n)]))
+        .collect();
+    let t = Instant::now();
+    let poses: Vec<Pose> = pts
+        .iter()
+        .map(|p| Pose {
+            position: *p,
+            angles: Vec3::zeros(),
+        })
+        .collect();
+    eprintln!("poses: {:.3} s", t.elapsed().as_secs_f64());
+    let t = Instant::now();
+    let v = fast.eaf_grid(&[d], &poses).unwrap();
+    eprintln!(
+        "one eaf_grid call (1 thread): {:.3} s",
+        t.elapsed().as_secs_f64()
+    );
+    let t = Instant::now();
+    let _ = poses
+        .iter()
+        .map(|p| p.rotation())
+        .fold(0.0, |a, r| a + r[(0, 0)]);
+    eprintln!("rotations: {:.3} s", t.elapsed().as_secs_f64());
+    let t = Instant::now();
+    let g = hsm_gpu::fast::FlatGeometry::new(&d);
+    let flat: Vec<([f64; 3], [[f64; 3]; 3])> = pts
+        .iter()
+        .map(|p| {
+            (
+                [p.x, p.y, p.z],
+                [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            )
+        })
+        .collect();
+    let mut out = vec![
+        hsm_gpu::fast::PoseEval {
+            status: PoseStatus::Unreachable,
+            in_stroke: false,
+            eaf: 0.0,
+            stroke_excess: 0.0
+        };
+        flat.len()
+    ];
+    hsm_gpu::fast::kernel::eval_poses(hsm_gpu::fast::Kernel::detect(), &g, &flat, &mut out);
+    eprintln!("kernel only (1 thread): {:.3} s", t.elapsed().as_secs_f64());
+    assert_eq!(v.len(), f.len());
 }

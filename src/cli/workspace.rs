@@ -94,6 +94,12 @@ fn print_text(r: &WorkspaceResult) {
         r.discretisation_bound_mm3,
         100.0 * r.discretisation_bound_mm3 / r.volume_mm3.max(1e-300)
     );
+    if let (Some(v), Some(e)) = (r.volume_half_grid_mm3, r.discretisation_estimate_mm3) {
+        println!(
+            "grid N/2       {v:.6e} mm^3: differs by {e:.3e} mm^3 ({:.3}%)",
+            100.0 * e / r.volume_mm3.max(1e-300)
+        );
+    }
     println!("collision-free {:.6e} mm^3", r.volume_collision_free_mm3);
     if let Some(acc) = &r.accuracy {
         println!(
