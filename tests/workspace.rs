@@ -545,5 +545,26 @@ fn timing_breakdown() {
     ];
     hsm_gpu::fast::kernel::eval_poses(hsm_gpu::fast::Kernel::detect(), &g, &flat, &mut out);
     eprintln!("kernel only (1 thread): {:.3} s", t.elapsed().as_secs_f64());
+    for want in [
+        PoseStatus::Ok,
+        PoseStatus::OutOfStroke,
+        PoseStatus::Unreachable,
+    ] {
+        let sub: Vec<_> = flat
+            .iter()
+            .zip(&out)
+            .filter(|(_, o)| o.status == want)
+            .map(|(p, _)| *p)
+            .collect();
+        let mut o2 = vec![out[0]; sub.len()];
+        let t = Instant::now();
+        hsm_gpu::fast::kernel::eval_poses(hsm_gpu::fast::Kernel::detect(), &g, &sub, &mut o2);
+        let s = t.elapsed().as_secs_f64();
+        eprintln!(
+            "  {want:?}: {} poses, {:.1} ns each",
+            sub.len(),
+            s * 1e9 / sub.len() as f64
+        );
+    }
     assert_eq!(v.len(), f.len());
 }
