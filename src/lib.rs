@@ -33,6 +33,7 @@ pub mod plot;
 pub mod region;
 pub mod sweep;
 pub mod table;
+pub mod workspace;
 
 pub use accuracy::{EafMethod, EafSample, GeafResult, PoseStatus};
 pub use design::{Design, Problem, Var};

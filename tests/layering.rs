@@ -31,7 +31,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     ),
     ("engines", &["engine", "fast", "gpu"]),
     ("backend", &["backend"]),
-    ("jobs", &["optimise", "sweep", "bench"]),
+    ("jobs", &["optimise", "sweep", "bench", "workspace"]),
     ("rendering", &["plot"]),
 ];
 

@@ -23,6 +23,7 @@ mod legend;
 pub mod map;
 pub mod overview;
 pub mod style;
+pub mod workspace;
 
 pub use colour::{viridis, CLIP_SHARE};
 pub use convergence::{convergence_png, CONVERGENCE_SIZE};

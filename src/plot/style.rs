@@ -41,7 +41,7 @@ pub enum PlotError {
 /// The result of the drawing code (plotters' errors, whatever the backend).
 pub(super) type DrawResult<T = ()> = Result<T, Box<dyn Error + Send + Sync>>;
 
-fn register_font() {
+pub(super) fn register_font() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
         if plotters::style::register_font(SANS, FontStyle::Normal, FONT).is_err() {
