@@ -183,7 +183,10 @@ pub fn main() -> Result<()> {
                 e.print()?;
                 return Ok(());
             }
-            return Err(bad(e.render().to_string().trim_end()));
+            // clap's message starts with its own "error: ", and main adds one.
+            let text = e.render().to_string();
+            let text = text.trim_end();
+            return Err(bad(text.strip_prefix("error: ").unwrap_or(text)));
         }
     };
     match cli.command {

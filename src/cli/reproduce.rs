@@ -5,12 +5,17 @@
 use super::montecarlo::LABELS;
 use super::optimise::{design_json, run_optimiser};
 use super::{engine_json, num, print_json, EngineArgs};
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::Args;
 use hsm_gpu::design::{Design, Problem, Var};
 use hsm_gpu::optimise::{active, OptimiseOptions};
 use hsm_gpu::paper;
+use hsm_gpu::workspace;
+use serde_json::json;
 use std::path::PathBuf;
+
+/// Grid of the workspace comparison (cells per side).
+const WORKSPACE_GRID: usize = 96;
 
 #[derive(Args, Debug)]
 pub struct ReproduceArgs {
@@ -20,8 +25,13 @@ pub struct ReproduceArgs {
     /// Seed of the Monte Carlo stream and of the optimiser.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Folder for the figures (designs.png, convergence.png).
-    #[arg(long, default_value = "out/reproduce")]
+    /// Folder for the figures (designs.png, convergence.png, workspace.png).
+    #[arg(
+        long = "out",
+        visible_alias = "out-dir",
+        value_name = "DIR",
+        default_value = "out/reproduce"
+    )]
     out_dir: PathBuf,
     /// Skip the figures.
     #[arg(long)]
@@ -92,8 +102,25 @@ pub fn run(a: &ReproduceArgs) -> Result<()> {
     let reduction_paper_opt = ratio(rows[0].geaf, rows[1].geaf);
     let reduction_engine_opt = ratio(rows[0].geaf, rows[2].geaf);
     let xy = |k: usize| [0, 1].map(|j| 1.0 - rows[k].mc[j] / rows[0].mc[j]);
+    // The workspaces of the three designs (paper Fig. 6), at R = I on the default grid.
+    let mut spaces = Vec::new();
+    for r in &rows {
+        let p = Problem::new(r.design);
+        let spec = workspace::WorkspaceSpec {
+            grid: WORKSPACE_GRID,
+            ..Default::default()
+        };
+        spaces.push(workspace::compute(sel.engine.as_ref(), &p, &spec)?);
+    }
     let mut figures = Vec::new();
     if !a.no_figures {
+        let w = a.out_dir.join("workspace.png");
+        std::fs::create_dir_all(&a.out_dir)?;
+        let labelled: Vec<(&str, &workspace::WorkspaceResult)> =
+            rows.iter().map(|r| r.name).zip(&spaces).collect();
+        hsm_gpu::plot::workspace::workspace_comparison_png(&w, &labelled)
+            .with_context(|| format!("cannot write {}", w.display()))?;
+        figures.push(w);
         std::fs::create_dir_all(&a.out_dir)?;
         let f = a.out_dir.join("designs.png");
         let labelled: Vec<(&str, Design)> = rows.iter().map(|r| (r.name, r.design)).collect();
@@ -151,6 +178,12 @@ pub fn run(a: &ReproduceArgs) -> Result<()> {
                 "evaluations": opt.evaluations, "seconds": opt.seconds,
                 "active_constraints": active(&opt.margins),
             },
+            "workspace": rows.iter().zip(&spaces).map(|(r, w)| (r.name.to_string(), json!({
+                "volume_mm3": num(w.volume_mm3),
+                "volume_collision_free_mm3": num(w.volume_collision_free_mm3),
+                "z_range": w.z_range.map(|z| z.map(num)),
+                "grid": w.grid,
+            }))).collect::<serde_json::Map<_, _>>(),
             "figures": figures,
             "engine": engine_json(&sel),
         }))
@@ -234,6 +267,24 @@ pub fn run(a: &ReproduceArgs) -> Result<()> {
             100.0 * paper::XY_REDUCTION
         );
         println!("{}", paper::TABLE3_RESIDUAL);
+        println!();
+        println!("Workspace at R = I (paper Fig. 6; grid {WORKSPACE_GRID}^3 over a box that contains it)");
+        println!(
+            "{:<16} {:>14} {:>20} {:>22}",
+            "", "volume (m^3)", "collision-free (m^3)", "z range on axis (mm)"
+        );
+        for (r, w) in rows.iter().zip(&spaces) {
+            let z = w
+                .z_range
+                .map_or("-".into(), |[lo, hi]| format!("{lo:.1} .. {hi:.1}"));
+            println!(
+                "{:<16} {:>14.4} {:>20.4} {:>22}",
+                r.name,
+                w.volume_mm3 * 1e-9,
+                w.volume_collision_free_mm3 * 1e-9,
+                z
+            );
+        }
         for f in &figures {
             println!("figure: {}", f.display());
         }

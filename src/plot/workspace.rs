@@ -9,9 +9,9 @@
 //!   status (the paper's Fig. 6);
 //! * [`section_csv`]: a section as CSV (x, y, z, status, interfering, eaf, error_um).
 
-use crate::accuracy::PoseStatus;
 use super::colour::viridis;
 use super::style::{encode_png, font, register_font};
+use crate::accuracy::PoseStatus;
 use crate::workspace::grid::PointState;
 use crate::workspace::{Plane, Section, WorkspaceResult};
 use plotters::coord::Shift;
