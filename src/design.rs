@@ -2,6 +2,7 @@
 //! (central region, error budget, bounds, limits) as read from a design file.
 
 use crate::error::DesignError;
+use crate::error_groups::{CostTable, ToleranceLimits};
 use crate::math::Real;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -481,6 +482,10 @@ pub struct Problem {
     pub budget: ErrorBudget,
     pub bounds: Bounds,
     pub limits: Limits,
+    /// `[cost]`: coefficients of the tolerance cost (crate::tolerance).
+    pub cost: CostTable,
+    /// `[tolerance_limits]`: process limits of the tolerance allocation.
+    pub tolerance_limits: ToleranceLimits,
 }
 
 impl Problem {
@@ -492,6 +497,8 @@ impl Problem {
             budget: ErrorBudget::default(),
             bounds: Bounds::default(),
             limits: Limits::default(),
+            cost: CostTable::default(),
+            tolerance_limits: ToleranceLimits::default(),
         }
     }
 
@@ -526,6 +533,8 @@ impl Problem {
         self.region.validate()?;
         self.budget.validate()?;
         self.bounds.validate()?;
+        self.cost.validate()?;
+        self.tolerance_limits.validate()?;
         if !(self.limits.joint_spacing.is_finite() && self.limits.joint_spacing >= 0.0) {
             return Err(DesignError::Invalid {
                 field: "limits.joint_spacing".into(),
@@ -563,6 +572,10 @@ pub struct DesignFile {
     pub bounds: Option<Bounds>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub limits: Option<Limits>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cost: Option<CostTable>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerance_limits: Option<ToleranceLimits>,
 }
 
 impl DesignFile {
@@ -582,6 +595,8 @@ impl DesignFile {
             budget: self.budget.unwrap_or_default(),
             bounds: self.bounds.unwrap_or_default(),
             limits: self.limits.unwrap_or_default(),
+            cost: self.cost.unwrap_or_default(),
+            tolerance_limits: self.tolerance_limits.unwrap_or_default(),
         }
     }
 
@@ -600,6 +615,9 @@ impl DesignFile {
             budget: (p.budget != ErrorBudget::default()).then_some(p.budget),
             bounds: (p.bounds != Bounds::default()).then_some(p.bounds),
             limits: (p.limits != Limits::default()).then_some(p.limits),
+            cost: (p.cost != CostTable::default()).then_some(p.cost),
+            tolerance_limits: (p.tolerance_limits != ToleranceLimits::default())
+                .then_some(p.tolerance_limits),
         }
     }
 }

@@ -15,6 +15,7 @@ pub mod constraints;
 pub mod design;
 pub mod engine;
 pub mod error;
+pub mod error_groups;
 pub mod error_model;
 pub mod fast;
 pub mod geometry;
@@ -30,6 +31,7 @@ pub mod plot;
 pub mod region;
 pub mod sweep;
 pub mod table;
+pub mod tolerance;
 
 pub use accuracy::{EafMethod, EafSample, GeafResult, PoseStatus};
 pub use design::{Design, Problem, Var};
