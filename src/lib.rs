@@ -28,6 +28,7 @@ pub mod optimise;
 pub mod paper;
 pub mod philox;
 pub mod plot;
+pub mod plot_tolerance;
 pub mod region;
 pub mod sweep;
 pub mod table;

@@ -51,12 +51,12 @@ fn register_font() {
     });
 }
 
-fn font(size: u32) -> TextStyle<'static> {
+pub(crate) fn font(size: u32) -> TextStyle<'static> {
     (SANS, size).into_font().color(&BLACK)
 }
 
 /// Render `draw` into an RGB buffer of `size` and write it as PNG to `path`, atomically.
-fn render(
+pub(crate) fn render(
     path: &Path,
     size: (u32, u32),
     draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> DrawResult,

@@ -7,6 +7,7 @@ mod montecarlo;
 mod optimise;
 mod reproduce;
 mod sweep;
+mod tolerance;
 
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
@@ -70,6 +71,8 @@ enum Command {
     Sweep(sweep::SweepArgs),
     /// Combine the shards of a `sweep --full --shard I/N` into the result of one run.
     Merge(sweep::MergeArgs),
+    /// Error-source contributions and the cost-optimal tolerances for an accuracy target.
+    Tolerance(tolerance::ToleranceArgs),
 }
 
 #[derive(Clone, Copy, ValueEnum, Debug, PartialEq, Eq)]
@@ -173,6 +176,7 @@ pub fn main() -> Result<()> {
         Command::Bench(a) => bench::run(&a),
         Command::Sweep(a) => sweep::run_sweep(&a),
         Command::Merge(a) => sweep::run_merge(&a),
+        Command::Tolerance(a) => tolerance::run(&a),
     }
 }
 

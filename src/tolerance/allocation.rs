@@ -236,16 +236,15 @@ pub fn allocate(sens: &Sensitivities, spec: &AllocationSpec) -> Result<Allocatio
     let mut m = 0;
     // Nonnegative block: limits, then worst-case rows.
     let nonneg_start = m;
-    for s in 0..n {
-        let [l, h] = spec.limits[s];
+    for (s, (&[l, h], &rs)) in spec.limits.iter().zip(&r).enumerate() {
         if l > 0.0 {
             push(m, s, -1.0);
-            b.push(-l / r[s]);
+            b.push(-l / rs);
             m += 1;
         }
         if h.is_finite() {
             push(m, s, 1.0);
-            b.push(h / r[s]);
+            b.push(h / rs);
             m += 1;
         }
     }
@@ -266,12 +265,12 @@ pub fn allocate(sens: &Sensitivities, spec: &AllocationSpec) -> Result<Allocatio
         cones.push(SupportedConeT::NonnegativeConeT(m - nonneg_start));
     }
     // Epigraph cones.
-    for s in 0..n {
+    for (s, ch) in c_hat.iter().enumerate() {
         push(m, s, -1.0);
         push(m, n + s, -1.0);
         push(m + 2, s, 1.0);
         push(m + 2, n + s, -1.0);
-        b.extend([0.0, 2.0 * c_hat[s].sqrt(), 0.0]);
+        b.extend([0.0, 2.0 * ch.sqrt(), 0.0]);
         cones.push(SupportedConeT::SecondOrderConeT(3));
         m += 3;
     }

@@ -1,0 +1,439 @@
+//! `hsm-gpu tolerance`: the error groups' contributions to each pose component and, with
+//! `--target`, the cost-optimal tolerances (crate::tolerance), checked by Monte Carlo.
+
+// The tables print column k of several arrays at once.
+#![allow(clippy::needless_range_loop)]
+
+use super::{bad, engine_json, load_problem, num, print_json, EngineArgs};
+use anyhow::{Context, Result};
+use clap::{Args, ValueEnum};
+use hsm_gpu::design::Problem;
+use hsm_gpu::error_groups::ErrorGroup;
+use hsm_gpu::montecarlo::region_error_matrices;
+use hsm_gpu::tolerance::allocation::AllocationSpec;
+use hsm_gpu::tolerance::check::{self, relative_standard_error};
+use hsm_gpu::tolerance::sensitivity::budget_from;
+use hsm_gpu::tolerance::tradeoff::{factors, tradeoff, TradeoffPoint};
+use hsm_gpu::tolerance::{
+    allocate, contributions, Allocation, Contributions, Mode, Sensitivities, Target,
+    ToleranceError, COMPONENTS, COMPONENT_UNITS,
+};
+use serde_json::{json, Map, Value};
+use std::path::PathBuf;
+
+#[derive(Clone, Copy, ValueEnum, Debug, PartialEq, Eq)]
+pub enum ModeArg {
+    Rss,
+    Worst,
+}
+
+#[derive(Args, Debug)]
+pub struct ToleranceArgs {
+    /// Design file (TOML); [budget], [cost] and [tolerance_limits] are used.
+    #[arg(long)]
+    design: PathBuf,
+    /// Targets x,y,z,theta_x,theta_y,theta_z (3 sigma; um and deg): allocate tolerances.
+    #[arg(long)]
+    target: Option<String>,
+    /// rss: 3 sqrt(sum of variances) <= target; worst: the worst-case stack <= target.
+    #[arg(long, value_enum, default_value = "rss")]
+    mode: ModeArg,
+    /// One tolerance per chain and group (30) instead of per group (5).
+    #[arg(long)]
+    per_chain: bool,
+    /// Folder for contributions.png, tradeoff.png and allocated.toml.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Monte Carlo trials that check the allocation (0: no check).
+    #[arg(long, default_value_t = 5000)]
+    trials: u64,
+    /// Seed of the Monte Carlo check.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// One JSON object on stdout.
+    #[arg(long)]
+    json: bool,
+    #[command(flatten)]
+    engine: EngineArgs,
+}
+
+/// Parse `x,y,z,theta_x,theta_y,theta_z`.
+fn parse_target(s: &str) -> Result<Target> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 6 {
+        return Err(bad(format!(
+            "--target needs 6 comma-separated numbers x,y,z,theta_x,theta_y,theta_z (um, deg), got {}",
+            parts.len()
+        )));
+    }
+    let mut v = [0.0; 6];
+    for (k, p) in parts.iter().enumerate() {
+        v[k] = p.parse().map_err(|_| {
+            bad(format!(
+                "--target: {} = `{p}` is not a number",
+                COMPONENTS[k]
+            ))
+        })?;
+    }
+    Target::new(v).map_err(bad)
+}
+
+/// Bad input (exit 2) for errors the user can fix; runtime failure otherwise.
+fn classify(e: ToleranceError) -> anyhow::Error {
+    match e {
+        ToleranceError::Solver { .. } => anyhow::anyhow!(e),
+        e => bad(e),
+    }
+}
+
+/// group -> 6 shares (summed over chains).
+fn shares_json(c: &Contributions, mean: bool) -> Value {
+    let mut m = Map::new();
+    for g in ErrorGroup::ALL {
+        let v: Vec<f64> = (0..6)
+            .map(|k| {
+                let s = if mean { &c.mean[k] } else { &c.at_worst[k] };
+                Contributions::per_group(s, &c.sources)[g.index()]
+            })
+            .collect();
+        m.insert(g.name().into(), json!(v));
+    }
+    Value::Object(m)
+}
+
+/// group -> [chain 1..6] -> 6 shares at the worst pose.
+fn shares_per_chain_json(c: &Contributions) -> Value {
+    let mut m = Map::new();
+    for g in ErrorGroup::ALL {
+        let chains: Vec<Vec<f64>> = (0..6)
+            .map(|i| {
+                (0..6)
+                    .map(|k| {
+                        c.sources
+                            .iter()
+                            .zip(&c.at_worst[k])
+                            .filter(|(s, _)| s.group == g && s.chain == Some(i))
+                            .map(|(_, v)| *v)
+                            .sum()
+                    })
+                    .collect()
+            })
+            .collect();
+        m.insert(g.name().into(), json!(chains));
+    }
+    Value::Object(m)
+}
+
+/// group -> tolerance, or group -> 6 tolerances per chain.
+fn allocation_json(a: &Allocation, per_chain: bool) -> Value {
+    let mut m = Map::new();
+    for g in ErrorGroup::ALL {
+        let t: Vec<f64> = a
+            .sources
+            .iter()
+            .zip(&a.tolerances)
+            .filter(|(s, _)| s.group == g)
+            .map(|(_, t)| *t)
+            .collect();
+        m.insert(
+            g.name().into(),
+            if per_chain { json!(t) } else { json!(t[0]) },
+        );
+    }
+    Value::Object(m)
+}
+
+fn print_contributions(c: &Contributions, per_chain: bool) {
+    println!("variance shares, %, at each component's worst region pose (region mean in brackets)");
+    print!("{:<16}", "group");
+    for k in 0..6 {
+        print!(" {:>17}", COMPONENTS[k]);
+    }
+    println!();
+    for g in ErrorGroup::ALL {
+        print!("{:<16}", g.name());
+        for k in 0..6 {
+            let w = Contributions::per_group(&c.at_worst[k], &c.sources)[g.index()];
+            let m = Contributions::per_group(&c.mean[k], &c.sources)[g.index()];
+            print!(" {:>8.2} ({:>6.2})", 100.0 * w, 100.0 * m);
+        }
+        println!();
+    }
+    print!("{:<16}", "3 sigma");
+    for k in 0..6 {
+        print!(" {:>13.6} {:<3}", c.three_sigma[k], COMPONENT_UNITS[k]);
+    }
+    println!();
+    print!("{:<16}", "worst pose");
+    for k in 0..6 {
+        print!(" {:>17}", c.worst_pose[k]);
+    }
+    println!();
+    if per_chain {
+        println!("per chain (shares at the worst pose, %):");
+        for (s, src) in c.sources.iter().enumerate() {
+            print!("  {:<18}", src.label());
+            for k in 0..6 {
+                print!(" {:>8.3}", 100.0 * c.at_worst[k][s]);
+            }
+            println!();
+        }
+    }
+}
+
+fn print_allocation(a: &Allocation, p: &Problem, mc: Option<&(Value, [f64; 6])>) {
+    println!();
+    println!(
+        "allocation ({} mode, target {}): minimise sum c_g / t_g",
+        a.mode.name(),
+        COMPONENTS
+            .iter()
+            .zip(a.target.0)
+            .zip(COMPONENT_UNITS)
+            .map(|((c, t), u)| format!("{c} {t} {u}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    println!(
+        "{:<20} {:>12} {:>12} {:>12}",
+        "source", "tolerance um", "budget um", "uniform um"
+    );
+    for (src, t) in a.sources.iter().zip(&a.tolerances) {
+        let b = src.tolerance_in(&p.budget);
+        println!(
+            "{:<20} {:>12.4} {:>12.4} {:>12.4}",
+            src.label(),
+            t,
+            b,
+            b * a.uniform_scale
+        );
+    }
+    println!(
+        "cost {:.6}; the budget scaled by {:.4} meets the target at cost {:.6}{}: reduction {:.1} %",
+        a.cost,
+        a.uniform_scale,
+        a.uniform_cost,
+        if a.uniform_within_limits {
+            ""
+        } else {
+            " (outside the tolerance limits)"
+        },
+        100.0 * a.cost_reduction
+    );
+    println!(
+        "certificate: duality gap {:.3e} (relative {:.3e}), dual residual {:.2e}; {} undominated (pose, component) constraints, {} iterations",
+        a.duality_gap,
+        a.duality_gap / a.cost,
+        a.dual_residual,
+        a.constraints,
+        a.iterations
+    );
+    println!("active constraints (pose, component, value, multiplier):");
+    for c in &a.active {
+        println!(
+            "  pose {:>3} {:<8} {:>12.6} {:<3} multiplier {:.6}",
+            c.pose, COMPONENTS[c.component], c.value, COMPONENT_UNITS[c.component], c.multiplier
+        );
+    }
+    print!("{:<16}", "3 sigma");
+    for k in 0..6 {
+        print!(" {:>12.6}", a.three_sigma[k]);
+    }
+    println!();
+    if a.mode == Mode::Worst {
+        print!("{:<16}", "worst bound");
+        for k in 0..6 {
+            print!(" {:>12.6}", a.achieved[k]);
+        }
+        println!();
+    }
+    if let Some((v, measured)) = mc {
+        print!("{:<16}", "Monte Carlo");
+        for m in measured {
+            print!(" {:>12.6}", m);
+        }
+        println!();
+        println!(
+            "Monte Carlo check ({} trials, {}): {}",
+            v["trials"],
+            v["engine"].as_str().unwrap_or("cpu"),
+            if v["meets_target"].as_bool() == Some(true) {
+                "meets the target within its statistical error"
+            } else {
+                "MISSES the target"
+            }
+        );
+    }
+}
+
+pub fn run(a: &ToleranceArgs) -> Result<()> {
+    let p = load_problem(&a.design)?;
+    let target = a.target.as_deref().map(parse_target).transpose()?;
+    let mode = match a.mode {
+        ModeArg::Rss => Mode::Rss,
+        ModeArg::Worst => Mode::Worst,
+    };
+    let es = region_error_matrices(&p).map_err(bad)?;
+    let sens = Sensitivities::from_error_matrices(&es, a.per_chain);
+    let c = contributions(&sens, &p.budget);
+    let name = a.design.display().to_string();
+    if let Some(out) = &a.out {
+        std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+        let path = out.join("contributions.png");
+        hsm_gpu::plot_tolerance::pareto_png(
+            &path,
+            &c,
+            &format!("{name}: error-source contributions to each pose component"),
+        )
+        .map_err(|e| anyhow::anyhow!("writing {}: {e}", path.display()))?;
+    }
+
+    let mut alloc: Option<(Allocation, Vec<TradeoffPoint>)> = None;
+    if let Some(target) = target {
+        let spec = AllocationSpec::of_problem(&p, &sens, target, mode);
+        let al = allocate(&sens, &spec).map_err(classify)?;
+        let curve = tradeoff(&sens, &spec, &factors(13)).map_err(classify)?;
+        alloc = Some((al, curve));
+    }
+
+    // Monte Carlo check of the allocation: per group through the selected engine, per chain on
+    // the CPU (the engines take one tolerance per group).
+    let mut mc: Option<(Value, [f64; 6])> = None;
+    if let (Some((al, _)), true) = (&alloc, a.trials >= 2) {
+        let (three_sigma, max_abs, engine) = if a.per_chain {
+            let r = check::monte_carlo(&es, &al.sources, &al.tolerances, a.seed, a.trials);
+            (
+                r.three_sigma,
+                r.max_abs,
+                json!("cpu (per-chain Monte Carlo)"),
+            )
+        } else {
+            let sel = a.engine.select()?;
+            let t: [f64; 5] = std::array::from_fn(|g| al.tolerances[g]);
+            let q = Problem {
+                budget: budget_from(&t),
+                ..p
+            };
+            let r = sel
+                .engine
+                .montecarlo(&q, a.trials, a.seed, &|_| {})
+                .map_err(|e| anyhow::anyhow!(e))?;
+            (
+                r.three_sigma_mc,
+                r.max_abs,
+                engine_json(&sel)["name"].clone(),
+            )
+        };
+        let rse = relative_standard_error(a.trials);
+        let measured = if mode == Mode::Rss {
+            three_sigma
+        } else {
+            max_abs
+        };
+        let meets = (0..6).all(|k| match mode {
+            Mode::Rss => three_sigma[k] <= al.target.0[k] * (1.0 + 4.0 * rse),
+            Mode::Worst => max_abs[k] <= al.target.0[k],
+        });
+        mc = Some((
+            json!({
+                "trials": a.trials,
+                "seed": a.seed,
+                "engine": engine,
+                "three_sigma_mc": three_sigma,
+                "max_abs_mc": max_abs,
+                "relative_standard_error": rse,
+                "meets_target": meets,
+            }),
+            measured,
+        ));
+    }
+
+    if let (Some(out), Some((al, curve))) = (&a.out, &alloc) {
+        let path = out.join("tradeoff.png");
+        hsm_gpu::plot_tolerance::tradeoff_png(
+            &path,
+            curve,
+            &format!(
+                "{name}: optimal tolerance cost against the target ({} mode{})",
+                al.mode.name(),
+                if a.per_chain { ", per chain" } else { "" }
+            ),
+        )
+        .map_err(|e| anyhow::anyhow!("writing {}: {e}", path.display()))?;
+        if !a.per_chain {
+            let t: [f64; 5] = std::array::from_fn(|g| al.tolerances[g]);
+            let q = Problem {
+                budget: budget_from(&t),
+                ..p
+            };
+            let text = format!(
+                "# {name} with the cost-optimal tolerances of `hsm-gpu tolerance` ({} mode) as [budget]\n{}",
+                al.mode.name(),
+                q.to_toml()
+            );
+            let path = out.join("allocated.toml");
+            hsm_gpu::io::write_atomic(&path, text.as_bytes())
+                .with_context(|| format!("writing {}", path.display()))?;
+        }
+    }
+
+    if a.json {
+        let mut v = json!({
+            "design": name,
+            "mode": mode.name(),
+            "per_chain": a.per_chain,
+            "contributions": shares_json(&c, false),
+            "contributions_mean": shares_json(&c, true),
+            "worst_pose": c.worst_pose,
+            "three_sigma": c.three_sigma,
+            "units": "x, y, z in um; theta_x, theta_y, theta_z in deg; tolerances in um",
+        });
+        if a.per_chain {
+            v["contributions_per_chain"] = shares_per_chain_json(&c);
+        }
+        if let Some((al, curve)) = &alloc {
+            v["target"] = json!(al.target.0);
+            v["allocation"] = allocation_json(al, a.per_chain);
+            v["cost"] = num(al.cost);
+            v["uniform_scale"] = num(al.uniform_scale);
+            v["uniform_cost"] = num(al.uniform_cost);
+            v["uniform_within_limits"] = json!(al.uniform_within_limits);
+            v["cost_reduction"] = num(al.cost_reduction);
+            v["three_sigma_allocated"] = json!(al.three_sigma);
+            v["bound_allocated"] = json!(al.achieved);
+            v["duality_gap"] = json!(al.duality_gap);
+            v["dual_residual"] = json!(al.dual_residual);
+            v["active"] = json!(al
+                .active
+                .iter()
+                .map(|c| json!({
+                    "pose": c.pose,
+                    "component": COMPONENTS[c.component],
+                    "value": c.value,
+                    "multiplier": c.multiplier,
+                }))
+                .collect::<Vec<_>>());
+            v["tradeoff"] = json!(curve
+                .iter()
+                .map(|t| json!({
+                    "factor": t.factor,
+                    "cost": t.cost,
+                    "uniform_cost": num(t.uniform_cost),
+                }))
+                .collect::<Vec<_>>());
+            if let Some((m, _)) = &mc {
+                v["monte_carlo"] = m.clone();
+            }
+        }
+        print_json(&v)
+    } else {
+        print_contributions(&c, a.per_chain);
+        if let Some((al, _)) = &alloc {
+            print_allocation(al, &p, mc.as_ref());
+        }
+        if let Some(out) = &a.out {
+            println!("plots written to {}", out.display());
+        }
+        Ok(())
+    }
+}
