@@ -37,7 +37,8 @@ fn short_label(s: &Source) -> String {
     };
     match s.chain {
         None => g.to_string(),
-        Some(i) => format!("{g} {}", i + 1),
+        // Nine bars per panel: keep the label within a bar's width.
+        Some(i) => format!("{} {}", if g == "platform" { "plat" } else { g }, i + 1),
     }
 }
 
@@ -100,10 +101,12 @@ pub fn pareto_png(path: &Path, c: &Contributions, title: &str) -> PlotResult {
                     }
                 })
                 .y_desc("share, %")
+                .y_labels(11)
                 .y_label_formatter(&|v| format!("{v:.0}"))
                 .label_style(font(12))
                 .axis_desc_style(font(13))
-                .light_line_style(RGBColor(235, 235, 235))
+                .bold_line_style(RGBColor(225, 225, 225))
+                .light_line_style(TRANSPARENT)
                 .draw()?;
             chart.draw_series(b.iter().enumerate().map(|(i, x)| {
                 let i = i as f64;
@@ -158,13 +161,15 @@ pub fn tradeoff_png(path: &Path, points: &[TradeoffPoint], title: &str) -> PlotR
             .margin(16)
             .x_label_area_size(50)
             .y_label_area_size(80)
-            .build_cartesian_2d((0.45..2.2).log_scale(), (lo..hi).log_scale())?;
+            .build_cartesian_2d(0.45..2.05, (lo..hi).log_scale())?;
         chart
             .configure_mesh()
             .x_desc("target scale factor (x the given target)")
-            .y_desc("tolerance cost sum c_g / t_g (1/um)")
-            .x_label_formatter(&|v| format!("{v:.2}"))
-            .y_label_formatter(&|v| format!("{v:.3}"))
+            .y_desc("tolerance cost sum c_g / t_g (1/um, log scale)")
+            .x_labels(16)
+            .y_labels(12)
+            .x_label_formatter(&|v| format!("{v:.1}"))
+            .y_label_formatter(&|v| format!("{v:.2}"))
             .label_style(font(14))
             .axis_desc_style(font(16))
             .light_line_style(RGBColor(235, 235, 235))
@@ -189,6 +194,21 @@ pub fn tradeoff_png(path: &Path, points: &[TradeoffPoint], title: &str) -> PlotR
             vec![(1.0, lo), (1.0, hi)],
             RGBColor(200, 200, 200).stroke_width(1),
         ))?;
+        let at_one = points
+            .iter()
+            .find(|p| (p.factor - 1.0).abs() < 1e-9)
+            .and_then(|p| p.cost.map(|c| (c, p.uniform_cost)));
+        if let Some((c, u)) = at_one {
+            let (xr, yr) = chart.plotting_area().get_pixel_range();
+            root.draw(&Text::new(
+                format!(
+                    "at the target (1x): optimal {c:.4}, uniform {u:.4} ({:.1} % less)",
+                    100.0 * (1.0 - c / u)
+                ),
+                (xr.start + 12, yr.end - 24),
+                font(15),
+            ))?;
+        }
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::UpperRight)
