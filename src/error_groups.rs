@@ -59,21 +59,6 @@ impl ErrorGroup {
             1.0 / 5.0
         }
     }
-
-    /// The columns of E that chain `i`'s error of this group drives.
-    pub fn columns(self, chain: usize) -> std::ops::Range<usize> {
-        use crate::error_model::columns as c;
-        match self {
-            ErrorGroup::Actuator => c::ACTUATOR + chain..c::ACTUATOR + chain + 1,
-            ErrorGroup::Link => c::LINK + chain..c::LINK + chain + 1,
-            ErrorGroup::PlatformJoint => {
-                c::PLATFORM_JOINT + 3 * chain..c::PLATFORM_JOINT + 3 * chain + 3
-            }
-            ErrorGroup::BaseJoint | ErrorGroup::RailAlignment => {
-                c::BASE_JOINT + 3 * chain..c::BASE_JOINT + 3 * chain + 3
-            }
-        }
-    }
 }
 
 /// `[cost]`: the coefficient c_g of each group in the tolerance cost sum c_g / t_g (t in um).

@@ -5,6 +5,7 @@
 use super::{Mode, Target};
 use crate::design::ErrorBudget;
 use crate::error_groups::ErrorGroup;
+use crate::error_model::columns as col;
 use crate::math::{Mat6x48, Real};
 use crate::montecarlo::ANGLE_TO_DEG;
 
@@ -70,6 +71,21 @@ impl Source {
     }
 }
 
+/// The columns of E that chain `chain`'s error of group `g` drives (base_joint and
+/// rail_alignment share theirs).
+pub fn columns(g: ErrorGroup, chain: usize) -> std::ops::Range<usize> {
+    match g {
+        ErrorGroup::Actuator => col::ACTUATOR + chain..col::ACTUATOR + chain + 1,
+        ErrorGroup::Link => col::LINK + chain..col::LINK + chain + 1,
+        ErrorGroup::PlatformJoint => {
+            col::PLATFORM_JOINT + 3 * chain..col::PLATFORM_JOINT + 3 * chain + 3
+        }
+        ErrorGroup::BaseJoint | ErrorGroup::RailAlignment => {
+            col::BASE_JOINT + 3 * chain..col::BASE_JOINT + 3 * chain + 3
+        }
+    }
+}
+
 /// An error budget with every group set from per-group tolerances (in [`ErrorGroup::ALL`] order).
 pub fn budget_from(t: &[Real; 5]) -> ErrorBudget {
     ErrorBudget {
@@ -106,7 +122,7 @@ impl Sensitivities {
                 for (s, src) in sources.iter().enumerate() {
                     let (mut v, mut a) = (0.0, 0.0);
                     for i in src.chains() {
-                        let cols = src.group.columns(i);
+                        let cols = columns(src.group, i);
                         let sq: Real = cols.clone().map(|j| (unit * e[(k, j)]).powi(2)).sum();
                         v += src.group.kappa() * sq;
                         // Intervals: |E_pkj| per scalar source; balls: the block's norm.
