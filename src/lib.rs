@@ -18,6 +18,7 @@ pub mod constraints;
 pub mod design;
 pub mod engine;
 pub mod error;
+pub mod error_groups;
 pub mod error_model;
 pub mod fast;
 pub mod geometry;
@@ -33,6 +34,7 @@ pub mod plot;
 pub mod region;
 pub mod sweep;
 pub mod table;
+pub mod tolerance;
 pub mod workspace;
 
 pub use accuracy::{EafMethod, EafSample, GeafResult, PoseStatus};

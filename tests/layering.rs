@@ -27,6 +27,8 @@ const LAYERS: &[(&str, &[&str])] = &[
             "io",
             "table",
             "cmaes",
+            "error_groups",
+            "tolerance",
         ],
     ),
     ("engines", &["engine", "fast", "gpu"]),

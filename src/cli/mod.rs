@@ -7,6 +7,7 @@ mod montecarlo;
 mod optimise;
 mod reproduce;
 mod sweep;
+mod tolerance;
 mod workspace;
 
 use anyhow::{Context, Result};
@@ -87,6 +88,8 @@ enum Command {
     Merge(sweep::MergeArgs),
     /// The constant-orientation workspace: volume, z range, sections (paper Fig. 6).
     Workspace(workspace::WorkspaceArgs),
+    /// Error-source contributions and the cost-optimal tolerances for an accuracy target.
+    Tolerance(tolerance::ToleranceArgs),
 }
 
 #[derive(Clone, Copy, ValueEnum, Debug, PartialEq, Eq)]
@@ -199,6 +202,7 @@ pub fn main() -> Result<()> {
         Command::Sweep(a) => sweep::run_sweep(&a),
         Command::Merge(a) => sweep::run_merge(&a),
         Command::Workspace(a) => workspace::run(&a),
+        Command::Tolerance(a) => tolerance::run(&a),
     }
 }
 

@@ -1,10 +1,11 @@
 //! The design file (CLI.md): the eight [`DesignValues`] at the top level and the optional
-//! `[region]`, `[budget]`, `[bounds]` and `[limits]` tables, read with errors that name the file
+//! `[region]`, `[budget]`, `[bounds]`, `[limits]`, `[cost]` and `[tolerance_limits]` tables, read with errors that name the file
 //! and the key, and written with only the tables that differ from the defaults.
 
 use super::problem::{Bounds, ErrorBudget, Limits, Problem, RegionSpec};
 use super::DesignValues;
 use crate::error::DesignError;
+use crate::error_groups::{CostTable, ToleranceLimits};
 use serde::de::{self, Deserializer, MapAccess, Visitor};
 use serde::ser::{SerializeStruct, Serializer};
 use serde::{Deserialize, Serialize};
@@ -25,10 +26,12 @@ pub struct DesignFile {
     pub budget: Option<ErrorBudget>,
     pub bounds: Option<Bounds>,
     pub limits: Option<Limits>,
+    pub cost: Option<CostTable>,
+    pub tolerance_limits: Option<ToleranceLimits>,
 }
 
 /// Every top-level key, in file order.
-const KEYS: [&str; 12] = [
+const KEYS: [&str; 14] = [
     "r_a",
     "lambda_max",
     "h",
@@ -41,6 +44,8 @@ const KEYS: [&str; 12] = [
     "budget",
     "bounds",
     "limits",
+    "cost",
+    "tolerance_limits",
 ];
 
 /// A top-level key: one of the design values (by its index in [`DesignValues::FIELDS`]) or a
@@ -62,6 +67,8 @@ enum Key {
     Budget,
     Bounds,
     Limits,
+    Cost,
+    ToleranceLimits,
 }
 
 impl Key {
@@ -76,7 +83,12 @@ impl Key {
             Key::L => 5,
             Key::RB => 6,
             Key::Alpha => 7,
-            Key::Region | Key::Budget | Key::Bounds | Key::Limits => return None,
+            Key::Region
+            | Key::Budget
+            | Key::Bounds
+            | Key::Limits
+            | Key::Cost
+            | Key::ToleranceLimits => return None,
         })
     }
 }
@@ -96,6 +108,8 @@ impl<'de> Visitor<'de> for DesignFileVisitor {
         let mut budget = None;
         let mut bounds = None;
         let mut limits = None;
+        let mut cost = None;
+        let mut tolerance_limits = None;
         fn once<T, E: de::Error>(slot: &mut Option<T>, key: &'static str, v: T) -> Result<(), E> {
             if slot.is_some() {
                 return Err(E::duplicate_field(key));
@@ -114,6 +128,12 @@ impl<'de> Visitor<'de> for DesignFileVisitor {
                 Key::Budget => once(&mut budget, "budget", map.next_value::<Option<_>>()?)?,
                 Key::Bounds => once(&mut bounds, "bounds", map.next_value::<Option<_>>()?)?,
                 Key::Limits => once(&mut limits, "limits", map.next_value::<Option<_>>()?)?,
+                Key::Cost => once(&mut cost, "cost", map.next_value::<Option<_>>()?)?,
+                Key::ToleranceLimits => once(
+                    &mut tolerance_limits,
+                    "tolerance_limits",
+                    map.next_value::<Option<_>>()?,
+                )?,
                 _ => unreachable!("design values are handled above"),
             }
         }
@@ -128,6 +148,8 @@ impl<'de> Visitor<'de> for DesignFileVisitor {
             budget: budget.flatten(),
             bounds: bounds.flatten(),
             limits: limits.flatten(),
+            cost: cost.flatten(),
+            tolerance_limits: tolerance_limits.flatten(),
         })
     }
 }
@@ -145,6 +167,8 @@ impl Serialize for DesignFile {
             self.budget.is_some(),
             self.bounds.is_some(),
             self.limits.is_some(),
+            self.cost.is_some(),
+            self.tolerance_limits.is_some(),
         ];
         let n = DesignValues::FIELDS.len() + tables.iter().filter(|t| **t).count();
         let mut st = s.serialize_struct("DesignFile", n)?;
@@ -165,6 +189,8 @@ impl Serialize for DesignFile {
         table(&mut st, "budget", &self.budget)?;
         table(&mut st, "bounds", &self.bounds)?;
         table(&mut st, "limits", &self.limits)?;
+        table(&mut st, "cost", &self.cost)?;
+        table(&mut st, "tolerance_limits", &self.tolerance_limits)?;
         st.end()
     }
 }
@@ -178,6 +204,8 @@ impl DesignFile {
             budget: self.budget.unwrap_or_default(),
             bounds: self.bounds.unwrap_or_default(),
             limits: self.limits.unwrap_or_default(),
+            cost: self.cost.unwrap_or_default(),
+            tolerance_limits: self.tolerance_limits.unwrap_or_default(),
         }
     }
 
@@ -189,6 +217,9 @@ impl DesignFile {
             budget: (p.budget != ErrorBudget::default()).then_some(p.budget),
             bounds: (p.bounds != Bounds::default()).then_some(p.bounds),
             limits: (p.limits != Limits::default()).then_some(p.limits),
+            cost: (p.cost != CostTable::default()).then_some(p.cost),
+            tolerance_limits: (p.tolerance_limits != ToleranceLimits::default())
+                .then_some(p.tolerance_limits),
         }
     }
 }

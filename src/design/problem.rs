@@ -4,6 +4,7 @@
 
 use super::{Design, Var};
 use crate::error::DesignError;
+use crate::error_groups::{CostTable, ToleranceLimits};
 use crate::math::Real;
 use serde::{Deserialize, Serialize};
 
@@ -307,6 +308,10 @@ pub struct Problem {
     pub budget: ErrorBudget,
     pub bounds: Bounds,
     pub limits: Limits,
+    /// `[cost]`: coefficients of the tolerance cost ([`crate::tolerance`]).
+    pub cost: CostTable,
+    /// `[tolerance_limits]`: process limits of the tolerance allocation.
+    pub tolerance_limits: ToleranceLimits,
 }
 
 impl Problem {
@@ -318,6 +323,8 @@ impl Problem {
             budget: ErrorBudget::default(),
             bounds: Bounds::default(),
             limits: Limits::default(),
+            cost: CostTable::default(),
+            tolerance_limits: ToleranceLimits::default(),
         }
     }
 
@@ -332,6 +339,8 @@ impl Problem {
         self.region.validate()?;
         self.budget.validate()?;
         self.bounds.validate(self.design.r_a)?;
+        self.cost.validate()?;
+        self.tolerance_limits.validate()?;
         self.limits.validate()
     }
 }

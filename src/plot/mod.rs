@@ -23,6 +23,7 @@ mod legend;
 pub mod map;
 pub mod overview;
 pub mod style;
+pub mod tolerance;
 pub mod workspace;
 
 pub use colour::{viridis, CLIP_SHARE};
