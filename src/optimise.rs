@@ -12,6 +12,10 @@
 //!   evaluated, so the result is feasible whenever any feasible design was seen (the start
 //!   design usually is).
 //! * IPOP restarts (population doubled) refine the result.
+//! * [`Objective::ToleranceCost`] replaces GEAF by the designer's real objective: the cost of the
+//!   cost-optimal tolerance allocation that meets an accuracy target
+//!   ([`crate::tolerance::allocation_cost`], a convex program solved per candidate that satisfies
+//!   every constraint), with GEAF as its proxy.
 
 use crate::cmaes::{minimize, CmaesError, CmaesOptions, Evaluation};
 use crate::constraints::Violation;
@@ -19,13 +23,31 @@ pub use crate::constraints::{active, margins, Margin};
 use crate::design::{Design, Problem, Var};
 use crate::engine::{Assessment, Engine, Precision};
 use crate::error::EngineError;
+use crate::tolerance::{allocation_cost, Mode, Target};
+use rayon::prelude::*;
 use serde::Serialize;
 use std::time::Instant;
 use thiserror::Error;
 
+/// What the optimiser minimises over the feasible designs.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Objective {
+    /// GEAF (the paper's objective).
+    #[default]
+    Geaf,
+    /// The cost sum c_g / t_g of the cheapest tolerances that meet `target` at every region pose.
+    ToleranceCost { target: Target, mode: Mode },
+}
+
+/// Violation amount of a design that satisfies every constraint but whose tolerances cannot
+/// meet the target within the process limits (ranked after every design that can).
+const ALLOCATION_INFEASIBLE: f64 = 1e-3;
+
 /// Options of [`optimise`].
 #[derive(Debug, Clone)]
 pub struct OptimiseOptions {
+    /// What to minimise.
+    pub objective: Objective,
     pub seed: u64,
     /// Initial step size in bound-scaled units (the box is [0, 1]^6).
     pub sigma0: f64,
@@ -40,6 +62,7 @@ pub struct OptimiseOptions {
 impl Default for OptimiseOptions {
     fn default() -> Self {
         OptimiseOptions {
+            objective: Objective::Geaf,
             seed: 1,
             sigma0: 0.25,
             max_evals: 40_000,
@@ -83,7 +106,8 @@ pub struct LogRow {
     pub evaluations: usize,
     pub popsize: usize,
     pub sigma: f64,
-    /// Best feasible GEAF so far (infinite before the first feasible design).
+    /// Best feasible objective so far: GEAF, or the tolerance cost with
+    /// [`Objective::ToleranceCost`] (infinite before the first feasible design).
     pub best_geaf: f64,
 }
 
@@ -92,6 +116,8 @@ pub struct LogRow {
 pub struct OptimiseResult {
     pub best: Problem,
     pub geaf: f64,
+    /// With [`Objective::ToleranceCost`]: the allocation cost of the best design.
+    pub tolerance_cost: Option<f64>,
     pub feasible: bool,
     pub evaluations: usize,
     pub seconds: f64,
@@ -120,6 +146,14 @@ fn from_unit(p: &Problem, u: &[f64]) -> Design {
     d
 }
 
+/// log10 of the allocation cost of a design that satisfies every constraint.
+fn cost_evaluation(p: &Problem, target: &Target, mode: Mode) -> Evaluation {
+    match allocation_cost(p, target, mode) {
+        Ok(c) if c.is_finite() && c > 0.0 => Evaluation::new(c.log10(), 0.0),
+        _ => Evaluation::new(f64::INFINITY, ALLOCATION_INFEASIBLE),
+    }
+}
+
 fn evaluation(a: &Assessment) -> Evaluation {
     let f = a.geaf_value().map_or(f64::INFINITY, f64::log10);
     Evaluation::new(f, a.violation_amount())
@@ -128,8 +162,10 @@ fn evaluation(a: &Assessment) -> Evaluation {
 /// One CMA-ES search on `engine` from `x0` (bound-scaled), logging into `log` with
 /// evaluations and run numbers continued from what is there, and keeping the best feasible
 /// designs in `archive`.
+#[allow(clippy::too_many_arguments)]
 fn search(
     start: &Problem,
+    objective: Objective,
     engine: &dyn Engine,
     x0: &[f64],
     cma: &CmaesOptions,
@@ -145,7 +181,14 @@ fn search(
             let designs: Vec<Design> = xs.iter().map(|u| from_unit(start, u)).collect();
             match engine.assess(start, &designs) {
                 Ok(a) => {
-                    let evals: Vec<Evaluation> = a.iter().map(evaluation).collect();
+                    let mut evals: Vec<Evaluation> = a.iter().map(evaluation).collect();
+                    if let Objective::ToleranceCost { target, mode } = objective {
+                        evals.par_iter_mut().zip(&designs).for_each(|(e, d)| {
+                            if e.violation <= 0.0 && e.f.is_finite() {
+                                *e = cost_evaluation(&start.with_design(*d), &target, mode);
+                            }
+                        });
+                    }
                     for (e, d) in evals.iter().zip(&designs) {
                         if e.violation <= 0.0 && e.f.is_finite() {
                             archive.offer(e.f, *d);
@@ -215,6 +258,7 @@ pub fn optimise(
     let mut archive = Archive::new(ARCHIVE);
     let first = search(
         start,
+        opts.objective,
         engine,
         &x0,
         &cma,
@@ -239,6 +283,7 @@ pub fn optimise(
         let mut polish_archive = Archive::new(ARCHIVE);
         let polish = search(
             start,
+            opts.objective,
             polish,
             &first.best.x,
             &polish_opts,
@@ -277,9 +322,14 @@ pub fn optimise(
             violations: least.map(|c| c.violations).unwrap_or_default(),
         });
     };
+    let tolerance_cost = match opts.objective {
+        Objective::Geaf => None,
+        Objective::ToleranceCost { target, mode } => allocation_cost(&best, &target, mode).ok(),
+    };
     Ok(OptimiseResult {
         best,
         geaf: check.geaf.geaf,
+        tolerance_cost,
         feasible: true,
         evaluations,
         seconds: t0.elapsed().as_secs_f64(),

@@ -1,12 +1,21 @@
 //! `hsm-gpu optimise`: minimise GEAF from a start design.
 
-use super::{engine_json, load_problem, print_json, EngineArgs};
+use super::{bad, engine_json, load_problem, print_json, EngineArgs};
 use anyhow::{Context, Result};
 use clap::Args;
 use hsm_gpu::design::{Design, DesignValues, Problem, Var};
 use hsm_gpu::fast::FastEngine;
-use hsm_gpu::optimise::{active, optimise, LogRow, OptimiseOptions, OptimiseResult};
+use hsm_gpu::optimise::{active, optimise, LogRow, Objective, OptimiseOptions, OptimiseResult};
 use std::path::PathBuf;
+
+/// Initial step (bound-scaled) of the tolerance-cost search from the GEAF optimum.
+const COST_SEARCH_SIGMA: f64 = 0.1;
+
+#[derive(Clone, Copy, clap::ValueEnum, Debug, PartialEq, Eq)]
+pub enum ObjectiveArg {
+    Geaf,
+    ToleranceCost,
+}
 
 #[derive(Args, Debug)]
 pub struct OptimiseArgs {
@@ -32,6 +41,17 @@ pub struct OptimiseArgs {
     /// IPOP restarts after the first run (population doubled each time).
     #[arg(long, default_value_t = 1)]
     restarts: usize,
+    /// What to minimise: geaf (the paper's objective), or tolerance-cost (the cost of the
+    /// cheapest tolerances that meet --target, as `hsm-gpu tolerance` allocates them).
+    #[arg(long, value_enum, default_value = "geaf")]
+    objective: ObjectiveArg,
+    /// With --objective tolerance-cost: the 3 sigma targets x,y,z,theta_x,theta_y,theta_z (um and
+    /// deg).
+    #[arg(long, required_if_eq("objective", "tolerance-cost"))]
+    target: Option<String>,
+    /// With --objective tolerance-cost: rss or worst (as in `hsm-gpu tolerance`).
+    #[arg(long, value_enum, default_value = "rss")]
+    mode: super::tolerance::ModeArg,
     /// One JSON object on stdout.
     #[arg(long)]
     json: bool,
@@ -90,9 +110,13 @@ pub fn run_optimiser(
     );
     // The f64 polish after an f32 search runs on the fast CPU engine.
     let polish = FastEngine::new();
+    let what = match opts.objective {
+        Objective::Geaf => "GEAF",
+        Objective::ToleranceCost { .. } => "tolerance cost",
+    };
     let r = optimise(start, sel.engine.as_ref(), &polish, opts, |row| {
         pb.set_message(format!(
-            "run {} generation {} evaluations {} best GEAF {:.5e} sigma {:.2e}",
+            "run {} generation {} evaluations {} best {what} {:.5e} sigma {:.2e}",
             row.run, row.generation, row.evaluations, row.best_geaf, row.sigma
         ));
         pb.tick();
@@ -106,13 +130,56 @@ pub fn run(a: &OptimiseArgs) -> Result<()> {
         Some(p) => load_problem(p)?,
         None => Problem::new(Design::paper_initial()),
     };
+    if a.max_evals == 0 {
+        return Err(bad("--max-evals: must be at least 1"));
+    }
+    let objective = match (a.objective, &a.target) {
+        (ObjectiveArg::Geaf, None) => Objective::Geaf,
+        (ObjectiveArg::Geaf, Some(_)) => {
+            return Err(bad("--target: only with --objective tolerance-cost"))
+        }
+        (ObjectiveArg::ToleranceCost, t) => Objective::ToleranceCost {
+            target: super::tolerance::parse_target(t.as_deref().unwrap_or_default())?,
+            mode: a.mode.into(),
+        },
+    };
     let opts = OptimiseOptions {
+        objective,
         seed: a.seed,
         max_evals: a.max_evals,
         restarts: a.restarts,
         ..OptimiseOptions::default()
     };
-    let (r, sel) = run_optimiser(&start, &a.engine, &opts)?;
+    // Under the tolerance-cost objective the GEAF optimum comes first: its allocation is the
+    // comparison a designer asks for, and the cost search starts from it (GEAF is the cost's
+    // proxy, so its optimum is a good start), with a smaller step.
+    let versus_geaf = match objective {
+        Objective::Geaf => None,
+        Objective::ToleranceCost { target, mode } => {
+            let (g, _) = run_optimiser(
+                &start,
+                &a.engine,
+                &OptimiseOptions {
+                    objective: Objective::Geaf,
+                    ..opts.clone()
+                },
+            )?;
+            let cost = hsm_gpu::tolerance::allocation_cost(&g.best, &target, mode)
+                .context("allocating tolerances at the GEAF optimum")?;
+            Some((g, cost))
+        }
+    };
+    let (r, sel) = match &versus_geaf {
+        None => run_optimiser(&start, &a.engine, &opts)?,
+        Some((g, _)) => run_optimiser(
+            &g.best,
+            &a.engine,
+            &OptimiseOptions {
+                sigma0: COST_SEARCH_SIGMA,
+                ..opts.clone()
+            },
+        )?,
+    };
     if let Some(out) = &a.out {
         let text = format!(
             "# Optimised by hsm-gpu optimise (seed {}): GEAF {:e}\n{}",
@@ -142,10 +209,24 @@ pub fn run(a: &OptimiseArgs) -> Result<()> {
             "active_constraints": act,
             "margins": r.margins,
             "start_geaf": hsm_gpu::engine::assess_reference(&start, hsm_gpu::accuracy::EafMethod::Svd).geaf_value(),
+            "objective": match objective { Objective::Geaf => "geaf", Objective::ToleranceCost { .. } => "tolerance-cost" },
+            "tolerance_cost": r.tolerance_cost,
+            "geaf_optimum": versus_geaf.as_ref().map(|(g, cost)| serde_json::json!({
+                "best": design_json(&g.best.design),
+                "geaf": g.geaf,
+                "tolerance_cost": cost,
+                "cost_reduction": r.tolerance_cost.map(|c| 1.0 - c / cost),
+            })),
             "engine": engine_json(&sel),
         }))
     } else {
-        println!("best design (GEAF {:.6e}, feasible):", r.geaf);
+        match r.tolerance_cost {
+            Some(c) => println!(
+                "best design (tolerance cost {c:.6}, GEAF {:.6e}, feasible):",
+                r.geaf
+            ),
+            None => println!("best design (GEAF {:.6e}, feasible):", r.geaf),
+        }
         for v in Var::ALL {
             println!(
                 "  {:<6} {:>12.4} {}",
@@ -166,6 +247,13 @@ pub fn run(a: &OptimiseArgs) -> Result<()> {
                 act.join(", ")
             }
         );
+        if let (Some((g, cost)), Some(c)) = (&versus_geaf, r.tolerance_cost) {
+            println!(
+                "the GEAF optimum (GEAF {:.6e}) needs tolerances costing {cost:.6}: this design's are {:.1}% cheaper",
+                g.geaf,
+                100.0 * (1.0 - c / cost)
+            );
+        }
         if let Some(out) = &a.out {
             println!("written to {}", out.display());
         }

@@ -27,6 +27,15 @@ pub enum ModeArg {
     Worst,
 }
 
+impl From<ModeArg> for Mode {
+    fn from(m: ModeArg) -> Mode {
+        match m {
+            ModeArg::Rss => Mode::Rss,
+            ModeArg::Worst => Mode::Worst,
+        }
+    }
+}
+
 #[derive(Args, Debug)]
 pub struct ToleranceArgs {
     /// Design file (TOML); [budget], [cost] and [tolerance_limits] are used.
@@ -58,7 +67,7 @@ pub struct ToleranceArgs {
 }
 
 /// Parse `x,y,z,theta_x,theta_y,theta_z`.
-fn parse_target(s: &str) -> Result<Target> {
+pub fn parse_target(s: &str) -> Result<Target> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     if parts.len() != 6 {
         return Err(bad(format!(
