@@ -41,3 +41,57 @@ fn segment_distance(p0: vec3<real>, p1: vec3<real>, q0: vec3<real>, q1: vec3<rea
     }
     return length((p0 + s * d1) - (q0 + t * d2));
 }
+
+// The link-interference clearances of one pose (src/collision.rs link_clearance_flat): each link
+// A_i -> B_i (A_i = A_i,0 + lambda_i a_i) against the other chains' rails A_j,0 -> A_j,0 +
+// lambda_max a_j and against the other links, smallest of each with its chains. Pairs are taken
+// in the reference's order (i, then j ascending; a strictly smaller distance replaces), so ties
+// name the same chains.
+struct LinkClear {
+    rail: real,
+    rail_first: u32,
+    rail_second: u32,
+    link: real,
+    link_first: u32,
+    link_second: u32,
+}
+
+fn link_clearance(d: Design, lambda: array<real, 6>, b: array<vec3<real>, 6>) -> LinkClear {
+    var out: LinkClear;
+    out.rail = CLEARANCE_NONE;
+    out.rail_first = 0u;
+    out.rail_second = 0u;
+    out.link = CLEARANCE_NONE;
+    out.link_first = 0u;
+    out.link_second = 0u;
+    var slider: array<vec3<real>, 6>;
+    var a0: array<vec3<real>, 6>;
+    var rail_end: array<vec3<real>, 6>;
+    for (var i = 0u; i < 6u; i++) {
+        a0[i] = v3(d.a0, i);
+        let a = v3(d.a, i);
+        slider[i] = a0[i] + lambda[i] * a;
+        rail_end[i] = a0[i] + d.lambda_max * a;
+    }
+    for (var i = 0u; i < 6u; i++) {
+        for (var j = 0u; j < 6u; j++) {
+            if (j != i) {
+                let dist = segment_distance(slider[i], b[i], a0[j], rail_end[j]);
+                if (dist < out.rail) {
+                    out.rail = dist;
+                    out.rail_first = i;
+                    out.rail_second = j;
+                }
+            }
+        }
+        for (var j = i + 1u; j < 6u; j++) {
+            let dist = segment_distance(slider[i], b[i], slider[j], b[j]);
+            if (dist < out.link) {
+                out.link = dist;
+                out.link_first = i;
+                out.link_second = j;
+            }
+        }
+    }
+    return out;
+}

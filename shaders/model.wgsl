@@ -1,6 +1,10 @@
 // The accuracy model of MODEL.md in `real` (f32 or f64, set by the generated header):
-// inverse kinematics, workspace flags and the determinant shortcut
-// EAF = prod_i sqrt(c_i^2 + 3) / |det G|, G rows [n_i^T, (n_i x B_iC)^T] (src/accuracy.rs).
+// inverse kinematics, workspace flags, the determinant shortcut
+// EAF = prod_i sqrt(c_i^2 + 3) / |det G|, G rows [n_i^T, (n_i x B_iC)^T] (src/accuracy.rs), and
+// the unit-free singularity verdict on Gs, G with its moment columns divided by the platform
+// length L: q = F^6 / |det Gs| (F^2 the squared Frobenius norm of Gs) against the thresholds of
+// src/gpu/layout.rs DeviceVerdict; a pose the device cannot decide gets STATUS_UNDECIDED and is
+// evaluated in f64 on the host.
 // Trigonometry is done on the host: designs arrive as per-chain geometry, poses as rotation
 // matrices. Struct layouts mirror src/gpu/layout.rs (checked by tests/gpu_shaders.rs).
 
@@ -13,7 +17,8 @@ struct Design {
     lambda_max: real,
     // Region centre height (GEAF only).
     centre_z: real,
-    pad0: real,
+    // The platform length L of the singularity verdict (R_B for a nominal design).
+    platform_length: real,
     pad1: real,
 }
 
@@ -30,6 +35,9 @@ struct Eval {
     // max over chains of max(-lambda, lambda - lambda_max), 0 floor; only when reachable.
     excess: real,
     in_stroke: bool,
+    // Slider positions and platform joints B_i (base frame); only when reachable.
+    lambda: array<real, 6>,
+    b: array<vec3<real>, 6>,
 }
 
 fn v3(x: array<real, 18>, i: u32) -> vec3<real> {
@@ -73,7 +81,8 @@ fn det6(m_in: array<real, 36>) -> real {
     return det;
 }
 
-// EAF and status of one pose (position `pos`, rotation `r`) of design `d`.
+// EAF and status of one pose (position `pos`, rotation `r`) of design `d`: STATUS_UNDECIDED
+// where the verdict is left to the host.
 fn eval_pose(d: Design, pos: vec3<real>, r: array<real, 9>) -> Eval {
     var out: Eval;
     out.eaf = 0.0;
@@ -82,8 +91,11 @@ fn eval_pose(d: Design, pos: vec3<real>, r: array<real, 9>) -> Eval {
     out.in_stroke = true;
     var g: array<real, 36>;
     var num: real = 1.0;
-    var rows: real = 1.0;
-    var singular = false;
+    var frob2: real = 0.0;
+    var cos_low = false;
+    var cos_ok = true;
+    let len = d.platform_length;
+    let inv_len = 1.0 / len;
     for (var i = 0u; i < 6u; i++) {
         let bp = v3(d.bp, i);
         let b = pos + vec3<real>(
@@ -103,13 +115,16 @@ fn eval_pose(d: Design, pos: vec3<real>, r: array<real, 9>) -> Eval {
             return out;
         }
         let lambda = ad - sqrt(disc);
+        out.lambda[i] = lambda;
+        out.b[i] = b;
         let n = (dd - lambda * a) / l;
         let c = dot(a, n);
         if (!(lambda >= 0.0 && lambda <= d.lambda_max)) {
             out.in_stroke = false;
         }
         out.excess = max(out.excess, max(-lambda, lambda - d.lambda_max));
-        let m = cross(n, pos - b);
+        // Moment row of the scaled G.
+        let m = cross(n, pos - b) * inv_len;
         g[6u * i] = n.x;
         g[6u * i + 1u] = n.y;
         g[6u * i + 2u] = n.z;
@@ -117,18 +132,26 @@ fn eval_pose(d: Design, pos: vec3<real>, r: array<real, 9>) -> Eval {
         g[6u * i + 4u] = m.y;
         g[6u * i + 5u] = m.z;
         num = num * sqrt(c * c + 3.0);
-        rows = rows * sqrt(dot(n, n) + dot(m, m));
-        if (abs(c) < SINGULAR_COS) {
-            singular = true;
-        }
+        frob2 = frob2 + dot(n, n) + dot(m, m);
+        let ac = abs(c);
+        cos_low = cos_low || !(ac >= COS_SINGULAR);
+        cos_ok = cos_ok && ac >= COS_REGULAR;
     }
-    let det = abs(det6(g));
-    if (singular || !(det > SINGULAR_RATIO * rows)) {
+    // |det Gs|; |det G| = |det Gs| L^3.
+    let det_s = abs(det6(g));
+    let q = frob2 * frob2 * frob2 / det_s;
+    let regular = cos_ok && !cos_low && q <= Q_REGULAR;
+    let singular = DECIDES_SINGULAR && (cos_low || q > Q_SINGULAR);
+    if (singular) {
         out.status = STATUS_SINGULAR;
         return out;
     }
+    if (!regular) {
+        out.status = STATUS_UNDECIDED;
+        return out;
+    }
     out.status = select(STATUS_OUT_OF_STROKE, STATUS_OK, out.in_stroke);
-    out.eaf = num / det;
+    out.eaf = num / (det_s * len * len * len);
     return out;
 }
 

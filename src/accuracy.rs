@@ -219,6 +219,38 @@ impl GeafResult {
         }
     }
 
+    /// An unfinished census of `poses` poses from its counts: `sum` is the sum of EAF over the
+    /// poses that are neither unreachable nor singular, as [`GeafResult::record`] accumulates
+    /// it before [`GeafResult::finish`] (a device census arrives this way).
+    pub fn from_counts(
+        poses: usize,
+        sum: Real,
+        unreachable: usize,
+        out_of_stroke: usize,
+        singular: usize,
+        stroke_excess: Real,
+    ) -> GeafResult {
+        GeafResult {
+            geaf: sum,
+            poses,
+            unreachable,
+            out_of_stroke,
+            singular,
+            stroke_excess,
+        }
+    }
+
+    /// Fold the unfinished census `other` of further poses into this one (counts and sums add,
+    /// the stroke excess is the larger), as if its poses had been recorded here one by one.
+    pub fn merge(&mut self, other: &GeafResult) {
+        self.poses += other.poses;
+        self.geaf += other.geaf;
+        self.unreachable += other.unreachable;
+        self.out_of_stroke += other.out_of_stroke;
+        self.singular += other.singular;
+        self.stroke_excess = self.stroke_excess.max(other.stroke_excess);
+    }
+
     /// Turn the accumulated sum into the mean.
     pub fn finish(mut self) -> GeafResult {
         self.geaf = if self.poses == 0 || self.unreachable + self.singular > 0 {

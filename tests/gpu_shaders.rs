@@ -102,13 +102,13 @@ fn host_structs_match_the_wgsl_layouts() {
         Kernel::Eaf,
         F32,
         "Design",
-        host!(f32_layout::GpuDesign; a0, a, bp, l, lambda_max, centre_z, pad0, pad1),
+        host!(f32_layout::GpuDesign; a0, a, bp, l, lambda_max, centre_z, platform_length, pad1),
     );
     check(
         Kernel::Eaf,
         F64,
         "Design",
-        host!(f64_layout::GpuDesign; a0, a, bp, l, lambda_max, centre_z, pad0, pad1),
+        host!(f64_layout::GpuDesign; a0, a, bp, l, lambda_max, centre_z, platform_length, pad1),
     );
     check(Kernel::Eaf, F32, "Pose", host!(f32_layout::GpuPose; p, r));
     check(Kernel::Eaf, F64, "Pose", host!(f64_layout::GpuPose; p, r));
@@ -116,13 +116,17 @@ fn host_structs_match_the_wgsl_layouts() {
         Kernel::Geaf,
         F32,
         "Census",
-        host!(f32_layout::GpuCensus; sum, stroke_excess, unreachable, out_of_stroke, singular, pad0),
+        host!(f32_layout::GpuCensus; sum, stroke_excess, link_rail, link_link, unreachable,
+              out_of_stroke, singular, undecided, link_rail_pose, link_rail_first,
+              link_rail_second, link_link_pose, link_link_first, link_link_second),
     );
     check(
         Kernel::Geaf,
         F64,
         "Census",
-        host!(f64_layout::GpuCensus; sum, stroke_excess, unreachable, out_of_stroke, singular, pad0),
+        host!(f64_layout::GpuCensus; sum, stroke_excess, link_rail, link_link, unreachable,
+              out_of_stroke, singular, undecided, link_rail_pose, link_rail_first,
+              link_rail_second, link_link_pose, link_link_first, link_link_second),
     );
     for p in [F32, F64] {
         check(
@@ -135,7 +139,7 @@ fn host_structs_match_the_wgsl_layouts() {
             Kernel::Geaf,
             p,
             "GeafParams",
-            host!(layout::GeafParams; n_designs, n_poses, pad0, pad1),
+            host!(layout::GeafParams; n_designs, n_poses, undecided_capacity, pad1),
         );
     }
     check(
@@ -239,7 +243,7 @@ fn header_constants_are_the_rust_values() {
                 );
             }
             let real_p = if k.has_f64() { p } else { Precision::F32 };
-            for (name, v) in layout::header_real_constants() {
+            for (name, v) in layout::header_real_constants(real_p) {
                 let want = match real_p {
                     Precision::F32 => naga::Literal::F32(v as f32),
                     Precision::F64 => naga::Literal::F64(v),
@@ -247,6 +251,49 @@ fn header_constants_are_the_rust_values() {
                 assert_eq!(constant(&m, name), want, "{k:?} {p:?} {name}");
             }
         }
+    }
+}
+
+/// The verdict thresholds of the header are the fast engine's bounds (f64) and stricter (f32),
+/// derived from error_model's constants; the undecided code is no pose status.
+#[test]
+fn device_verdict_thresholds_come_from_error_model() {
+    use hsm_gpu::error_model::{bound_flags, BOUND_MARGIN, KAPPA_SINGULAR, SINGULAR_COS};
+    let f64v = layout::DeviceVerdict::of(Precision::F64);
+    let f32v = layout::DeviceVerdict::of(Precision::F32);
+    // bound_flags(frob2, 1/det) compares q = frob2^3 / det: at q_regular regular, just above
+    // not; above q_singular singular, at it not (frob2 = 1, det = 1/q).
+    let q = |q: f64| bound_flags(1.0, q);
+    assert_eq!(q(f64v.q_regular), (true, false));
+    assert_eq!(q(f64v.q_regular * (1.0 + 1e-12)), (false, false));
+    assert_eq!(q(f64v.q_singular * (1.0 + 1e-12)), (false, true));
+    assert_eq!(q(f64v.q_singular * (1.0 - 1e-12)), (false, false));
+    assert_eq!(f64v.cos_singular, SINGULAR_COS);
+    assert_eq!(f64v.cos_regular, SINGULAR_COS);
+    assert!(f64v.decides_singular && !f32v.decides_singular);
+    // f32: a factor 2 (not BOUND_MARGIN) on the regular bound, |c| >= 1e-5.
+    assert!((f32v.q_regular * 2.0 / (f64v.q_regular * BOUND_MARGIN) - 1.0).abs() < 1e-15);
+    assert!((f64v.q_regular * BOUND_MARGIN / KAPPA_SINGULAR - 55.9017).abs() < 1e-4);
+    assert_eq!(f32v.cos_regular, 1e-5);
+    // q_singular = 216 (1.01e6)^6 ~ 2.2929e38 is finite in f32 too.
+    assert!((f64v.q_singular / 2.2929e38 - 1.0).abs() < 1e-4);
+    assert!((f64v.q_singular as f32).is_finite());
+    assert!(PoseStatus::from_code(layout::STATUS_UNDECIDED).is_none());
+    for p in [Precision::F32, Precision::F64] {
+        let h = layout::header(p);
+        assert!(
+            !h.contains("SINGULAR_RATIO"),
+            "{p:?}: the Hadamard test is gone"
+        );
+        let decides = layout::DeviceVerdict::of(p).decides_singular;
+        assert!(h.contains(&format!("const DECIDES_SINGULAR: bool = {decides};")));
+    }
+    for f in ["model.wgsl", "eaf.wgsl", "geaf.wgsl", "collision.wgsl"] {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("shaders")
+            .join(f);
+        let text = std::fs::read_to_string(path).unwrap();
+        assert!(!text.contains("SINGULAR_RATIO"), "{f}");
     }
 }
 

@@ -11,7 +11,9 @@ pub use reference::{assess_reference, ReferenceEngine};
 
 use crate::accuracy::{GeafResult, PoseStatus};
 use crate::collision::RegionLinkClearance;
-use crate::constraints::{link_interference_violation, total_violation, workspace_violation, Violation};
+use crate::constraints::{
+    link_interference_violation, total_violation, workspace_violation, Violation,
+};
 use crate::design::{Design, Problem};
 use crate::error::EngineError;
 use crate::kinematics::Pose;
@@ -60,7 +62,11 @@ impl Assessment {
         link_clearance: Real,
     ) -> Assessment {
         let (geaf, first, last) = match region {
-            None => (GeafResult::empty().finish(), Some(Violation::NoRegion), None),
+            None => (
+                GeafResult::empty().finish(),
+                Some(Violation::NoRegion),
+                None,
+            ),
             Some((r, links)) => (
                 r,
                 workspace_violation(&r),

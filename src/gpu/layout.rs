@@ -8,7 +8,7 @@
 
 use crate::accuracy::PoseStatus;
 use crate::engine::Precision;
-use crate::error_model::{columns, SINGULAR_COS, SINGULAR_RATIO};
+use crate::error_model::{columns, BOUND_MARGIN, KAPPA_SINGULAR, SINGULAR_COS};
 use crate::math::{CHAINS, ERROR_SOURCES, POSE_COMPONENTS};
 use crate::montecarlo::DRAWS_PER_TRIAL;
 use bytemuck::{Pod, Zeroable};
@@ -48,6 +48,83 @@ pub const EPS_VEC4: usize = ERROR_SOURCES / 4;
 pub const DRAW_BLOCKS: u32 = DRAWS_PER_TRIAL.div_ceil(4) as u32;
 /// Most workgroups per dispatch dimension (WebGPU's guaranteed limit).
 pub const MAX_WORKGROUPS_PER_DIM: u32 = 65535;
+/// GPU-only status code of a pose whose singularity verdict the device leaves to the host
+/// (not a [`PoseStatus`]: the host evaluates the pose in f64 by the reference determinant path
+/// and replaces it). Defined here once and generated into the shader header.
+pub const STATUS_UNDECIDED: u32 = 0xFFFF_FFFF;
+/// Pose index of a census clearance that measured nothing (no reachable pose in the chunk).
+pub const NO_POSE: u32 = 0xFFFF_FFFF;
+/// The distance a census clearance starts from (larger than any distance it measures, and
+/// finite in f32: WGSL has no infinity literal).
+pub const CLEARANCE_NONE: f64 = 1e30;
+/// Entries of the undecided-pose list per design and region pose of a census dispatch (the
+/// list has at least [`UNDECIDED_MIN_CAPACITY`] entries; designs whose entries did not fit are
+/// recomputed on the host).
+pub const UNDECIDED_PER_POSE: u64 = 32;
+/// The smallest capacity of the undecided-pose list of one census dispatch.
+pub const UNDECIDED_MIN_CAPACITY: u64 = 1024;
+
+/// 5^(5/2) = 25 sqrt 5: the AM-GM constant of the upper bound on the condition number in
+/// [`crate::error_model::bound_flags`], kappa <= F^6 / (5^(5/2) |det|).
+const AM_GM: f64 = 55.901_699_437_494_74;
+
+/// The singularity verdict the shaders take on q = F^6 / |det Gs| (Gs: G with its moment columns
+/// divided by the platform length, F^2 its squared Frobenius norm) and min |c_i|, per precision.
+///
+/// * f64: Type I singular when min |c_i| < [`SINGULAR_COS`]; regular when q <= `q_regular` =
+///   5^(5/2) [`KAPPA_SINGULAR`] / [`BOUND_MARGIN`] (then kappa <= 1e6 / 1.01 for certain);
+///   singular when q > `q_singular` = 216 ([`KAPPA_SINGULAR`] [`BOUND_MARGIN`])^6 (then
+///   kappa > 1.01e6 for certain): the fast engine's [`crate::error_model::bound_flags`] exactly.
+///   Anything else (NaN included) is [`STATUS_UNDECIDED`].
+/// * f32: the device never calls a pose singular (`decides_singular` false). Regular when
+///   q <= 5^(5/2) [`KAPPA_SINGULAR`] / 2 and min |c_i| >= 1e-5 (`cos_regular`): an f32 det of
+///   the scaled G carries a relative error of about kappa * 1e-7 (<= 5e-2 below the bound), so
+///   a factor 2 on the bound keeps the regular verdict certain, and |c_i| >= 1e-5 is four
+///   decades above f32's rounding of c (~1e-7 relative to |a| |n| = 1) and of
+///   [`SINGULAR_COS`]. Everything else (non-finite included) is [`STATUS_UNDECIDED`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DeviceVerdict {
+    /// min |c_i| below this: Type I singular (f64 only).
+    pub cos_singular: f64,
+    /// min |c_i| at least this is needed for a regular verdict.
+    pub cos_regular: f64,
+    /// q at most this: regular.
+    pub q_regular: f64,
+    /// q above this: singular (where `decides_singular`).
+    pub q_singular: f64,
+    /// Whether the device may call a pose singular.
+    pub decides_singular: bool,
+}
+
+impl DeviceVerdict {
+    /// The thresholds of a precision.
+    pub fn of(precision: Precision) -> DeviceVerdict {
+        let lower = KAPPA_SINGULAR * BOUND_MARGIN;
+        let q_singular = 216.0 * lower.powi(6);
+        match precision {
+            Precision::F64 => DeviceVerdict {
+                cos_singular: SINGULAR_COS,
+                cos_regular: SINGULAR_COS,
+                q_regular: AM_GM * (KAPPA_SINGULAR / BOUND_MARGIN),
+                q_singular,
+                decides_singular: true,
+            },
+            Precision::F32 => DeviceVerdict {
+                cos_singular: 0.0,
+                cos_regular: F32_COS_REGULAR,
+                q_regular: AM_GM * (KAPPA_SINGULAR / F32_MARGIN),
+                q_singular,
+                decides_singular: false,
+            },
+        }
+    }
+}
+
+/// The f32 device's margin on the regular bound (see [`DeviceVerdict`]).
+pub const F32_MARGIN: f64 = 2.0;
+/// The smallest min |c_i| the f32 device calls regular (see [`DeviceVerdict`]).
+pub const F32_COS_REGULAR: f64 = 1e-5;
+
 /// Bytes of one Monte Carlo block of f32 error vectors (the largest unit that cannot be split,
 /// and the workgroup-memory tile of `mc_rows`).
 pub const MC_EPS_BLOCK_BYTES: u64 =
@@ -56,6 +133,8 @@ pub const MC_EPS_BLOCK_BYTES: u64 =
 // Compile-time checks of the constants' relations.
 const _: () = {
     assert!(GEAF_WG.is_power_of_two());
+    // The undecided code is none of PoseStatus's.
+    assert!(STATUS_UNDECIDED > 3);
     assert!(MC_ACC_STRIDE == 2 * MC_PARTIAL_STRIDE);
     assert!(E_ENTRIES == CHAINS * ERROR_SOURCES);
     assert!(DRAW_BLOCKS as usize * 4 >= DRAWS_PER_TRIAL);
@@ -75,7 +154,7 @@ const _: () = {
 
 /// The `u32` constants of the generated shader header, by WGSL name (the one list the header
 /// is written from and the shader tests check).
-pub fn header_u32_constants() -> [(&'static str, u32); 28] {
+pub fn header_u32_constants() -> [(&'static str, u32); 30] {
     [
         ("EAF_WG", EAF_WG),
         ("GEAF_WG", GEAF_WG),
@@ -103,17 +182,32 @@ pub fn header_u32_constants() -> [(&'static str, u32); 28] {
         ("STATUS_OUT_OF_STROKE", PoseStatus::OutOfStroke.code()),
         ("STATUS_UNREACHABLE", PoseStatus::Unreachable.code()),
         ("STATUS_SINGULAR", PoseStatus::Singular.code()),
+        ("STATUS_UNDECIDED", STATUS_UNDECIDED),
+        ("NO_POSE", NO_POSE),
         ("MAX_WORKGROUPS_PER_DIM", MAX_WORKGROUPS_PER_DIM),
         ("DRAWS_PER_TRIAL", DRAWS_PER_TRIAL as u32),
     ]
 }
 
-/// The `real` constants of the header (in the precision of the kernel).
-pub fn header_real_constants() -> [(&'static str, f64); 2] {
+/// The `real` constants of the header at `precision` (the precision of the kernel): the
+/// thresholds of [`DeviceVerdict::of`] and [`CLEARANCE_NONE`].
+pub fn header_real_constants(precision: Precision) -> [(&'static str, f64); 5] {
+    let v = DeviceVerdict::of(precision);
     [
-        ("SINGULAR_COS", SINGULAR_COS),
-        ("SINGULAR_RATIO", SINGULAR_RATIO),
+        ("COS_SINGULAR", v.cos_singular),
+        ("COS_REGULAR", v.cos_regular),
+        ("Q_REGULAR", v.q_regular),
+        ("Q_SINGULAR", v.q_singular),
+        ("CLEARANCE_NONE", CLEARANCE_NONE),
     ]
+}
+
+/// The `bool` constants of the header at `precision`.
+pub fn header_bool_constants(precision: Precision) -> [(&'static str, bool); 1] {
+    [(
+        "DECIDES_SINGULAR",
+        DeviceVerdict::of(precision).decides_singular,
+    )]
 }
 
 /// The generated first lines of every shader: the `real` alias and the constants above.
@@ -127,8 +221,11 @@ pub fn header(precision: Precision) -> String {
     for (name, v) in header_u32_constants() {
         let _ = writeln!(s, "const {name}: u32 = {v}u;");
     }
-    for (name, v) in header_real_constants() {
+    for (name, v) in header_real_constants(precision) {
         let _ = writeln!(s, "const {name}: real = {v:e};");
+    }
+    for (name, v) in header_bool_constants(precision) {
+        let _ = writeln!(s, "const {name}: bool = {v};");
     }
     s
 }
@@ -190,11 +287,13 @@ impl Kernel {
             b(3, "out_eaf", ReadWrite),
             b(4, "out_status", ReadWrite),
         ];
-        const GEAF: [Binding; 4] = [
+        const GEAF: [Binding; 6] = [
             b(0, "gp", Uniform(size_of::<GeafParams>() as u64)),
             b(1, "designs", ReadOnly),
             b(2, "region", ReadOnly),
             b(3, "census", ReadWrite),
+            b(4, "undecided_count", ReadWrite),
+            b(5, "undecided", ReadWrite),
         ];
         const MONTECARLO: [Binding; 5] = [
             b(0, "mp", Uniform(size_of::<McParams>() as u64)),
@@ -225,7 +324,7 @@ impl Kernel {
         };
         let parts: &[&str] = match self {
             Kernel::Eaf => &[MODEL_WGSL, EAF_WGSL],
-            Kernel::Geaf => &[MODEL_WGSL, GEAF_WGSL],
+            Kernel::Geaf => &[MODEL_WGSL, COLLISION_WGSL, GEAF_WGSL],
             Kernel::MonteCarlo => &[PHILOX_WGSL, MONTECARLO_WGSL],
             Kernel::Philox => &[PHILOX_WGSL, PHILOX_TEST_WGSL],
         };
@@ -259,6 +358,7 @@ pub struct Binding {
 
 const MODEL_WGSL: &str = include_str!("../../shaders/model.wgsl");
 const EAF_WGSL: &str = include_str!("../../shaders/eaf.wgsl");
+const COLLISION_WGSL: &str = include_str!("../../shaders/collision.wgsl");
 const GEAF_WGSL: &str = include_str!("../../shaders/geaf.wgsl");
 const PHILOX_WGSL: &str = include_str!("../../shaders/philox.wgsl");
 const PHILOX_TEST_WGSL: &str = include_str!("../../shaders/philox_test.wgsl");
@@ -280,7 +380,8 @@ pub struct EafParams {
 pub struct GeafParams {
     pub n_designs: u32,
     pub n_poses: u32,
-    pub pad0: u32,
+    /// Entries of the undecided-pose list.
+    pub undecided_capacity: u32,
     pub pad1: u32,
 }
 
@@ -320,6 +421,14 @@ pub struct PhiloxParams {
     pub pad2: u32,
 }
 
+/// The platform length of a geometry: the RMS distance of the platform joints B'_i from their
+/// centroid, as [`crate::error_model::platform_length`] computes it from solved joints (the
+/// distances are invariant under the pose's rigid motion).
+pub fn platform_length(g: &crate::geometry::Geometry) -> f64 {
+    let c = g.bp.iter().sum::<crate::math::Vec3>() / CHAINS as f64;
+    (g.bp.iter().map(|b| (b - c).norm_squared()).sum::<f64>() / CHAINS as f64).sqrt()
+}
+
 macro_rules! real_structs {
     ($(#[$m:meta])* $module:ident, $real:ty) => {
         $(#[$m])*
@@ -341,7 +450,10 @@ macro_rules! real_structs {
                 pub l: [Real; 6],
                 pub lambda_max: Real,
                 pub centre_z: Real,
-                pub pad0: Real,
+                /// The platform length L of the singularity verdict: the RMS distance of the
+                /// platform joints B'_i from their centroid (R_B for a nominal design;
+                /// [`crate::error_model::platform_length`]).
+                pub platform_length: Real,
                 pub pad1: Real,
             }
 
@@ -359,6 +471,7 @@ macro_rules! real_structs {
                     }
                     d.lambda_max = g.lambda_max as Real;
                     d.centre_z = centre_z as Real;
+                    d.platform_length = super::platform_length(g) as Real;
                     d
                 }
             }
@@ -395,10 +508,24 @@ macro_rules! real_structs {
             pub struct GpuCensus {
                 pub sum: Real,
                 pub stroke_excess: Real,
+                /// Smallest link-to-rail distance over the reachable poses (mm).
+                pub link_rail: Real,
+                /// Smallest link-to-link distance over the reachable poses (mm).
+                pub link_link: Real,
                 pub unreachable: u32,
                 pub out_of_stroke: u32,
                 pub singular: u32,
-                pub pad0: u32,
+                /// Poses left to the host (not counted above).
+                pub undecided: u32,
+                /// Pose (index in the chunk; [`super::NO_POSE`] if none), link chain and rail
+                /// chain of `link_rail`.
+                pub link_rail_pose: u32,
+                pub link_rail_first: u32,
+                pub link_rail_second: u32,
+                /// Pose, first and second link chain of `link_link`.
+                pub link_link_pose: u32,
+                pub link_link_first: u32,
+                pub link_link_second: u32,
             }
         }
     };

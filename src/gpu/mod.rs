@@ -8,9 +8,16 @@
 //! * EAF over a grid or pairs: inverse kinematics, workspace flags and the determinant shortcut
 //!   per sample, EAF and status read back.
 //! * GEAF: one workgroup per design over its region poses, reduced on the device to a census
-//!   (sum, unreachable, out of stroke, singular, stroke excess); the static constraints are
-//!   evaluated on the host with [`static_violations`] and combined by
+//!   (sum, unreachable, out of stroke, singular, stroke excess) and the smallest link-to-rail
+//!   and link-to-link clearances with where they occur (link interference); the static
+//!   constraints are evaluated on the host with [`static_violations`] and combined by
 //!   [`Assessment::from_parts`], exactly as the reference does.
+//! * Singularity: the unit-free verdict on G with its moment columns divided by the platform
+//!   length, by the bounds of [`crate::error_model::bound_flags`] on q = F^6 / |det| with the
+//!   thresholds of [`layout::DeviceVerdict`]. In f64 the device calls a pose regular or
+//!   singular where the bounds are certain; in f32 it only ever calls a pose regular. Every
+//!   other pose (rare) is handed to the host and evaluated in f64 by the reference determinant
+//!   path, in the EAF kernels and in the census alike.
 //! * Monte Carlo: the 48 errors of each trial are drawn with Philox4x32-10 in the shader (the
 //!   stream of [`crate::philox`]), propagated through E (f64 on the host, f32 on the device) at
 //!   every region pose and reduced on the device per block of [`layout::MC_BLOCK`] trials, then
@@ -38,6 +45,7 @@ pub use adapter::{list_adapters, AdapterDescription};
 pub use options::{GpuOptions, DEFAULT_MC_TRIALS_PER_CHUNK};
 
 use crate::accuracy::GeafResult;
+use crate::collision::RegionLinkClearance;
 use crate::constraints::static_violations;
 use crate::design::{Design, ErrorBudget, Problem};
 use crate::engine::{check_pairs, Assessment, EafValue, Engine, Precision};
@@ -195,11 +203,35 @@ impl GpuEngine {
         &self,
         items: &[(Geometry, f64)],
         spec: &crate::design::RegionSpec,
-    ) -> Result<Vec<GeafResult>, EngineError> {
+    ) -> Result<Vec<(GeafResult, RegionLinkClearance)>, EngineError> {
         match self.options.precision {
             Precision::F32 => kernels::geaf::run::<V32>(&self.ctx, &self.pipes, items, spec),
             Precision::F64 => kernels::geaf::run::<V64>(&self.ctx, &self.pipes, items, spec),
         }
+    }
+}
+
+/// How often the host stepped in for the device's open singularity verdicts, counted over the
+/// process (all engines): tests read it to check that the host path ran.
+#[doc(hidden)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct HostResolved {
+    /// EAF samples (`eaf_pairs`, `eaf_grid`) evaluated on the host.
+    pub eaf_samples: usize,
+    /// Census poses evaluated on the host.
+    pub census_poses: usize,
+    /// Designs whose census was recomputed on the host (the undecided list overflowed).
+    pub census_designs: usize,
+}
+
+/// The [`HostResolved`] counts so far.
+#[doc(hidden)]
+pub fn host_resolved() -> HostResolved {
+    let (census_poses, census_designs) = kernels::geaf::host_counts();
+    HostResolved {
+        eaf_samples: kernels::eaf::host_resolved(),
+        census_poses,
+        census_designs,
     }
 }
 
@@ -247,15 +279,8 @@ impl Engine for GpuEngine {
         let mut census = self.census(&items, &base.region)?.into_iter();
         Ok(prep
             .into_iter()
-            .map(|(g, c, statics)| {
-                // TEMPORARY (until the shader measures them): link clearances on the host.
-                let region = c.and_then(|_| census.next()).map(|r| {
-                    let links = crate::collision::region_link_clearance(
-                        &g,
-                        &crate::region::Region::new(&g, &base.region).expect("a region"),
-                    );
-                    (r, links)
-                });
+            .map(|(_, c, statics)| {
+                let region = c.and_then(|_| census.next());
                 Assessment::from_parts(region, statics, base.limits.link_clearance)
             })
             .collect())

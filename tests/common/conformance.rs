@@ -5,8 +5,10 @@
 
 use super::*;
 use hsm_gpu::accuracy::{eaf_determinant, EafMethod, PoseStatus};
+use hsm_gpu::collision::region_link_clearance;
 use hsm_gpu::design::{Design, Problem};
 use hsm_gpu::engine::{assess_reference, Assessment, EafValue, Engine, ReferenceEngine};
+use hsm_gpu::error_model::{BOUND_MARGIN, KAPPA_SINGULAR};
 use hsm_gpu::geometry::Geometry;
 use hsm_gpu::kinematics::Pose;
 use hsm_gpu::montecarlo;
@@ -20,40 +22,55 @@ pub struct Tol {
     pub rel: f64,
     /// Fraction of reachable pairs that must be within `rel`.
     pub within: f64,
-    /// A pair beyond `rel` must have a Hadamard ratio below this (near-singular).
+    /// A pair beyond `rel` must have a condition number (`Boundary::kappa`) at least this.
     pub near_singular: f64,
     /// Status may differ when |disc| / l^2 is below this ...
     pub disc: f64,
     /// ... or a slider is within this of 0 or lambda_max (mm) ...
     pub stroke: f64,
-    /// ... or the Hadamard ratio is below this.
-    pub ratio: f64,
+    /// ... or the condition number of the scaled G is at least this ...
+    pub kappa: f64,
     /// ... or min |c_i| is below this.
     pub min_c: f64,
     /// Stroke excess (mm).
     pub excess: f64,
+    /// The link-interference verdict may differ when the f64 region link clearance is within
+    /// this of its limit (mm).
+    pub clearance: f64,
 }
 
+/// f32 GPU. Singularity: the device calls a pose regular only where its bound gives kappa <=
+/// KAPPA_SINGULAR / 2 (and min |c_i| >= 1e-5), and hands every other pose to the host's f64
+/// reference path, so its verdict can differ from the reference only where the f32 rounding
+/// of G (relative ~kappa * 1e-7, <= 10 % at kappa 1e6) moves the condition number across the
+/// threshold: at kappa >= KAPPA_SINGULAR / 2. EAF: the f32 determinant carries a relative error
+/// of about kappa * 1e-7 (times the rounding of the pose), so beyond 1e-3 only where kappa >=
+/// 1e3 (measured: see `near_singular`).
 pub const F32_TOL: Tol = Tol {
     rel: 1e-3,
     within: 0.999,
-    near_singular: 1e-6,
+    near_singular: 1e3,
     disc: 1e-5,
     stroke: 1e-2,
-    ratio: 1e-4,
+    kappa: KAPPA_SINGULAR / 2.0,
     min_c: 1e-6,
     excess: 1e-2,
+    clearance: 1e-2,
 };
 
+/// f64 GPU: the device decides only where the bounds clear the threshold by BOUND_MARGIN, the
+/// host's f64 reference path everywhere else, so the verdict can differ only within that
+/// margin (rounding of det of order kappa * 1e-16 cannot move a bound by 1 %).
 pub const F64_TOL: Tol = Tol {
     rel: 1e-9,
     within: 1.0,
-    near_singular: 1e-6,
+    near_singular: KAPPA_SINGULAR / BOUND_MARGIN,
     disc: 1e-12,
     stroke: 1e-8,
-    ratio: 1e-10,
+    kappa: KAPPA_SINGULAR / BOUND_MARGIN,
     min_c: 1e-6,
     excess: 1e-8,
+    clearance: 1e-6,
 };
 
 /// The f64 CPU engines (the reference itself, every fast-CPU kernel build): statuses identical to
@@ -61,16 +78,18 @@ pub const F64_TOL: Tol = Tol {
 pub const EXACT_TOL: Tol = Tol {
     rel: 1e-10,
     within: 1.0,
-    near_singular: 0.0,
+    // NaN: no condition number is at least it (never excused).
+    near_singular: f64::NAN,
     disc: -1.0,
     stroke: -1.0,
-    ratio: -1.0,
+    kappa: f64::NAN,
     min_c: -1.0,
     excess: 1e-9,
+    clearance: -1.0,
 };
 
 pub fn near_boundary(b: &Boundary, t: &Tol) -> bool {
-    b.disc <= t.disc || b.stroke <= t.stroke || b.ratio <= t.ratio || b.min_c <= t.min_c
+    b.disc <= t.disc || b.stroke <= t.stroke || b.kappa >= t.kappa || b.min_c <= t.min_c
 }
 
 pub fn rel_err(got: f64, want: f64) -> f64 {
@@ -127,11 +146,14 @@ pub fn compare_samples(
         }
     }
     let frac = within as f64 / reachable.max(1) as f64;
-    let max_ratio = beyond.iter().map(|b| b.2.ratio).fold(0.0, f64::max);
+    let min_kappa = beyond
+        .iter()
+        .map(|b| b.2.kappa)
+        .fold(f64::INFINITY, f64::min);
     eprintln!(
         "{what}: {} samples, {reachable} reachable with equal status, {within} within {:e} \
-         ({:.5}%), worst within {worst_ok:.2e}; {} beyond, largest Hadamard ratio among them \
-         {max_ratio:.2e}; {status_excused} status differences at a boundary",
+         ({:.5}%), worst within {worst_ok:.2e}; {} beyond, smallest condition number among them \
+         {min_kappa:.2e}; {status_excused} status differences at a boundary",
         got.len(),
         t.rel,
         100.0 * frac,
@@ -151,7 +173,7 @@ pub fn compare_samples(
     );
     for (i, e, b) in &beyond {
         assert!(
-            b.ratio <= t.near_singular,
+            b.kappa >= t.near_singular,
             "{what} #{i}: eaf {} vs reference {}, error {e:.2e}, not near-singular ({b:?})",
             got[*i].eaf,
             want[*i].eaf
@@ -239,11 +261,34 @@ pub fn design_near_boundary(d: &Design, t: &Tol) -> bool {
     }
 }
 
+/// Whether a link-interference difference is excused: the f64 region link clearance (link to
+/// rail or link to link) of the design is within `t.clearance` of the limit (mm).
+pub fn design_near_link_limit(d: &Design, limit: f64, t: &Tol) -> bool {
+    match region_of(d) {
+        None => false,
+        Some(r) => {
+            let c = region_link_clearance(&Geometry::from_design(d), &r);
+            (c.link_rail.distance - limit).abs() <= t.clearance
+                || (c.link_link.distance - limit).abs() <= t.clearance
+        }
+    }
+}
+
+/// The violation names of `a` without link interference.
+fn names_but_links(a: &Assessment) -> Vec<String> {
+    a.violations
+        .iter()
+        .map(|v| v.name())
+        .filter(|n| *n != "link_interference")
+        .collect()
+}
+
 pub fn compare_assessments(
     what: &str,
     designs: &[Design],
     got: &[Assessment],
     want: &[Assessment],
+    link_limit: f64,
     t: &Tol,
 ) -> usize {
     let mut excused = 0;
@@ -255,6 +300,15 @@ pub fn compare_assessments(
             && gc.unreachable == wc.unreachable
             && gc.out_of_stroke == wc.out_of_stroke
             && gc.singular == wc.singular;
+        if same_census && names(g) != names(w) && names_but_links(g) == names_but_links(w) {
+            assert!(
+                design_near_link_limit(&designs[i], link_limit, t),
+                "{what} design #{i} {:?}: link interference {:?} vs reference {:?} away from the limit",
+                designs[i], names(g), names(w)
+            );
+            excused += 1;
+            continue;
+        }
         if !same_census || names(g) != names(w) {
             assert!(
                 design_near_boundary(&designs[i], t),
@@ -312,6 +366,7 @@ pub fn check_assess(e: &dyn Engine, n: usize, t: &Tol) {
         &designs,
         &got,
         &want,
+        base.limits.link_clearance,
         t,
     );
     eprintln!(
@@ -323,7 +378,14 @@ pub fn check_assess(e: &dyn Engine, n: usize, t: &Tol) {
     // The SVD reference engine itself on a few designs.
     let few = &designs[designs.len() - 12..];
     let svd = ReferenceEngine.assess(&base, few).unwrap();
-    compare_assessments("vs SVD reference", few, &got[designs.len() - 12..], &svd, t);
+    compare_assessments(
+        "vs SVD reference",
+        few,
+        &got[designs.len() - 12..],
+        &svd,
+        base.limits.link_clearance,
+        t,
+    );
 }
 
 /// A design-space map computed on the engine, cell by cell against the reference
@@ -348,7 +410,8 @@ pub fn check_sweep_map(e: &dyn Engine, t: &Tol) {
             let w = assess_reference(&base.with_design(*d), EafMethod::Determinant);
             if c.feasible() != w.feasible() {
                 assert!(
-                    design_near_boundary(d, t),
+                    design_near_boundary(d, t)
+                        || design_near_link_limit(d, base.limits.link_clearance, t),
                     "{}-{} cell {k} {d:?}: feasible {} vs reference {}",
                     x.name(),
                     y.name(),

@@ -7,7 +7,9 @@ pub mod conformance;
 use hsm_gpu::design::{Bounds, Design};
 use hsm_gpu::engine::Precision;
 use hsm_gpu::error::EngineError;
-use hsm_gpu::error_model::plucker_matrix;
+use hsm_gpu::error_model::{
+    condition_number, platform_length, plucker_matrix, scaled_plucker_matrix,
+};
 use hsm_gpu::geometry::Geometry;
 use hsm_gpu::gpu::{GpuEngine, GpuOptions};
 use hsm_gpu::kinematics::{inverse, Pose};
@@ -56,8 +58,9 @@ pub struct Boundary {
     pub disc: f64,
     /// min over reachable chains of min(|lambda|, |lambda - lambda_max|) (mm).
     pub stroke: f64,
-    /// Hadamard ratio |det G| / prod row norms (1 when unreachable).
-    pub ratio: f64,
+    /// Condition number of G with its moment columns divided by the platform length (f64 SVD,
+    /// the reference's singularity measure; 1 when unreachable).
+    pub kappa: f64,
     /// min |c_i| (1 when unreachable).
     pub min_c: f64,
 }
@@ -68,7 +71,7 @@ pub fn boundary(d: &Design, p: &Pose) -> Boundary {
     let mut out = Boundary {
         disc: f64::INFINITY,
         stroke: f64::INFINITY,
-        ratio: 1.0,
+        kappa: 1.0,
         min_c: 1.0,
     };
     for i in 0..6 {
@@ -87,8 +90,7 @@ pub fn boundary(d: &Design, p: &Pose) -> Boundary {
     }
     if let Ok(sol) = inverse(&g, p) {
         let gm = plucker_matrix(&sol, &p.position);
-        let rows: f64 = (0..6).map(|i| gm.row(i).norm()).product();
-        out.ratio = gm.determinant().abs() / rows;
+        out.kappa = condition_number(&scaled_plucker_matrix(&gm, platform_length(&sol)));
         out.min_c = sol.c.iter().fold(f64::INFINITY, |m, c| m.min(c.abs()));
     }
     out

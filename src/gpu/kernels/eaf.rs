@@ -1,13 +1,15 @@
 //! Driver of `eaf_grid` / `eaf_pairs` (`shaders/eaf.wgsl`): EAF and status per sample over a
 //! designs x poses grid (design-major) or (design, pose) pairs, chunked so that designs,
-//! poses and outputs each fit one binding and the sample count one dispatch.
+//! poses and outputs each fit one binding and the sample count one dispatch. Samples whose
+//! singularity verdict the device leaves open (`layout::STATUS_UNDECIDED`, rare) are evaluated
+//! here in f64 by the reference determinant path.
 
 use super::super::buffers::bytes_of_n;
 use super::super::context::GpuContext;
-use super::super::layout::{EafParams, EAF_WG};
+use super::super::layout::{EafParams, EAF_WG, STATUS_UNDECIDED};
 use super::super::pipelines::Pipelines;
 use super::Variant;
-use crate::accuracy::PoseStatus;
+use crate::accuracy::{eaf, EafMethod, PoseStatus};
 use crate::design::Design;
 use crate::engine::EafValue;
 use crate::error::EngineError;
@@ -16,6 +18,16 @@ use crate::kinematics::Pose;
 use bytemuck::Zeroable;
 use rayon::prelude::*;
 use std::mem::size_of;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Samples evaluated on the host because the device left their verdict open (counted over the
+/// process; tests read it to see that the host path ran).
+static HOST_RESOLVED: AtomicUsize = AtomicUsize::new(0);
+
+/// Undecided samples evaluated on the host so far in this process.
+pub(in crate::gpu) fn host_resolved() -> usize {
+    HOST_RESOLVED.load(Ordering::Relaxed)
+}
 
 fn status_of(code: u32) -> Result<PoseStatus, EngineError> {
     PoseStatus::from_code(code)
@@ -95,6 +107,8 @@ pub(in crate::gpu) fn run<V: Variant>(
     } else {
         &pipes.eaf_pairs
     };
+    // Output indices of the samples the device left undecided.
+    let mut undecided: Vec<usize> = Vec::new();
     ctx.op(|| {
         let mut uploaded_poses: Option<usize> = None;
         for &(d0, p0, nd, npc) in &chunks {
@@ -144,17 +158,43 @@ pub(in crate::gpu) fn run<V: Variant>(
             let eafs: Vec<V::Real> = bytemuck::pod_collect_to_vec(&bytes[0]);
             let codes: Vec<u32> = bytemuck::pod_collect_to_vec(&bytes[1]);
             for j in 0..count {
-                let v = value(codes[j], V::real(eafs[j]))?;
                 let at = if grid {
                     let (dl, pl) = (j / npc, j % npc);
                     (d0 + dl) * poses.len() + p0 + pl
                 } else {
                     d0 + j
                 };
-                out[at] = v;
+                if codes[j] == STATUS_UNDECIDED {
+                    undecided.push(at);
+                    continue;
+                }
+                out[at] = value(codes[j], V::real(eafs[j]))?;
             }
         }
         Ok(())
     })?;
+    HOST_RESOLVED.fetch_add(undecided.len(), Ordering::Relaxed);
+    let n_poses = poses.len();
+    let resolved: Vec<(usize, EafValue)> = undecided
+        .par_iter()
+        .map(|&at| {
+            let (d, p) = if grid {
+                (&designs[at / n_poses], &poses[at % n_poses])
+            } else {
+                (&designs[at], &poses[at])
+            };
+            let s = eaf(&Geometry::from_design(d), p, EafMethod::Determinant);
+            (
+                at,
+                EafValue {
+                    status: s.status,
+                    eaf: s.eaf,
+                },
+            )
+        })
+        .collect();
+    for (at, v) in resolved {
+        out[at] = v;
+    }
     Ok(out)
 }

@@ -1,14 +1,24 @@
 //! Driver of `geaf_census` (`shaders/geaf.wgsl`): one workgroup per design reduces its region
-//! poses (relative to the design's centre height) to a census; when the region is split over
-//! several pose chunks, the chunk censuses are merged per design in chunk order as
-//! [`GeafResult`]s, the accumulator every engine's census goes through.
+//! poses (relative to the design's centre height) to a census and its smallest link
+//! clearances; when the region is split over several pose chunks, the chunk censuses are
+//! merged per design in chunk order as [`GeafResult`]s (the accumulator every engine's census
+//! goes through) and the clearances as a [`RegionLinkClearance`] (pose indices offset by the
+//! chunk).
+//!
+//! Poses whose singularity verdict the device leaves open (`layout::STATUS_UNDECIDED`, rare)
+//! arrive in a list of (design, pose) and are evaluated here in f64 by the reference
+//! determinant path and recorded into their design's census; a design whose entries did not
+//! fit the list is recomputed entirely on the host.
 
 use super::super::buffers::bytes_of_n;
 use super::super::context::GpuContext;
-use super::super::layout::{GeafParams, MAX_WORKGROUPS_PER_DIM};
+use super::super::layout::{
+    GeafParams, MAX_WORKGROUPS_PER_DIM, UNDECIDED_MIN_CAPACITY, UNDECIDED_PER_POSE,
+};
 use super::super::pipelines::Pipelines;
 use super::Variant;
-use crate::accuracy::GeafResult;
+use crate::accuracy::{eaf, EafMethod, GeafResult};
+use crate::collision::{Clearance, RegionLinkClearance};
 use crate::design::RegionSpec;
 use crate::error::EngineError;
 use crate::geometry::Geometry;
@@ -17,6 +27,42 @@ use crate::math::Vec3;
 use bytemuck::Zeroable;
 use rayon::prelude::*;
 use std::mem::size_of;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// What the device measured for one design over one pose chunk, in host terms.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(in crate::gpu) struct DeviceCensus {
+    /// Sum of EAF over the counted poses that are not singular.
+    pub sum: f64,
+    pub stroke_excess: f64,
+    pub unreachable: usize,
+    pub out_of_stroke: usize,
+    pub singular: usize,
+    /// Poses left to the host (in none of the counts above).
+    pub undecided: usize,
+    /// Smallest link-to-rail distance and (pose in the chunk, link chain, rail chain); None
+    /// when no pose of the chunk is reachable.
+    pub link_rail: f64,
+    pub link_rail_at: Option<(usize, usize, usize)>,
+    /// Smallest link-to-link distance and (pose in the chunk, first, second chain).
+    pub link_link: f64,
+    pub link_link_at: Option<(usize, usize, usize)>,
+}
+
+/// Host evaluations of the undecided poses (counted over the engine's life; tests read it to
+/// see that the host path ran).
+static HOST_RESOLVED: AtomicUsize = AtomicUsize::new(0);
+/// Designs whose census was recomputed on the host because the undecided list overflowed.
+static HOST_RECOMPUTED: AtomicUsize = AtomicUsize::new(0);
+
+/// (undecided census poses evaluated on the host, designs recomputed on the host after an
+/// overflow) so far in this process.
+pub(in crate::gpu) fn host_counts() -> (usize, usize) {
+    (
+        HOST_RESOLVED.load(Ordering::Relaxed),
+        HOST_RECOMPUTED.load(Ordering::Relaxed),
+    )
+}
 
 /// The region poses of `spec` relative to the region centre (centre at the origin): the
 /// shader adds the design's centre height, as [`crate::region::Region::new`] does.
@@ -24,49 +70,41 @@ fn relative_region(spec: &RegionSpec) -> Vec<Pose> {
     crate::region::poses_around(Vec3::zeros(), spec).collect()
 }
 
-/// A device census of `poses` region poses as an unfinished [`GeafResult`] (`geaf` holds the
-/// sum of EAF over the poses that are neither unreachable nor singular, as
-/// [`GeafResult::record`] accumulates it before [`GeafResult::finish`]).
-///
-/// Belongs in `accuracy.rs` as `GeafResult::from_counts` (not this module's file).
-pub(in crate::gpu) fn census_from_counts(
-    poses: usize,
-    sum: f64,
-    unreachable: usize,
-    out_of_stroke: usize,
-    singular: usize,
-    stroke_excess: f64,
-) -> GeafResult {
-    GeafResult {
-        geaf: sum,
-        poses,
-        unreachable,
-        out_of_stroke,
-        singular,
-        stroke_excess,
+/// Region pose `rel` of a design centred at height `z` (the reference's f64 pose).
+fn absolute(rel: &Pose, z: f64) -> Pose {
+    let mut p = *rel;
+    p.position.z += z;
+    p
+}
+
+/// Keep the smaller clearance (strictly smaller replaces: chunks come in pose order, so ties
+/// keep the smaller pose index).
+fn keep(
+    best: &mut Clearance,
+    best_pose: &mut usize,
+    distance: f64,
+    at: Option<(usize, usize, usize)>,
+    p0: usize,
+) {
+    if let Some((pose, first, second)) = at {
+        if distance < best.distance {
+            *best = Clearance {
+                distance,
+                first,
+                second,
+            };
+            *best_pose = p0 + pose;
+        }
     }
 }
 
-/// Fold the unfinished census `part` of further poses into `acc` (counts and sums add, the
-/// stroke excess is the larger), as if its poses had been recorded into `acc` one by one.
-///
-/// Belongs in `accuracy.rs` as `GeafResult::merge(&mut self, other: &GeafResult)`.
-pub(in crate::gpu) fn merge_census(acc: &mut GeafResult, part: &GeafResult) {
-    acc.poses += part.poses;
-    acc.geaf += part.geaf;
-    acc.unreachable += part.unreachable;
-    acc.out_of_stroke += part.out_of_stroke;
-    acc.singular += part.singular;
-    acc.stroke_excess = acc.stroke_excess.max(part.stroke_excess);
-}
-
-/// The region census of each (geometry, centre height) on the device.
+/// The region census and link clearances of each (geometry, centre height) on the device.
 pub(in crate::gpu) fn run<V: Variant>(
     ctx: &GpuContext,
     pipes: &Pipelines,
     items: &[(Geometry, f64)],
     spec: &RegionSpec,
-) -> Result<Vec<GeafResult>, EngineError> {
+) -> Result<Vec<(GeafResult, RegionLinkClearance)>, EngineError> {
     let rel = relative_region(spec);
     let gp: Vec<V::Pose> = rel.iter().map(V::pose).collect();
     let gd: Vec<V::Design> = items.par_iter().map(|(g, z)| V::design(g, *z)).collect();
@@ -74,13 +112,25 @@ pub(in crate::gpu) fn run<V: Variant>(
     let dsize = size_of::<V::Design>() as u64;
     let psize = size_of::<V::Pose>() as u64;
     let csize = size_of::<V::Census>() as u64;
+    let entry = bytes_of_n::<[u32; 2]>(1);
     let np = ((lim / psize) as usize).min(rel.len()).max(1);
     let nd = ((lim / dsize).min(lim / csize) as usize)
         .min((MAX_WORKGROUPS_PER_DIM as usize) * (MAX_WORKGROUPS_PER_DIM as usize))
         .max(1);
     let mut acc: Vec<GeafResult> = vec![GeafResult::empty(); items.len()];
+    let mut links: Vec<RegionLinkClearance> = vec![RegionLinkClearance::NONE; items.len()];
+    let mut overflowed = vec![false; items.len()];
+    let finish = |acc: Vec<GeafResult>, links: Vec<RegionLinkClearance>| {
+        acc.into_iter()
+            .zip(links)
+            .map(|(a, mut l)| {
+                l.unreachable = a.unreachable;
+                (a.finish(), l)
+            })
+            .collect()
+    };
     if items.is_empty() || rel.is_empty() {
-        return Ok(acc.into_iter().map(|a| a.finish()).collect());
+        return Ok(finish(acc, links));
     }
     let pipe = &pipes.geaf;
     ctx.op(|| {
@@ -89,15 +139,24 @@ pub(in crate::gpu) fn run<V: Variant>(
             let posebuf = ctx.upload("region", bytemuck::cast_slice(&gp[p0..p0 + npc]))?;
             for d0 in (0..items.len()).step_by(nd) {
                 let ndc = nd.min(items.len() - d0);
+                let capacity = ((ndc * npc) as u64 / UNDECIDED_PER_POSE)
+                    .max(UNDECIDED_MIN_CAPACITY)
+                    .min(lim / entry)
+                    .min(u32::MAX as u64);
                 let params = GeafParams {
                     n_designs: ndc as u32,
                     n_poses: npc as u32,
+                    undecided_capacity: capacity as u32,
                     ..Zeroable::zeroed()
                 };
                 let pbuf = ctx.uniform("geaf params", &params)?;
                 let dbuf = ctx.upload("designs", bytemuck::cast_slice(&gd[d0..d0 + ndc]))?;
                 let census_bytes = ndc as u64 * csize;
                 let cbuf = ctx.storage("census", census_bytes)?;
+                let count_bytes = bytes_of_n::<u32>(1);
+                let nbuf = ctx.upload("undecided count", bytemuck::bytes_of(&0u32))?;
+                let list_bytes = capacity * entry;
+                let lbuf = ctx.storage("undecided", list_bytes)?;
                 let bg = pipe.bind_group(
                     &ctx.device,
                     &[
@@ -105,20 +164,100 @@ pub(in crate::gpu) fn run<V: Variant>(
                         (&dbuf, ndc as u64 * dsize),
                         (&posebuf, npc as u64 * psize),
                         (&cbuf, census_bytes),
+                        (&nbuf, count_bytes),
+                        (&lbuf, list_bytes),
                     ],
                 );
                 let mut enc = ctx.encoder();
                 ctx.pass(&mut enc, &pipe.pipeline, &bg, ndc as u64, true, true)?;
-                let bytes = ctx.read_back(enc, &[(&cbuf, census_bytes)])?;
+                let bytes = ctx.read_back(
+                    enc,
+                    &[
+                        (&cbuf, census_bytes),
+                        (&nbuf, count_bytes),
+                        (&lbuf, list_bytes),
+                    ],
+                )?;
                 let cs: Vec<V::Census> = bytemuck::pod_collect_to_vec(&bytes[0]);
-                for (a, c) in acc[d0..d0 + ndc].iter_mut().zip(&cs) {
-                    let (sum, excess, unreachable, oos, singular) = V::census(c);
-                    let part = census_from_counts(npc, sum, unreachable, oos, singular, excess);
-                    merge_census(a, &part);
+                let count: u32 = bytemuck::pod_read_unaligned(&bytes[1][..4]);
+                let listed = (count as usize).min(capacity as usize);
+                let list: Vec<[u32; 2]> =
+                    bytemuck::pod_collect_to_vec(&bytes[2][..listed * entry as usize]);
+                let dcs: Vec<DeviceCensus> = cs.iter().map(V::census).collect();
+                // Listed entries per design: a design with fewer than it left undecided lost
+                // some to the capacity and is recomputed on the host below.
+                let mut per_design = vec![0usize; ndc];
+                for [di, _] in &list {
+                    per_design[*di as usize] += 1;
+                }
+                let resolved: Vec<(usize, crate::accuracy::EafSample)> = list
+                    .par_iter()
+                    .filter(|[di, _]| per_design[*di as usize] == dcs[*di as usize].undecided)
+                    .map(|&[di, p]| {
+                        let (g, z) = &items[d0 + di as usize];
+                        let pose = absolute(&rel[p0 + p as usize], *z);
+                        (di as usize, eaf(g, &pose, EafMethod::Determinant))
+                    })
+                    .collect();
+                HOST_RESOLVED.fetch_add(resolved.len(), Ordering::Relaxed);
+                for (k, dc) in dcs.iter().enumerate() {
+                    let at = d0 + k;
+                    if per_design[k] != dc.undecided {
+                        overflowed[at] = true;
+                    }
+                    let part = GeafResult::from_counts(
+                        npc - dc.undecided,
+                        dc.sum,
+                        dc.unreachable,
+                        dc.out_of_stroke,
+                        dc.singular,
+                        dc.stroke_excess,
+                    );
+                    acc[at].merge(&part);
+                    let l = &mut links[at];
+                    keep(
+                        &mut l.link_rail,
+                        &mut l.link_rail_pose,
+                        dc.link_rail,
+                        dc.link_rail_at,
+                        p0,
+                    );
+                    keep(
+                        &mut l.link_link,
+                        &mut l.link_link_pose,
+                        dc.link_link,
+                        dc.link_link_at,
+                        p0,
+                    );
+                }
+                // In list order per design (the census of a design does not depend on it up to
+                // the rounding of the EAF sum).
+                for (k, s) in &resolved {
+                    acc[d0 + k].add(s, items[d0 + k].0.lambda_max);
                 }
             }
         }
         Ok(())
     })?;
-    Ok(acc.into_iter().map(|a| a.finish()).collect())
+    // Designs that lost undecided entries: the whole census on the host, in f64.
+    let redo: Vec<usize> = (0..items.len()).filter(|&i| overflowed[i]).collect();
+    HOST_RECOMPUTED.fetch_add(redo.len(), Ordering::Relaxed);
+    let redone: Vec<(usize, GeafResult)> = redo
+        .par_iter()
+        .map(|&i| {
+            let (g, z) = &items[i];
+            let mut c = GeafResult::empty();
+            for r in &rel {
+                c.add(
+                    &eaf(g, &absolute(r, *z), EafMethod::Determinant),
+                    g.lambda_max,
+                );
+            }
+            (i, c)
+        })
+        .collect();
+    for (i, c) in redone {
+        acc[i] = c;
+    }
+    Ok(finish(acc, links))
 }

@@ -12,7 +12,7 @@ pub(super) mod geaf;
 pub(super) mod montecarlo;
 pub(super) mod philox;
 
-use super::layout::{f32_layout, f64_layout};
+use super::layout::{f32_layout, f64_layout, NO_POSE};
 use crate::geometry::Geometry;
 use crate::kinematics::Pose;
 use bytemuck::Pod;
@@ -25,8 +25,8 @@ pub(super) trait Variant {
     type Real: Pod;
     fn design(g: &Geometry, centre_z: f64) -> Self::Design;
     fn pose(p: &Pose) -> Self::Pose;
-    /// (sum, stroke excess, unreachable, out of stroke, singular).
-    fn census(c: &Self::Census) -> (f64, f64, usize, usize, usize);
+    /// The census in f64 host terms.
+    fn census(c: &Self::Census) -> geaf::DeviceCensus;
     fn real(x: Self::Real) -> f64;
 }
 
@@ -48,14 +48,22 @@ macro_rules! variant {
             fn pose(p: &Pose) -> Self::Pose {
                 $m::GpuPose::new(p)
             }
-            fn census(c: &Self::Census) -> (f64, f64, usize, usize, usize) {
-                (
-                    c.sum as f64,
-                    c.stroke_excess as f64,
-                    c.unreachable as usize,
-                    c.out_of_stroke as usize,
-                    c.singular as usize,
-                )
+            fn census(c: &Self::Census) -> geaf::DeviceCensus {
+                let at = |pose: u32, first: u32, second: u32| {
+                    (pose != NO_POSE).then_some((pose as usize, first as usize, second as usize))
+                };
+                geaf::DeviceCensus {
+                    sum: c.sum as f64,
+                    stroke_excess: c.stroke_excess as f64,
+                    unreachable: c.unreachable as usize,
+                    out_of_stroke: c.out_of_stroke as usize,
+                    singular: c.singular as usize,
+                    undecided: c.undecided as usize,
+                    link_rail: c.link_rail as f64,
+                    link_rail_at: at(c.link_rail_pose, c.link_rail_first, c.link_rail_second),
+                    link_link: c.link_link as f64,
+                    link_link_at: at(c.link_link_pose, c.link_link_first, c.link_link_second),
+                }
             }
             fn real(x: Self::Real) -> f64 {
                 x as f64
