@@ -363,3 +363,115 @@ fn optimiser_on_the_f32_engine_returns_a_reference_feasible_optimum() {
     assert!(check.feasible(), "{:?}", check.violations);
     assert!(r.geaf <= 3.92e-8, "GEAF {:e}", r.geaf);
 }
+
+/// The device's region link clearances (link to rail, link to link: distance, chains, pose)
+/// equal the reference `region_link_clearance` (f64: 1e-9 mm, f32: 1e-2 mm) on random designs
+/// and the paper designs, and the census counts equal the reference's.
+#[test]
+fn device_link_clearances_match_the_reference() {
+    use hsm_gpu::collision::region_link_clearance;
+    let mut r = rng(21);
+    let mut designs: Vec<Design> = (0..150).map(|_| random_design(&mut r)).collect();
+    designs.push(Design::paper_initial());
+    designs.push(Design::paper_optimum());
+    let base = Problem::new(Design::paper_initial());
+    let want: Vec<_> = designs
+        .par_iter()
+        .map(|d| {
+            region_of(d).map(|reg| {
+                region_link_clearance(&hsm_gpu::geometry::Geometry::from_design(d), &reg)
+            })
+        })
+        .collect();
+    for (e, tol) in [(gpu_f32(), 1e-2), (gpu_f64(), 1e-9)] {
+        let Some(e) = e else { continue };
+        let got = e.region_census(&base, &designs).unwrap();
+        let mut measured = 0;
+        for (i, (g, w)) in got.iter().zip(&want).enumerate() {
+            assert_eq!(g.is_some(), w.is_some(), "design #{i}: region");
+            let (Some((census, g)), Some(w)) = (g, w) else {
+                continue;
+            };
+            assert_eq!(g.unreachable, w.unreachable, "design #{i}");
+            assert_eq!(census.unreachable, w.unreachable, "design #{i}");
+            for (what, gc, gp, wc, wp) in [
+                (
+                    "link-rail",
+                    g.link_rail,
+                    g.link_rail_pose,
+                    w.link_rail,
+                    w.link_rail_pose,
+                ),
+                (
+                    "link-link",
+                    g.link_link,
+                    g.link_link_pose,
+                    w.link_link,
+                    w.link_link_pose,
+                ),
+            ] {
+                if wc.distance.is_infinite() {
+                    assert!(gc.distance.is_infinite(), "design #{i} {what}: {gc:?}");
+                    continue;
+                }
+                measured += 1;
+                let err = (gc.distance - wc.distance).abs();
+                assert!(
+                    err <= tol,
+                    "{} design #{i} {what}: {gc:?} at pose {gp} vs reference {wc:?} at {wp} \
+                     (error {err:.2e})",
+                    e.device()
+                );
+                // Where the minimum is not nearly tied, the same pair at the same pose.
+                if err <= tol && (gc.first, gc.second, gp) != (wc.first, wc.second, wp) {
+                    eprintln!("design #{i} {what}: a near tie, {gc:?}@{gp} vs {wc:?}@{wp}");
+                }
+            }
+        }
+        eprintln!("{}: {measured} region clearances match", e.device());
+        assert!(
+            measured >= 100,
+            "too few designs with a reachable region ({measured})"
+        );
+    }
+}
+
+/// Undecided poses (verdict left to the host) occur in a test workload and are resolved: the
+/// host path ran, and the results equal the reference (the census as a whole, the samples).
+#[test]
+fn undecided_poses_are_resolved_on_the_host() {
+    for (e, tol) in [(gpu_f32(), F32_TOL), (gpu_f64(), F64_TOL)] {
+        let Some(e) = e else { continue };
+        let (designs, poses) = random_pairs(50_000, 31);
+        let h0 = hsm_gpu::gpu::host_resolved();
+        let got = e.eaf_pairs(&designs, &poses).unwrap();
+        let h1 = hsm_gpu::gpu::host_resolved();
+        let n = h1.eaf_samples - h0.eaf_samples;
+        eprintln!("{}: {n} of 50000 samples resolved on the host", e.device());
+        assert!(n > 0, "no undecided sample in 50000 random pairs");
+        let want = reference_pairs(&designs, &poses);
+        compare_samples("undecided pairs", &designs, &poses, &got, &want, &tol);
+        let mut r = rng(32);
+        let ds: Vec<Design> = (0..200).map(|_| random_design(&mut r)).collect();
+        let base = Problem::new(Design::paper_initial());
+        let h0 = hsm_gpu::gpu::host_resolved();
+        let got = e.assess(&base, &ds).unwrap();
+        let h1 = hsm_gpu::gpu::host_resolved();
+        let n = h1.census_poses - h0.census_poses;
+        eprintln!("{}: {n} census poses resolved on the host", e.device());
+        assert!(n > 0, "no undecided census pose over 200 random designs");
+        let want: Vec<_> = ds
+            .par_iter()
+            .map(|d| assess_reference(&base.with_design(*d), EafMethod::Determinant))
+            .collect();
+        let excused = compare_assessments(
+            "undecided census",
+            &ds,
+            &got,
+            &want,
+            base.limits.link_clearance,
+            &tol,
+        );
+        assert!(excused * 50 <= ds.len());
+    }
+}

@@ -183,6 +183,34 @@ impl GpuEngine {
         Ok((es, sums))
     }
 
+    /// The census and link clearances of each design's region as the device measures them
+    /// (None: the design has no region): the test of the shader's link interference against
+    /// [`crate::collision::region_link_clearance`].
+    #[doc(hidden)]
+    pub fn region_census(
+        &self,
+        base: &Problem,
+        designs: &[Design],
+    ) -> Result<Vec<Option<(GeafResult, RegionLinkClearance)>>, EngineError> {
+        let geoms: Vec<(Geometry, Option<f64>)> = designs
+            .iter()
+            .map(|d| {
+                let g = Geometry::from_design(d);
+                let c = g.z_limits().map(|z| centre_height(z, &base.region));
+                (g, c)
+            })
+            .collect();
+        let items: Vec<(Geometry, f64)> = geoms
+            .iter()
+            .filter_map(|(g, c)| c.map(|z| (*g, z)))
+            .collect();
+        let mut census = self.census(&items, &base.region)?.into_iter();
+        Ok(geoms
+            .iter()
+            .map(|(_, c)| c.and_then(|_| census.next()))
+            .collect())
+    }
+
     fn eaf(
         &self,
         designs: &[Design],
