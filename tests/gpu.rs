@@ -422,7 +422,8 @@ fn device_link_clearances_match_the_reference() {
                      (error {err:.2e})",
                     e.device()
                 );
-                // Where the minimum is not nearly tied, the same pair at the same pose.
+                // Symmetric designs tie at several poses and pairs: the device may name another
+                // pair or pose at the same distance (printed, not an error).
                 if err <= tol && (gc.first, gc.second, gp) != (wc.first, wc.second, wp) {
                     eprintln!("design #{i} {what}: a near tie, {gc:?}@{gp} vs {wc:?}@{wp}");
                 }
