@@ -33,16 +33,8 @@ pub struct ValidRange {
 impl ValidRange {
     /// Whether `v` lies in the range (false for NaN).
     pub fn contains(&self, v: Real) -> bool {
-        let above = if self.lo_open {
-            v > self.lo
-        } else {
-            v >= self.lo
-        };
-        let below = if self.hi_open {
-            v < self.hi
-        } else {
-            v <= self.hi
-        };
+        let above = if self.lo_open { v > self.lo } else { v >= self.lo };
+        let below = if self.hi_open { v < self.hi } else { v <= self.hi };
         above && below
     }
 }

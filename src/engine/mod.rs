@@ -11,9 +11,7 @@ pub use reference::{assess_reference, ReferenceEngine};
 
 use crate::accuracy::{GeafResult, PoseStatus};
 use crate::collision::RegionLinkClearance;
-use crate::constraints::{
-    link_interference_violation, total_violation, workspace_violation, Violation,
-};
+use crate::constraints::{link_interference_violation, total_violation, workspace_violation, Violation};
 use crate::design::{Design, Problem};
 use crate::error::EngineError;
 use crate::kinematics::Pose;
@@ -62,11 +60,7 @@ impl Assessment {
         link_clearance: Real,
     ) -> Assessment {
         let (geaf, first, last) = match region {
-            None => (
-                GeafResult::empty().finish(),
-                Some(Violation::NoRegion),
-                None,
-            ),
+            None => (GeafResult::empty().finish(), Some(Violation::NoRegion), None),
             Some((r, links)) => (
                 r,
                 workspace_violation(&r),

@@ -16,12 +16,8 @@ use crate::region::Region;
 pub fn assess_reference(p: &Problem, method: EafMethod) -> Assessment {
     let g = Geometry::from_design(&p.design);
     let statics = static_violations(p, &g);
-    let census = Region::new(&g, &p.region).map(|r| {
-        (
-            accuracy::geaf(&g, &r, method),
-            region_link_clearance(&g, &r),
-        )
-    });
+    let census = Region::new(&g, &p.region)
+        .map(|r| (accuracy::geaf(&g, &r, method), region_link_clearance(&g, &r)));
     Assessment::from_parts(census, statics, p.limits.link_clearance)
 }
 

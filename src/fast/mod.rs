@@ -378,11 +378,7 @@ pub fn region_links(g: &FlatGeometry, points: &[V3], rotations: &[[V3; 3]]) -> R
             let mut reachable = true;
             for i in 0..CHAINS {
                 b[i] = [oc[0] + rb[i][0], oc[1] + rb[i][1], oc[2] + rb[i][2]];
-                let dd = [
-                    b[i][0] - g.a0[i][0],
-                    b[i][1] - g.a0[i][1],
-                    b[i][2] - g.a0[i][2],
-                ];
+                let dd = [b[i][0] - g.a0[i][0], b[i][1] - g.a0[i][1], b[i][2] - g.a0[i][2]];
                 let ad = dot(&g.a[i], &dd);
                 let disc = ad * ad - dot(&dd, &dd) + g.l * g.l;
                 if !(disc >= 0.0) {
