@@ -17,9 +17,9 @@ pub mod columns {
 }
 
 /// The Hadamard ratio of the former singularity test, |det G| <= SINGULAR_RATIO * prod of the
-/// row norms of G. Not unit-free (rows mix unit-free n_i and mm-valued moments); no longer the
-/// verdict of the CPU engines, kept only for the GPU shader until it is ported to
-/// [`KAPPA_SINGULAR`] (see [`legacy_hadamard_singular`]).
+/// row norms of G. Not unit-free (rows mix unit-free n_i and mm-valued moments); no engine uses it
+/// any more (they all decide by [`KAPPA_SINGULAR`]). Kept only so that a test can count the
+/// verdicts that changed (see [`legacy_hadamard_singular`]).
 pub const SINGULAR_RATIO: Real = 1e-12;
 /// |c_i| = |a_i . n_i| below which a chain counts as singular (link perpendicular to its rail).
 /// Unit-free already.

@@ -1,6 +1,6 @@
 //! Scalar and linear-algebra types used throughout the crate (a small facade, as parry's `math`).
 //!
-//! The reference path works in `f64` with nalgebra; the throughput paths use plain arrays or glam.
+//! The reference path works in `f64` with nalgebra; the throughput paths use plain arrays.
 
 pub use nalgebra::{Matrix3, Matrix6, Rotation3, SMatrix, Vector3, Vector6};
 

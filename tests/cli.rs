@@ -519,3 +519,42 @@ fn optimise_json_and_out_file() {
     let rows = csv::Reader::from_path(&log).unwrap().records().count();
     assert!(rows > 10);
 }
+
+#[test]
+fn optimise_for_tolerance_cost_is_never_costlier_than_the_geaf_optimum() {
+    let target = "20,20,20,0.002,0.002,0.002";
+    let v = json(&[
+        "optimise",
+        "--objective",
+        "tolerance-cost",
+        "--target",
+        target,
+        "--max-evals",
+        "600",
+        "--backend",
+        "cpu",
+        "--json",
+    ]);
+    assert_eq!(v["feasible"], true);
+    assert_eq!(v["objective"], "tolerance-cost");
+    let cost = v["tolerance_cost"].as_f64().unwrap();
+    let geaf_cost = v["geaf_optimum"]["tolerance_cost"].as_f64().unwrap();
+    assert!(cost > 0.0 && cost <= geaf_cost, "{cost} vs {geaf_cost}");
+    assert!(v["geaf_optimum"]["cost_reduction"].as_f64().unwrap() >= 0.0);
+    // The reported cost is the allocation of the reported design.
+    let mut best = hsm_gpu::design::Problem::new(hsm_gpu::design::Design::paper_initial());
+    let d: hsm_gpu::design::DesignValues = serde_json::from_value(v["best"].clone()).unwrap();
+    best.design = d.to_design();
+    let t = hsm_gpu::tolerance::Target::new([20.0, 20.0, 20.0, 0.002, 0.002, 0.002]).unwrap();
+    let again =
+        hsm_gpu::tolerance::allocation_cost(&best, &t, hsm_gpu::tolerance::Mode::Rss).unwrap();
+    assert!(rel(again, cost) < 1e-6, "{again} vs {cost}");
+    // Bad combinations are bad input, named.
+    fails(
+        &["optimise", "--objective", "tolerance-cost"],
+        2,
+        "--target",
+    );
+    fails(&["optimise", "--target", target], 2, "--target");
+    fails(&["optimise", "--max-evals", "0"], 2, "--max-evals");
+}

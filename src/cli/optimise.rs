@@ -171,14 +171,28 @@ pub fn run(a: &OptimiseArgs) -> Result<()> {
     };
     let (r, sel) = match &versus_geaf {
         None => run_optimiser(&start, &a.engine, &opts)?,
-        Some((g, _)) => run_optimiser(
-            &g.best,
-            &a.engine,
-            &OptimiseOptions {
-                sigma0: COST_SEARCH_SIGMA,
-                ..opts.clone()
-            },
-        )?,
+        Some((g, geaf_cost)) => {
+            let (mut r, sel) = run_optimiser(
+                &g.best,
+                &a.engine,
+                &OptimiseOptions {
+                    sigma0: COST_SEARCH_SIGMA,
+                    ..opts.clone()
+                },
+            )?;
+            // The search starts from the GEAF optimum but CMA-ES never evaluates its mean:
+            // the answer is never costlier than that start.
+            if r.tolerance_cost.is_none_or(|c| c > *geaf_cost) {
+                r = OptimiseResult {
+                    best: g.best,
+                    geaf: g.geaf,
+                    tolerance_cost: Some(*geaf_cost),
+                    margins: g.margins.clone(),
+                    ..r
+                };
+            }
+            (r, sel)
+        }
     };
     if let Some(out) = &a.out {
         let text = format!(
