@@ -293,6 +293,22 @@ impl Rails {
     /// takes about 1.3 us), so ~0.12 ms for a 243-pose region.
     #[inline]
     pub fn link_clearance(&self, lambda: &[f64; CHAINS], b: &[P3; CHAINS]) -> LinkClearance {
+        self.link_clearance_below(lambda, b, f64::INFINITY)
+    }
+
+    /// [`Rails::link_clearance`] where only distances below `below` matter (the limit of the
+    /// rule): a pair the separating axis shows to be at least `below` apart is skipped, so a
+    /// measure with no pair closer than `below` reads exactly `below` (and its chains are 0, 0).
+    /// Below it the minima are exact as in [`Rails::link_clearance`]. The fast census asks with
+    /// the `link_clearance` limit: the verdict and a violation's numbers need nothing more, and
+    /// most pairs of a buildable design are far beyond the limit.
+    #[inline]
+    pub fn link_clearance_below(
+        &self,
+        lambda: &[f64; CHAINS],
+        b: &[P3; CHAINS],
+        below: f64,
+    ) -> LinkClearance {
         let slider: [P3; CHAINS] = std::array::from_fn(|i| at(&self.a0[i], &self.a[i], lambda[i]));
         let link: [P3; CHAINS] = std::array::from_fn(|i| sub(&b[i], &slider[i]));
         let mid: [P3; CHAINS] = std::array::from_fn(|i| at(&slider[i], &link[i], 0.5));
@@ -305,9 +321,9 @@ impl Rails {
             }
         });
         let mut out = LinkClearance::NONE;
-        // Squared running minima and their roots.
-        let (mut rail_best, mut link_best) = (f64::INFINITY, f64::INFINITY);
-        let (mut rail_root, mut link_root) = (f64::INFINITY, f64::INFINITY);
+        // Squared running minima and their roots, starting at `below`.
+        let (mut rail_best, mut link_best) = (below * below, below * below);
+        let (mut rail_root, mut link_root) = (below, below);
         // Separating-axis bound along the line of the midpoints: segment k projects onto
         // u = delta / |delta| as an interval of half-width |v_k . u| / 2 (v_k the segment
         // vector) around its midpoint, so distance >= |delta| - (|v1.delta| + |v2.delta|) /

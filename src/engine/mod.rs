@@ -53,26 +53,30 @@ impl Assessment {
         self.geaf.geaf.is_finite().then_some(self.geaf.geaf)
     }
 
-    /// Build from a GEAF census and the link clearances of its region (None: no region), the
-    /// static constraints and the link clearance limit (mm). Violations in the order: workspace,
-    /// the static ones, link interference.
+    /// Build from a GEAF census (None: no region), the static constraints, the link clearances
+    /// of the region (`links`, asked for only when needed) and the link clearance limit (mm).
+    /// Violations in the order: workspace, the static ones, link interference.
+    ///
+    /// The link-interference rule is measured only for a design that satisfies every other
+    /// constraint: 45 segment distances at each of the 243 region poses cost about ten times
+    /// the rest of the census, and a design that fails another constraint is infeasible
+    /// whatever its links do (its report lists the constraints found before). The rule is the
+    /// same for every engine, so their verdicts and reports stay comparable; the optimiser's
+    /// margins ([`crate::constraints::margins`]) always measure the clearances.
     pub fn from_parts(
-        region: Option<(GeafResult, RegionLinkClearance)>,
+        region: Option<GeafResult>,
         mut statics: Vec<Violation>,
+        links: impl FnOnce() -> Option<RegionLinkClearance>,
         link_clearance: Real,
     ) -> Assessment {
-        let (geaf, first, last) = match region {
-            None => (
-                GeafResult::empty().finish(),
-                Some(Violation::NoRegion),
-                None,
-            ),
-            Some((r, links)) => (
-                r,
-                workspace_violation(&r),
-                link_interference_violation(&links, link_clearance),
-            ),
+        let (geaf, first) = match region {
+            None => (GeafResult::empty().finish(), Some(Violation::NoRegion)),
+            Some(r) => (r, workspace_violation(&r)),
         };
+        let last = (region.is_some() && first.is_none() && statics.is_empty())
+            .then(links)
+            .flatten()
+            .and_then(|l| link_interference_violation(&l, link_clearance));
         if let Some(w) = first {
             statics.insert(0, w);
         }

@@ -16,13 +16,14 @@ use crate::region::Region;
 pub fn assess_reference(p: &Problem, method: EafMethod) -> Assessment {
     let g = Geometry::from_design(&p.design);
     let statics = static_violations(p, &g);
-    let census = Region::new(&g, &p.region).map(|r| {
-        (
-            accuracy::geaf(&g, &r, method),
-            region_link_clearance(&g, &r),
-        )
-    });
-    Assessment::from_parts(census, statics, p.limits.link_clearance)
+    let region = Region::new(&g, &p.region);
+    let census = region.as_ref().map(|r| accuracy::geaf(&g, r, method));
+    Assessment::from_parts(
+        census,
+        statics,
+        || region.as_ref().map(|r| region_link_clearance(&g, r)),
+        p.limits.link_clearance,
+    )
 }
 
 /// The f64 reference engine: clear and general, builds E and takes its SVD. Single-threaded.

@@ -338,32 +338,48 @@ impl Assessor {
         self.census_of(&geom).map(|(c, _)| c)
     }
 
-    fn census_of(&mut self, geom: &Geometry) -> Option<(GeafResult, RegionLinkClearance)> {
+    /// The census and the region points (None: no region).
+    fn census_of(&mut self, geom: &Geometry) -> Option<(GeafResult, [V3; 9])> {
         let z = geom.z_limits()?;
         let spec = &self.base.region;
         let centre = crate::math::Vec3::new(0.0, 0.0, centre_height(z, spec));
         let points = region_points(centre, spec).map(|p| [p.x, p.y, p.z]);
         let g = FlatGeometry::from_geometry(geom);
-        let census = kernel::census(self.kernel, &g, &mut self.tables, &points);
-        Some((census, region_links(&g, &points, &self.rotations)))
+        Some((
+            kernel::census(self.kernel, &g, &mut self.tables, &points),
+            points,
+        ))
     }
 
     /// GEAF, census and constraints of a design.
     pub fn assess(&mut self, d: &Design) -> Assessment {
         let p = self.base.with_design(*d);
         let geom = Geometry::from_design(d);
+        let census = self.census_of(&geom);
+        let below = p.limits.link_clearance;
+        let links = || {
+            let g = FlatGeometry::from_geometry(&geom);
+            census.map(|(_, points)| region_links(&g, &points, &self.rotations, below))
+        };
         Assessment::from_parts(
-            self.census_of(&geom),
+            census.map(|(c, _)| c),
             static_violations(&p, &geom),
-            p.limits.link_clearance,
+            links,
+            below,
         )
     }
 }
 
 /// The link clearances of a design over its region (`points` x `rotations`, in
-/// [`crate::region::Region`] order), by [`Rails::link_clearance`] at every reachable pose: the
-/// fast census's form of [`crate::collision::region_link_clearance`].
-pub fn region_links(g: &FlatGeometry, points: &[V3], rotations: &[[V3; 3]]) -> RegionLinkClearance {
+/// [`crate::region::Region`] order), by [`Rails::link_clearance_below`] at every reachable pose:
+/// the fast census's form of [`crate::collision::region_link_clearance`], exact below `below`
+/// (the rule's limit), reading `below` where no pair comes closer.
+pub fn region_links(
+    g: &FlatGeometry,
+    points: &[V3],
+    rotations: &[[V3; 3]],
+    below: f64,
+) -> RegionLinkClearance {
     let rails = Rails::new(&g.a0, &g.a, g.lambda_max);
     let mut out = RegionLinkClearance::NONE;
     let rbs: Vec<[V3; CHAINS]> = rotations
@@ -391,7 +407,7 @@ pub fn region_links(g: &FlatGeometry, points: &[V3], rotations: &[[V3; 3]]) -> R
                 }
                 lambda[i] = ad - disc.sqrt();
             }
-            let c = reachable.then(|| rails.link_clearance(&lambda, &b));
+            let c = reachable.then(|| rails.link_clearance_below(&lambda, &b, below));
             out.record(k, c.as_ref());
             k += 1;
         }

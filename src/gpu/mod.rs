@@ -308,8 +308,15 @@ impl Engine for GpuEngine {
         Ok(prep
             .into_iter()
             .map(|(_, c, statics)| {
+                // The device measured the links with the census; they count only where every
+                // other constraint holds (as on every engine).
                 let region = c.and_then(|_| census.next());
-                Assessment::from_parts(region, statics, base.limits.link_clearance)
+                Assessment::from_parts(
+                    region.map(|(r, _)| r),
+                    statics,
+                    || region.map(|(_, l)| l),
+                    base.limits.link_clearance,
+                )
             })
             .collect())
     }
