@@ -2,8 +2,11 @@
 //! change of length unit, never singular at a condition number <= 1e6 of the length-scaled G,
 //! singular at genuinely singular poses; the reference and the fast engine agree.
 
+mod common;
+
+use common::{random_design, random_pair, rng};
 use hsm_gpu::accuracy::{eaf_determinant, eaf_svd, PoseStatus};
-use hsm_gpu::design::{Bounds, Design};
+use hsm_gpu::design::Design;
 use hsm_gpu::engine::{EafValue, Engine};
 use hsm_gpu::error_model::{
     condition_number, is_singular, legacy_hadamard_singular, plucker_matrix, scaled_plucker_matrix,
@@ -13,42 +16,6 @@ use hsm_gpu::fast::FastEngine;
 use hsm_gpu::geometry::Geometry;
 use hsm_gpu::kinematics::{inverse, IkSolution, Pose};
 use hsm_gpu::region::centre_height;
-use rand::{Rng, SeedableRng};
-use rand_xoshiro::Xoshiro256PlusPlus;
-
-fn rng(seed: u64) -> Xoshiro256PlusPlus {
-    Xoshiro256PlusPlus::seed_from_u64(seed)
-}
-
-/// A design uniform over `Bounds::default()` (copied from tests/common).
-fn random_design(r: &mut impl Rng) -> Design {
-    let b = Bounds::default();
-    let u = |r: &mut dyn rand::RngCore, [lo, hi]: [f64; 2]| lo + (hi - lo) * r.random::<f64>();
-    Design::from_degrees(
-        1000.0,
-        800.0,
-        u(r, b.h),
-        u(r, b.beta),
-        u(r, b.psi),
-        u(r, b.l),
-        u(r, b.r_b),
-        u(r, b.alpha),
-    )
-}
-
-/// A random design with a region, and a pose within +-100 mm and +-10 deg of its centre
-/// (copied from tests/common).
-fn random_pair(r: &mut impl Rng) -> (Design, Pose) {
-    loop {
-        let d = random_design(r);
-        let g = Geometry::from_design(&d);
-        let Some(z) = g.z_limits() else { continue };
-        let zc = centre_height(z, &Default::default());
-        let mut c = |a: f64| a * (2.0 * r.random::<f64>() - 1.0);
-        let pose = Pose::from_degrees(c(100.0), c(100.0), zc + c(100.0), c(10.0), c(10.0), c(10.0));
-        return (d, pose);
-    }
-}
 
 /// `n` random pairs whose pose is reachable.
 fn reachable_pairs(seed: u64, n: usize) -> Vec<(Design, Pose)> {
