@@ -4,6 +4,7 @@
 use super::colour::{viridis, Reason, Scale, CLIP_SHARE};
 use super::style::{font, DrawResult};
 use crate::sweep::MapResult;
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -55,6 +56,23 @@ where
     } else {
         "log10 GEAF".to_string()
     };
+    draw_bar(&mut bar, scale.lo, scale.hi, decimals, &desc, 15)
+}
+
+/// The axis and gradient of a vertical viridis colour bar on a chart built over
+/// [0, 1] x [lo, hi]: 8 labels with `decimals` decimals, the description `desc` in
+/// `desc_size` px, 200 colour steps. The maps' bar and the workspace sections' bars share it.
+pub(super) fn draw_bar<DB: DrawingBackend>(
+    bar: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    lo: f64,
+    hi: f64,
+    decimals: usize,
+    desc: &str,
+    desc_size: u32,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
     bar.configure_mesh()
         .disable_mesh()
         .disable_x_axis()
@@ -62,12 +80,12 @@ where
         .y_label_formatter(&|v| format!("{v:.decimals$}"))
         .y_desc(desc)
         .label_style(font(13))
-        .axis_desc_style(font(15))
+        .axis_desc_style(font(desc_size))
         .draw()?;
     let steps = 200;
-    let d = (scale.hi - scale.lo) / steps as f64;
+    let d = (hi - lo) / steps as f64;
     bar.draw_series((0..steps).map(|k| {
-        let v0 = scale.lo + d * k as f64;
+        let v0 = lo + d * k as f64;
         Rectangle::new(
             [(0.0, v0), (1.0, v0 + d)],
             viridis((k as f64 + 0.5) / steps as f64).filled(),

@@ -298,24 +298,8 @@ where
         .build_cartesian_2d(0.0..1.0, scale.lo..scale.hi)?;
     let step = (scale.hi - scale.lo) / 6.0;
     let decimals = (-step.log10()).ceil().clamp(0.0, 4.0) as usize;
-    bar.configure_mesh()
-        .disable_mesh()
-        .disable_x_axis()
-        .y_labels(8)
-        .y_label_formatter(&|v| format!("{v:.decimals$}"))
-        .y_desc(desc)
-        .label_style(font(13))
-        .axis_desc_style(font(14))
-        .draw()?;
-    let n = 200;
-    let d = (scale.hi - scale.lo) / n as f64;
-    bar.draw_series((0..n).map(|k| {
-        let v0 = scale.lo + d * k as f64;
-        Rectangle::new(
-            [(0.0, v0), (1.0, v0 + d)],
-            viridis((k as f64 + 0.5) / n as f64).filled(),
-        )
-    }))?;
+    super::legend::draw_bar(&mut bar, scale.lo, scale.hi, decimals, desc, 14)
+        .map_err(|e| -> Box<dyn std::error::Error> { e })?;
     let (_, h) = area.dim_in_pixel();
     let mut y = h as i32 - bottom as i32 + 12;
     for (c, label) in extra {
