@@ -66,6 +66,7 @@ pub fn print_report(r: &McReport) {
 
 pub fn run(a: &McArgs) -> Result<()> {
     let p = load_problem(&a.design)?;
+    p.check_montecarlo_memory()?;
     if a.trials < 2 {
         return Err(bad(format!(
             "--trials must be at least 2, got {}",

@@ -13,11 +13,19 @@ mod problem;
 mod values;
 
 pub use file::DesignFile;
-pub use problem::{Bounds, ErrorBudget, Limits, Problem, RegionSpec};
+pub use problem::{
+    Bounds, ErrorBudget, Limits, Problem, RegionSpec, MAX_ERROR_UM, MC_BYTES_PER_POSE,
+    MC_MEMORY_LIMIT,
+};
 pub use values::DesignValues;
 
 use crate::error::DesignError;
 use crate::math::Real;
+
+/// Largest length a design, a bound, a limit or a region may give (mm; 1 km): far beyond any
+/// machine, and small enough that no product or square of lengths overflows, in f64 or in the
+/// GPU's f32.
+pub const MAX_LENGTH_MM: Real = 1e6;
 
 /// An interval of valid values, each end open or closed.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -240,6 +248,13 @@ impl Design {
             }
             if v <= 0.0 {
                 return Err(file(name, v, "must be a positive length (mm)"));
+            }
+            if v > MAX_LENGTH_MM {
+                return Err(file(
+                    name,
+                    v,
+                    &format!("must be at most {MAX_LENGTH_MM:e} mm (the length limit)"),
+                ));
             }
         }
         for (name, v) in [

@@ -2,7 +2,7 @@
 //! ([`ErrorBudget`]), the bounds of the free variables ([`Bounds`]) and the other limits
 //! ([`Limits`]), each with MODEL.md's defaults and its validation.
 
-use super::{Design, Var};
+use super::{Design, Var, MAX_LENGTH_MM};
 use crate::error::DesignError;
 use crate::error_groups::{CostTable, ToleranceLimits};
 use crate::math::Real;
@@ -71,6 +71,13 @@ impl RegionSpec {
             if !v.is_finite() || v < 0.0 {
                 return Err(bad(n, v, "must be a finite, non-negative number"));
             }
+            if n != "angle" && v > MAX_LENGTH_MM {
+                return Err(bad(
+                    n,
+                    v,
+                    &format!("must be at most {MAX_LENGTH_MM:e} mm (the length limit)"),
+                ));
+            }
         }
         if self.angle >= 90.0 {
             return Err(bad("angle", self.angle, "must be below 90 degrees"));
@@ -92,6 +99,18 @@ impl RegionSpec {
         Ok(())
     }
 }
+
+/// Largest error size of a `[budget]` entry (um; 1 m): far beyond any tolerance, and small
+/// enough that variances and their sums stay finite in f64 and in the GPU's f32.
+pub const MAX_ERROR_UM: Real = 1e6;
+
+/// Bytes a Monte Carlo run holds per region pose (its 6 x 48 error matrix, 2,304 bytes, and
+/// the per-pose sums of the workers, rounded up).
+pub const MC_BYTES_PER_POSE: u64 = 4096;
+
+/// Most memory a Monte Carlo run may hold for its region poses (bytes; 2 GiB): about 524,000
+/// poses, `[region] levels` up to 38.
+pub const MC_MEMORY_LIMIT: u64 = 2 << 30;
 
 /// Structural error budget of the paper's Table 2 (micrometres).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -137,6 +156,27 @@ impl ErrorBudget {
                     reason: "must be a finite, non-negative error size (um)".into(),
                 });
             }
+            if v > MAX_ERROR_UM {
+                return Err(DesignError::Invalid {
+                    field: format!("budget.{n}"),
+                    value: v,
+                    reason: format!("must be at most {MAX_ERROR_UM:e} um (the error-size limit)"),
+                });
+            }
+        }
+        if self
+            .link
+            .max(self.actuator)
+            .max(self.platform_joint)
+            .max(self.base_joint)
+            .max(self.rail_alignment)
+            == 0.0
+        {
+            return Err(DesignError::Invalid {
+                field: "budget".into(),
+                value: 0.0,
+                reason: "every error size is 0: there is no error to propagate (give at least one positive size, um)".into(),
+            });
         }
         Ok(())
     }
@@ -238,6 +278,15 @@ impl Bounds {
                     reason: format!("must be finite with lo < hi, got [{lo}, {hi}]"),
                 });
             }
+            if v.unit() == "mm" && hi > MAX_LENGTH_MM {
+                return Err(DesignError::Invalid {
+                    field,
+                    value: hi,
+                    reason: format!(
+                        "the upper bound must be at most {MAX_LENGTH_MM:e} mm (the length limit)"
+                    ),
+                });
+            }
             let range = v.valid_range(r_a);
             for (end, value) in [("lower", lo), ("upper", hi)] {
                 if !range.contains(value) {
@@ -295,6 +344,13 @@ impl Limits {
                     reason: "must be a finite, non-negative length (mm)".into(),
                 });
             }
+            if value > MAX_LENGTH_MM {
+                return Err(DesignError::Invalid {
+                    field: format!("limits.{name}"),
+                    value,
+                    reason: format!("must be at most {MAX_LENGTH_MM:e} mm (the length limit)"),
+                });
+            }
         }
         Ok(())
     }
@@ -331,6 +387,36 @@ impl Problem {
     /// The same problem around another design.
     pub fn with_design(&self, design: Design) -> Problem {
         Problem { design, ..*self }
+    }
+
+    /// Bytes a Monte Carlo run over this problem's region would hold
+    /// ([`MC_BYTES_PER_POSE`] per region pose).
+    pub fn montecarlo_bytes(&self) -> u64 {
+        self.region.pose_count() as u64 * MC_BYTES_PER_POSE
+    }
+
+    /// Refuse a region whose Monte Carlo would hold more than [`MC_MEMORY_LIMIT`] (checked
+    /// before any work, so that the run never aborts on an allocation).
+    pub fn check_montecarlo_memory(&self) -> Result<(), DesignError> {
+        let bytes = self.montecarlo_bytes();
+        if bytes <= MC_MEMORY_LIMIT {
+            return Ok(());
+        }
+        let poses = self.region.pose_count();
+        let most = (1..=64usize)
+            .take_while(|&n| (9 * n.pow(3)) as u64 * MC_BYTES_PER_POSE <= MC_MEMORY_LIMIT)
+            .last()
+            .unwrap_or(1);
+        Err(DesignError::Invalid {
+            field: "region.levels".into(),
+            value: self.region.levels as Real,
+            reason: format!(
+                "a Monte Carlo over its {poses} region poses would hold {} MiB ({poses} poses x \
+                 {MC_BYTES_PER_POSE} bytes), above the limit of {} MiB: use levels <= {most}",
+                bytes >> 20,
+                MC_MEMORY_LIMIT >> 20
+            ),
+        })
     }
 
     /// Validate the design and every table.
