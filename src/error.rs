@@ -75,6 +75,8 @@ pub enum TableError {
         column: String,
         expected: String,
     },
+    #[error("{file}: header names column `{column}` twice")]
+    DuplicateColumn { file: String, column: String },
     #[error("{file}: header has unknown column `{column}` (expected {expected})")]
     UnknownColumn {
         file: String,

@@ -1,5 +1,11 @@
 //! Input tables (CSV with a header row): pose tables and design tables of CLI.md, read with
-//! errors that name the file, row and column.
+//! errors that name the file, row and column. [`PoseTable`] and [`DesignTable`] read a table
+//! in chunks of rows (memory bounded by the chunk, not the table); [`read_poses`] and
+//! [`read_designs`] read a whole table.
+//!
+//! Every number must be finite; pose coordinates are bounded by [`MAX_POSE_MM`] and pose angles
+//! by [`MAX_POSE_DEG`], so that no computation on them overflows. A header must not name a
+//! column twice.
 
 use crate::design::{Design, Var};
 use crate::error::TableError;
@@ -12,6 +18,27 @@ pub const POSE_COLUMNS: [&str; 6] = ["x", "y", "z", "theta", "psi", "phi"];
 pub const DESIGN_COLUMNS: [&str; 6] = ["h", "beta", "psi", "l", "r_b", "alpha"];
 /// Optional columns of a design table.
 pub const DESIGN_OPTIONAL: [&str; 2] = ["r_a", "lambda_max"];
+/// Largest |x|, |y|, |z| of a pose (mm): [`crate::design::MAX_LENGTH_MM`].
+pub const MAX_POSE_MM: f64 = crate::design::MAX_LENGTH_MM;
+/// Largest |theta|, |psi|, |phi| of a pose (degrees).
+pub const MAX_POSE_DEG: f64 = 360.0;
+
+/// Why the value `v` of pose component `k` (in [`POSE_COLUMNS`] order) cannot be used, if it
+/// cannot: not finite, or beyond [`MAX_POSE_MM`] / [`MAX_POSE_DEG`].
+pub fn pose_component_error(k: usize, v: f64) -> Option<String> {
+    let (limit, unit) = if k < 3 {
+        (MAX_POSE_MM, "mm")
+    } else {
+        (MAX_POSE_DEG, "degrees")
+    };
+    if !v.is_finite() {
+        Some(format!("`{v}` is not a finite number"))
+    } else if v.abs() > limit {
+        Some(format!("{v} is beyond the limit of +-{limit} {unit}"))
+    } else {
+        None
+    }
+}
 
 /// A table as header and rows of strings.
 pub struct Table {
@@ -23,6 +50,36 @@ pub struct Table {
 impl Table {
     /// Read a CSV file.
     pub fn read(path: &Path) -> Result<Table, TableError> {
+        let mut r = TableReader::open(path)?;
+        let mut rows = Vec::new();
+        let mut chunk = Vec::new();
+        while r.next_rows(1 << 16, &mut chunk)? > 0 {
+            rows.extend(
+                chunk
+                    .iter()
+                    .map(|rec| rec.iter().map(String::from).collect()),
+            );
+        }
+        Ok(Table {
+            file: r.file,
+            header: r.header,
+            rows,
+        })
+    }
+}
+
+/// A CSV table read row by row: the header first, then the records in chunks.
+pub struct TableReader {
+    file: String,
+    header: Vec<String>,
+    rdr: csv::Reader<std::fs::File>,
+    /// Rows read so far.
+    rows: usize,
+}
+
+impl TableReader {
+    /// Open a CSV file and read its header (a column named twice is an error).
+    pub fn open(path: &Path) -> Result<TableReader, TableError> {
         let file = path.display().to_string();
         let io = |source| TableError::Io {
             file: file.clone(),
@@ -40,24 +97,69 @@ impl Table {
             .iter()
             .map(|h| h.to_string())
             .collect();
-        let mut rows = Vec::new();
-        for (k, rec) in rdr.records().enumerate() {
-            let rec = rec.map_err(|error| TableError::BadRecord {
-                file: file.clone(),
-                row: k + 1,
-                error,
-            })?;
-            if rec.len() != header.len() {
-                return Err(TableError::RowLength {
+        for (k, h) in header.iter().enumerate() {
+            if header[..k].contains(h) {
+                return Err(TableError::DuplicateColumn {
                     file: file.clone(),
-                    row: k + 1,
-                    fields: rec.len(),
-                    header: header.len(),
+                    column: h.clone(),
                 });
             }
-            rows.push(rec.iter().map(|s| s.to_string()).collect());
         }
-        Ok(Table { file, header, rows })
+        Ok(TableReader {
+            file,
+            header,
+            rdr,
+            rows: 0,
+        })
+    }
+
+    /// The file name, as in error messages.
+    pub fn file(&self) -> &str {
+        &self.file
+    }
+
+    /// The header row.
+    pub fn header(&self) -> &[String] {
+        &self.header
+    }
+
+    /// Read up to `max` rows into `out` (cleared first); returns how many (0 at the end).
+    pub fn next_rows(
+        &mut self,
+        max: usize,
+        out: &mut Vec<csv::StringRecord>,
+    ) -> Result<usize, TableError> {
+        out.clear();
+        while out.len() < max {
+            let mut rec = csv::StringRecord::new();
+            let more = self
+                .rdr
+                .read_record(&mut rec)
+                .map_err(|error| TableError::BadRecord {
+                    file: self.file.clone(),
+                    row: self.rows + 1,
+                    error,
+                })?;
+            if !more {
+                break;
+            }
+            self.rows += 1;
+            if rec.len() != self.header.len() {
+                return Err(TableError::RowLength {
+                    file: self.file.clone(),
+                    row: self.rows,
+                    fields: rec.len(),
+                    header: self.header.len(),
+                });
+            }
+            out.push(rec);
+        }
+        Ok(out.len())
+    }
+
+    /// Rows read so far.
+    pub fn rows_read(&self) -> usize {
+        self.rows
     }
 
     fn check_header(&self, required: &[&str], optional: &[&str]) -> Result<(), TableError> {
@@ -92,62 +194,164 @@ impl Table {
         self.header.iter().position(|h| h == name)
     }
 
-    /// The number in row `r` (0-based), column `name`, finite.
-    fn number(&self, r: usize, name: &str) -> Result<Option<f64>, TableError> {
-        let Some(c) = self.column(name) else {
-            return Ok(None);
-        };
-        let text = &self.rows[r][c];
-        let bad = |reason: String| TableError::BadField {
+    fn bad_field(&self, row: usize, column: &str, reason: String) -> TableError {
+        TableError::BadField {
             file: self.file.clone(),
-            row: r + 1,
-            column: name.to_string(),
+            row,
+            column: column.to_string(),
             reason,
-        };
+        }
+    }
+
+    /// The finite number in field `c` of `rec`, the table's row `row` (1-based).
+    fn number(
+        &self,
+        rec: &csv::StringRecord,
+        row: usize,
+        c: usize,
+        name: &str,
+    ) -> Result<f64, TableError> {
+        let text = &rec[c];
         let v: f64 = text
             .parse()
-            .map_err(|_| bad(format!("`{text}` is not a number")))?;
+            .map_err(|_| self.bad_field(row, name, format!("`{text}` is not a number")))?;
         if !v.is_finite() {
-            return Err(bad(format!("`{text}` is not a finite number")));
+            return Err(self.bad_field(row, name, format!("`{text}` is not a finite number")));
         }
-        Ok(Some(v))
+        Ok(v)
     }
 }
 
-/// Read a pose table (mm, degrees).
+/// A pose table (mm, degrees), read in chunks.
+pub struct PoseTable {
+    reader: TableReader,
+    columns: [usize; 6],
+}
+
+impl PoseTable {
+    /// Open a pose table and check its header.
+    pub fn open(path: &Path) -> Result<PoseTable, TableError> {
+        let reader = TableReader::open(path)?;
+        reader.check_header(&POSE_COLUMNS, &[])?;
+        let columns = POSE_COLUMNS.map(|c| reader.column(c).expect("checked header"));
+        Ok(PoseTable { reader, columns })
+    }
+
+    /// The header row.
+    pub fn header(&self) -> &[String] {
+        self.reader.header()
+    }
+
+    /// Read up to `max` rows into `rows` and their poses into `poses` (both cleared first);
+    /// returns how many (0 at the end).
+    pub fn next_chunk(
+        &mut self,
+        max: usize,
+        rows: &mut Vec<csv::StringRecord>,
+        poses: &mut Vec<Pose>,
+    ) -> Result<usize, TableError> {
+        let first = self.reader.rows_read() + 1;
+        self.reader.next_rows(max, rows)?;
+        poses.clear();
+        for (k, rec) in rows.iter().enumerate() {
+            let mut v = [0.0; 6];
+            for (i, c) in POSE_COLUMNS.iter().enumerate() {
+                v[i] = self.reader.number(rec, first + k, self.columns[i], c)?;
+                if let Some(why) = pose_component_error(i, v[i]) {
+                    return Err(self.reader.bad_field(first + k, c, why));
+                }
+            }
+            poses.push(Pose::from_degrees(v[0], v[1], v[2], v[3], v[4], v[5]));
+        }
+        Ok(rows.len())
+    }
+}
+
+/// A design table, read in chunks; `base` gives r_a and lambda_max where the table has no such
+/// columns. Rows are returned as designs; their validity (Design::validate) is the caller's
+/// to report per row.
+pub struct DesignTable {
+    reader: TableReader,
+    columns: [usize; 6],
+    r_a: Option<usize>,
+    lambda_max: Option<usize>,
+    base: Design,
+}
+
+impl DesignTable {
+    /// Open a design table and check its header.
+    pub fn open(path: &Path, base: &Design) -> Result<DesignTable, TableError> {
+        let reader = TableReader::open(path)?;
+        reader.check_header(&DESIGN_COLUMNS, &DESIGN_OPTIONAL)?;
+        let columns = Var::ALL.map(|v| reader.column(v.name()).expect("checked header"));
+        Ok(DesignTable {
+            r_a: reader.column("r_a"),
+            lambda_max: reader.column("lambda_max"),
+            reader,
+            columns,
+            base: *base,
+        })
+    }
+
+    /// The header row.
+    pub fn header(&self) -> &[String] {
+        self.reader.header()
+    }
+
+    /// Read up to `max` rows into `rows` and their designs into `designs` (both cleared
+    /// first); returns how many (0 at the end).
+    pub fn next_chunk(
+        &mut self,
+        max: usize,
+        rows: &mut Vec<csv::StringRecord>,
+        designs: &mut Vec<Design>,
+    ) -> Result<usize, TableError> {
+        let first = self.reader.rows_read() + 1;
+        self.reader.next_rows(max, rows)?;
+        designs.clear();
+        for (k, rec) in rows.iter().enumerate() {
+            let row = first + k;
+            let mut d = self.base;
+            for (i, v) in Var::ALL.into_iter().enumerate() {
+                d.set(v, self.reader.number(rec, row, self.columns[i], v.name())?);
+            }
+            if let Some(c) = self.r_a {
+                d.r_a = self.reader.number(rec, row, c, "r_a")?;
+            }
+            if let Some(c) = self.lambda_max {
+                d.lambda_max = self.reader.number(rec, row, c, "lambda_max")?;
+            }
+            designs.push(d);
+        }
+        Ok(rows.len())
+    }
+}
+
+fn to_table(reader: &TableReader, records: Vec<csv::StringRecord>) -> Table {
+    Table {
+        file: reader.file.clone(),
+        header: reader.header.clone(),
+        rows: records
+            .iter()
+            .map(|r| r.iter().map(String::from).collect())
+            .collect(),
+    }
+}
+
+/// Read a whole pose table (mm, degrees).
 pub fn read_poses(path: &Path) -> Result<(Table, Vec<Pose>), TableError> {
-    let t = Table::read(path)?;
-    t.check_header(&POSE_COLUMNS, &[])?;
-    let mut poses = Vec::with_capacity(t.rows.len());
-    for r in 0..t.rows.len() {
-        let mut v = [0.0; 6];
-        for (k, c) in POSE_COLUMNS.iter().enumerate() {
-            v[k] = t.number(r, c)?.expect("checked header");
-        }
-        poses.push(Pose::from_degrees(v[0], v[1], v[2], v[3], v[4], v[5]));
-    }
-    Ok((t, poses))
+    let mut t = PoseTable::open(path)?;
+    let (mut records, mut poses) = (Vec::new(), Vec::new());
+    t.next_chunk(usize::MAX, &mut records, &mut poses)?;
+    Ok((to_table(&t.reader, records), poses))
 }
 
-/// Read a design table; `base` gives r_a and lambda_max where the table has no such columns.
-/// Rows are returned as designs; their validity (Design::validate) is the caller's to report
-/// per row.
+/// Read a whole design table; `base` gives r_a and lambda_max where the table has no such
+/// columns. Rows are returned as designs; their validity (Design::validate) is the caller's
+/// to report per row.
 pub fn read_designs(path: &Path, base: &Design) -> Result<(Table, Vec<Design>), TableError> {
-    let t = Table::read(path)?;
-    t.check_header(&DESIGN_COLUMNS, &DESIGN_OPTIONAL)?;
-    let mut designs = Vec::with_capacity(t.rows.len());
-    for r in 0..t.rows.len() {
-        let mut d = *base;
-        for v in Var::ALL {
-            d.set(v, t.number(r, v.name())?.expect("checked header"));
-        }
-        if let Some(x) = t.number(r, "r_a")? {
-            d.r_a = x;
-        }
-        if let Some(x) = t.number(r, "lambda_max")? {
-            d.lambda_max = x;
-        }
-        designs.push(d);
-    }
-    Ok((t, designs))
+    let mut t = DesignTable::open(path, base)?;
+    let (mut records, mut designs) = (Vec::new(), Vec::new());
+    t.next_chunk(usize::MAX, &mut records, &mut designs)?;
+    Ok((to_table(&t.reader, records), designs))
 }

@@ -34,6 +34,12 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     if a.designs == 0 {
         return Err(super::bad("--designs must be at least 1"));
     }
+    if a.mc_trials < 2 {
+        return Err(super::bad(format!(
+            "--mc-trials must be at least 2, got {}",
+            a.mc_trials
+        )));
+    }
     let base = Problem::new(hsm_gpu::design::Design::paper_initial());
     let designs = random_designs(&base, a.designs, SEED);
     let mut engines: Vec<Box<dyn Engine>> = Vec::new();

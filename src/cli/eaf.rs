@@ -1,12 +1,13 @@
 //! `hsm-gpu eaf`: EAF at one pose or at every pose of a table.
 
+use super::table_out::{check_stdout_format, TableOut, CHUNK};
 use super::{bad, engine_json, load_problem, num, print_json, EngineArgs};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Args;
 use hsm_gpu::accuracy::PoseStatus;
 use hsm_gpu::geometry::Geometry;
 use hsm_gpu::kinematics::{inverse, Pose};
-use hsm_gpu::table::read_poses;
+use hsm_gpu::table::{pose_component_error, PoseTable, POSE_COLUMNS};
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
@@ -30,27 +31,42 @@ pub struct EafArgs {
     engine: EngineArgs,
 }
 
-/// Parse "x,y,z,theta,psi,phi".
+/// Parse "x,y,z,theta,psi,phi": six finite numbers within the pose limits; an error names the
+/// component at fault.
 pub fn parse_pose(text: &str) -> Result<Pose> {
-    let v: Vec<f64> = text
-        .split(',')
-        .map(|s| s.trim().parse::<f64>())
-        .collect::<Result<_, _>>()
-        .map_err(|_| {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    if parts.len() != 6 {
+        return Err(bad(format!(
+            "--pose `{text}`: expected six numbers x,y,z,theta,psi,phi (mm, degrees), got {}",
+            parts.len()
+        )));
+    }
+    let mut v = [0.0; 6];
+    for (k, part) in parts.iter().enumerate() {
+        let name = POSE_COLUMNS[k];
+        v[k] = part.parse::<f64>().map_err(|_| {
             bad(format!(
-                "--pose `{text}`: expected six numbers x,y,z,theta,psi,phi (mm, degrees)"
+                "--pose `{text}`: component {name} `{part}` is not a number (expected \
+                 x,y,z,theta,psi,phi in mm and degrees)"
             ))
         })?;
-    if v.len() != 6 || v.iter().any(|x| !x.is_finite()) {
-        return Err(bad(format!(
-            "--pose `{text}`: expected six finite numbers x,y,z,theta,psi,phi (mm, degrees), got {}",
-            v.len()
-        )));
+        if let Some(why) = pose_component_error(k, v[k]) {
+            return Err(bad(format!("--pose `{text}`: component {name}: {why}")));
+        }
     }
     Ok(Pose::from_degrees(v[0], v[1], v[2], v[3], v[4], v[5]))
 }
 
 pub fn run(a: &EafArgs) -> Result<()> {
+    if a.pose.is_some() && a.out.is_some() {
+        return Err(bad(
+            "--out writes the table of --poses; the result at one --pose is printed on stdout \
+             (drop --out, or put the pose in a table and give --poses)",
+        ));
+    }
+    if let Some(out) = &a.out {
+        check_stdout_format(out, a.json)?;
+    }
     let problem = load_problem(&a.design)?;
     let g = Geometry::from_design(&problem.design);
     match (&a.pose, &a.poses) {
@@ -99,43 +115,48 @@ pub fn run(a: &EafArgs) -> Result<()> {
             }
         }
         (None, Some(path)) => {
-            let (table, poses) = read_poses(path)?;
+            let out = a.out.as_ref().expect("clap requires --out");
+            let mut table = PoseTable::open(path)?;
             let sel = a.engine.select()?;
-            let designs = vec![problem.design; poses.len()];
-            let values = sel.engine.eaf_pairs(&designs, &poses)?;
-            let mut header = table.header.clone();
+            let mut header = table.header().to_vec();
             header.extend(["reachable", "in_stroke", "eaf"].map(String::from));
             header.extend((1..=6).map(|i| format!("lambda{i}")));
             header.push("status".into());
-            let mut rows = Vec::with_capacity(poses.len());
-            for ((row, pose), v) in table.rows.iter().zip(&poses).zip(&values) {
-                let sol = inverse(&g, pose).ok();
-                let mut r = row.clone();
-                r.push(v.status.reachable().to_string());
-                r.push(sol.map(|s| s.in_stroke).unwrap_or(false).to_string());
-                r.push(if v.eaf.is_finite() {
-                    format!("{:e}", v.eaf)
-                } else {
-                    String::new()
-                });
-                for i in 0..6 {
-                    r.push(sol.map(|s| format!("{}", s.lambda[i])).unwrap_or_default());
-                }
-                r.push(v.status.name().into());
-                rows.push(r);
+            let mut sink = TableOut::create(out, &header)?;
+            let (mut rows, mut poses) = (Vec::new(), Vec::new());
+            let designs = vec![problem.design; CHUNK];
+            let (mut count, mut ok) = (0usize, 0usize);
+            while table.next_chunk(CHUNK, &mut rows, &mut poses)? > 0 {
+                let values = sel.engine.eaf_pairs(&designs[..poses.len()], &poses)?;
+                sink.rows(&rows, |k| {
+                    let v = &values[k];
+                    let sol = inverse(&g, &poses[k]).ok();
+                    let mut r = Vec::with_capacity(10);
+                    r.push(v.status.reachable().to_string());
+                    r.push(sol.map(|s| s.in_stroke).unwrap_or(false).to_string());
+                    r.push(if v.eaf.is_finite() {
+                        format!("{:e}", v.eaf)
+                    } else {
+                        String::new()
+                    });
+                    for i in 0..6 {
+                        r.push(sol.map(|s| format!("{}", s.lambda[i])).unwrap_or_default());
+                    }
+                    r.push(v.status.name().into());
+                    r
+                })?;
+                count += poses.len();
+                ok += values.iter().filter(|v| v.eaf.is_finite()).count();
             }
-            let out = a.out.as_ref().expect("clap requires --out");
-            super::write_csv(out, &header, &rows)
-                .with_context(|| format!("writing {}", out.display()))?;
-            let ok = values.iter().filter(|v| v.eaf.is_finite()).count();
+            sink.finish()?;
             if a.json {
                 print_json(&serde_json::json!({
-                    "poses": poses.len(), "finite": ok, "out": out, "engine": engine_json(&sel)
+                    "poses": count, "finite": ok, "out": out, "engine": engine_json(&sel)
                 }))
             } else {
                 eprintln!(
                     "{} poses, {} with a finite EAF, written to {}",
-                    poses.len(),
+                    count,
                     ok,
                     out.display()
                 );

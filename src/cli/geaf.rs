@@ -1,12 +1,13 @@
 //! `hsm-gpu geaf`: GEAF and the constraint report of one design or a table of designs.
 
+use super::table_out::{check_stdout_format, TableOut, CHUNK};
 use super::{bad, engine_json, load_problem, num, print_json, EngineArgs};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Args;
 use hsm_gpu::design::Problem;
 use hsm_gpu::engine::Assessment;
 use hsm_gpu::geometry::Geometry;
-use hsm_gpu::table::read_designs;
+use hsm_gpu::table::DesignTable;
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
@@ -33,6 +34,15 @@ pub fn violation_strings(a: &Assessment) -> Vec<String> {
 }
 
 pub fn run(a: &GeafArgs) -> Result<()> {
+    if a.designs.is_none() && a.out.is_some() {
+        return Err(bad(
+            "--out writes the table of --designs; the result of one --design is printed on \
+             stdout (drop --out, or put the design in a table and give --designs)",
+        ));
+    }
+    if let Some(out) = &a.out {
+        check_stdout_format(out, a.json)?;
+    }
     match (&a.design, &a.designs) {
         (Some(path), None) => {
             let p = load_problem(path)?;
@@ -80,57 +90,60 @@ pub fn run(a: &GeafArgs) -> Result<()> {
                 Some(b) => load_problem(b)?,
                 None => Problem::new(hsm_gpu::design::Design::paper_initial()),
             };
-            let (table, designs) = read_designs(path, &base.design)?;
+            let out = a.out.as_ref().expect("clap requires --out");
+            let mut table = DesignTable::open(path, &base.design)?;
             let sel = a.engine.select()?;
-            let valid: Vec<usize> = (0..designs.len())
-                .filter(|&i| designs[i].validate().is_ok())
-                .collect();
-            let batch: Vec<_> = valid.iter().map(|&i| designs[i]).collect();
-            let results = sel.engine.assess(&base, &batch)?;
-            let mut by_row: Vec<Option<Assessment>> = vec![None; designs.len()];
-            for (i, r) in valid.iter().zip(results) {
-                by_row[*i] = Some(r);
-            }
-            let mut header = table.header.clone();
+            let mut header = table.header().to_vec();
             header.extend(["feasible", "geaf", "violations"].map(String::from));
-            let mut rows = Vec::new();
-            let mut feasible = 0;
-            for (k, row) in table.rows.iter().enumerate() {
-                let mut r = row.clone();
-                match &by_row[k] {
-                    Some(res) => {
-                        feasible += res.feasible() as usize;
-                        r.push(res.feasible().to_string());
-                        r.push(
-                            res.geaf_value()
-                                .map(|g| format!("{g:e}"))
-                                .unwrap_or_default(),
-                        );
-                        r.push(violation_strings(res).join(";"));
-                    }
+            let mut sink = TableOut::create(out, &header)?;
+            let (mut rows, mut designs) = (Vec::new(), Vec::new());
+            let (mut count, mut feasible, mut invalid) = (0usize, 0usize, 0usize);
+            while table.next_chunk(CHUNK, &mut rows, &mut designs)? > 0 {
+                let valid: Vec<usize> = (0..designs.len())
+                    .filter(|&i| designs[i].validate().is_ok())
+                    .collect();
+                let batch: Vec<_> = valid.iter().map(|&i| designs[i]).collect();
+                let results = sel.engine.assess(&base, &batch)?;
+                let mut by_row: Vec<Option<Assessment>> = vec![None; designs.len()];
+                for (i, r) in valid.iter().zip(results) {
+                    by_row[*i] = Some(r);
+                }
+                sink.rows(&rows, |k| match &by_row[k] {
+                    Some(res) => vec![
+                        res.feasible().to_string(),
+                        res.geaf_value()
+                            .map(|g| format!("{g:e}"))
+                            .unwrap_or_default(),
+                        violation_strings(res).join(";"),
+                    ],
                     None => {
                         let e = designs[k].validate().unwrap_err();
-                        r.push("false".into());
-                        r.push(String::new());
-                        r.push(format!("invalid design: {e}"));
+                        vec![
+                            "false".into(),
+                            String::new(),
+                            format!("invalid design: {e}"),
+                        ]
                     }
-                }
-                rows.push(r);
+                })?;
+                count += designs.len();
+                invalid += designs.len() - valid.len();
+                feasible += by_row
+                    .iter()
+                    .filter(|r| r.as_ref().is_some_and(|r| r.feasible()))
+                    .count();
             }
-            let out = a.out.as_ref().expect("clap requires --out");
-            super::write_csv(out, &header, &rows)
-                .with_context(|| format!("writing {}", out.display()))?;
+            sink.finish()?;
             if a.json {
                 print_json(&serde_json::json!({
-                    "designs": designs.len(), "feasible": feasible,
-                    "invalid": designs.len() - valid.len(), "out": out, "engine": engine_json(&sel)
+                    "designs": count, "feasible": feasible,
+                    "invalid": invalid, "out": out, "engine": engine_json(&sel)
                 }))
             } else {
                 eprintln!(
                     "{} designs ({} feasible, {} invalid) written to {}",
-                    designs.len(),
+                    count,
                     feasible,
-                    designs.len() - valid.len(),
+                    invalid,
                     out.display()
                 );
                 Ok(())

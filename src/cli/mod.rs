@@ -7,6 +7,7 @@ mod montecarlo;
 mod optimise;
 mod reproduce;
 mod sweep;
+mod table_out;
 mod tolerance;
 mod workspace;
 
@@ -174,8 +175,35 @@ pub fn print_json(v: &serde_json::Value) -> Result<()> {
     Ok(())
 }
 
+/// Exit code of a run interrupted by SIGINT (128 + 2).
+pub const INTERRUPTED: i32 = 130;
+
+/// On SIGINT: remove this process's temporary files (no half-written `.NAME.tmpPID` stays
+/// behind) and exit with [`INTERRUPTED`]. Complete outputs, checkpoints and locks are left as
+/// they are (the lock goes with the process); `--resume` continues.
+fn on_interrupt() {
+    #[cfg(unix)]
+    install_interrupt_handler();
+}
+
+#[cfg(unix)]
+fn install_interrupt_handler() {
+    // The handler thread of signal-hook: the signal only wakes it, the cleanup runs here.
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([signal_hook::consts::SIGINT]) else {
+        return;
+    };
+    std::thread::spawn(move || {
+        if signals.forever().next().is_some() {
+            let removed = hsm_gpu::io::remove_temporaries();
+            eprintln!("interrupted: {removed} temporary file(s) removed");
+            std::process::exit(INTERRUPTED);
+        }
+    });
+}
+
 /// Parse the command line and run the command.
 pub fn main() -> Result<()> {
+    on_interrupt();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {

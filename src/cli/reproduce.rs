@@ -55,6 +55,17 @@ struct Row {
 }
 
 pub fn run(a: &ReproduceArgs) -> Result<()> {
+    // Arguments and the output folder are checked before any work.
+    if a.trials < 2 {
+        return Err(super::bad(format!(
+            "--trials must be at least 2, got {}",
+            a.trials
+        )));
+    }
+    if !a.no_figures {
+        std::fs::create_dir_all(&a.out_dir)
+            .with_context(|| format!("cannot create the --out folder {}", a.out_dir.display()))?;
+    }
     let start = Problem::new(Design::paper_initial());
     let (opt, sel) = run_optimiser(
         &start,
@@ -115,13 +126,11 @@ pub fn run(a: &ReproduceArgs) -> Result<()> {
     let mut figures = Vec::new();
     if !a.no_figures {
         let w = a.out_dir.join("workspace.png");
-        std::fs::create_dir_all(&a.out_dir)?;
         let labelled: Vec<(&str, &workspace::WorkspaceResult)> =
             rows.iter().map(|r| r.name).zip(&spaces).collect();
         hsm_gpu::plot::workspace::workspace_comparison_png(&w, &labelled)
             .with_context(|| format!("cannot write {}", w.display()))?;
         figures.push(w);
-        std::fs::create_dir_all(&a.out_dir)?;
         let f = a.out_dir.join("designs.png");
         let labelled: Vec<(&str, Design)> = rows.iter().map(|r| (r.name, r.design)).collect();
         super::plot_designs(&f, &labelled)?;

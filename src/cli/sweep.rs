@@ -2,12 +2,12 @@
 //! full sweep).
 
 use super::{bad, engine_json, load_problem, montecarlo::progress_bar, print_json, EngineArgs};
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::Args;
 use hsm_gpu::design::Var;
 use hsm_gpu::plot::PngMaps;
 use hsm_gpu::sweep::{
-    self, FullOptions, FullResult, MapRenderer, MapsOptions, NoPlots, Shard, SweepError,
+    self, EngineTag, FullOptions, FullResult, MapRenderer, MapsOptions, NoPlots, Shard, SweepError,
     DEFAULT_CHUNK,
 };
 use std::path::PathBuf;
@@ -53,6 +53,10 @@ pub struct SweepArgs {
     /// With --full: stop after this many chunks (with a checkpoint; --resume continues).
     #[arg(long, value_name = "CHUNKS")]
     pub max_chunks: Option<u64>,
+    /// Write into a folder that holds the outputs of another run (other base design, grid,
+    /// --top, --chunk or engine); without it such a folder is refused.
+    #[arg(long)]
+    pub force: bool,
     /// Maps: skip the PNG images (CSV and JSON only).
     #[arg(long, conflicts_with = "full")]
     pub no_plots: bool,
@@ -82,6 +86,33 @@ fn sweep_err(e: SweepError) -> anyhow::Error {
         SweepError::Input(_) => bad(e),
         e => anyhow::anyhow!(e),
     }
+}
+
+/// Claim the output folder for this run: its lock (a second run there fails, exit 1), its run
+/// identity (a folder of another run is refused unless --force, exit 2), and the removal of
+/// temporary files an interrupted run left (only this shard's, for a shard).
+fn claim_out(
+    dir: &std::path::Path,
+    shard: Option<Shard>,
+    fingerprint: &str,
+    force: bool,
+) -> Result<sweep::FolderLock> {
+    let lock = sweep::lock_folder(dir, shard, "hsm-gpu sweep").map_err(sweep_err)?;
+    sweep::claim_identity(&lock, fingerprint, force).map_err(sweep_err)?;
+    let prefix = match shard.filter(|s| !s.is_whole()) {
+        Some(s) => sweep::full_file(s).trim_end_matches(".json").to_string(),
+        None => String::new(),
+    };
+    let stale = hsm_gpu::io::remove_stale_temporaries(dir, &prefix)
+        .with_context(|| format!("cleaning {}", dir.display()))?;
+    if !stale.is_empty() {
+        eprintln!(
+            "note: removed {} temporary file(s) an interrupted run left in {}",
+            stale.len(),
+            dir.display()
+        );
+    }
+    Ok(lock)
 }
 
 fn rate(eaf: f64, secs: f64) -> serde_json::Value {
@@ -123,6 +154,8 @@ fn run_maps(a: &SweepArgs) -> Result<()> {
     };
     let base = load_problem(&a.design)?;
     let sel = a.engine.select()?;
+    let fp = sweep::maps_folder_fingerprint(&base, grid, &EngineTag::of(sel.engine.as_ref()));
+    let _lock = claim_out(&a.out, None, &fp, a.force)?;
     let opts = MapsOptions {
         grid,
         pairs,
@@ -251,9 +284,18 @@ fn run_full(a: &SweepArgs, n: usize) -> Result<()> {
     };
     let base = load_problem(&a.design)?;
     let sel = a.engine.select()?;
+    let top = a.top.unwrap_or(20);
+    let fp = sweep::full_fingerprint(
+        &base,
+        n,
+        top,
+        a.chunk as u64,
+        &EngineTag::of(sel.engine.as_ref()),
+    );
+    let _lock = claim_out(&a.out, Some(shard), &fp, a.force)?;
     let opts = FullOptions {
         grid: n,
-        top: a.top.unwrap_or(20),
+        top,
         chunk: a.chunk as u64,
         shard,
         resume: a.resume,
@@ -300,6 +342,7 @@ fn run_full(a: &SweepArgs, n: usize) -> Result<()> {
 }
 
 pub fn run_merge(a: &MergeArgs) -> Result<()> {
+    let _lock = sweep::lock_folder(&a.out, None, "hsm-gpu merge").map_err(sweep_err)?;
     let r = sweep::merge_full(&a.inputs, &a.out).map_err(sweep_err)?;
     if a.json {
         let mut v = full_json(&r);

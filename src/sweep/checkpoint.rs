@@ -5,6 +5,7 @@ use super::error::{input, SweepError};
 use super::files::{read_json, write_json};
 use super::full::{full_file, FullResult};
 use super::full_state::FullState;
+use super::result_check::check_result;
 use super::shard::Shard;
 use std::path::Path;
 
@@ -45,6 +46,7 @@ pub(super) fn resume_point(
     if out.is_file() {
         if let Ok(r) = read_json::<FullResult>(out) {
             if matches(&r) && r.complete {
+                check_result(&r).map_err(|e| input(format!("{}: {e}", out.display())))?;
                 return Ok(Start::Complete(r));
             }
         }
@@ -58,6 +60,14 @@ pub(super) fn resume_point(
                 ckpt.display(),
                 r.fingerprint,
                 r.shard
+            )));
+        }
+        check_result(&r).map_err(|e| input(format!("{}: {e}", ckpt.display())))?;
+        if r.complete {
+            return Err(input(format!(
+                "{}: a checkpoint must be incomplete, this one says all {} chunks are done",
+                ckpt.display(),
+                r.chunks_done
             )));
         }
         let state =

@@ -14,6 +14,9 @@ pub enum SweepError {
     /// Bad parameters or input files (the CLI exits with 2).
     #[error("{0}")]
     Input(String),
+    /// The output folder is held by another run (the CLI exits with 1).
+    #[error("{}: the output folder is in use by {holder}; wait for it to finish or choose another --out", path.display())]
+    Locked { path: PathBuf, holder: String },
     /// A file or folder could not be read or written.
     #[error("{}", path.display())]
     Io {

@@ -19,6 +19,7 @@ pub(super) fn write_json<T: Serialize>(path: &Path, v: &T) -> Result<(), SweepEr
 }
 
 pub(super) fn read_json<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T, SweepError> {
-    let text = std::fs::read_to_string(path).map_err(|e| io_err(path, e))?;
-    serde_json::from_str(&text).map_err(|e| input(format!("{}: {e}", path.display())))
+    // Bytes, not text: a file that is not UTF-8 is bad input like any other malformed one.
+    let bytes = std::fs::read(path).map_err(|e| io_err(path, e))?;
+    serde_json::from_slice(&bytes).map_err(|e| input(format!("{}: {e}", path.display())))
 }

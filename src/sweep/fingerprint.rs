@@ -1,6 +1,7 @@
 //! Fingerprints: hashes of everything an output depends on (base problem, grid, engine), so a
 //! resumed run or a merge only combines outputs of the same parameters.
 
+use crate::design::Problem;
 use crate::engine::Engine;
 use serde::{Deserialize, Serialize};
 
@@ -32,4 +33,15 @@ pub fn fnv1a64(bytes: &[u8]) -> u64 {
 
 pub(super) fn fingerprint(text: &str) -> String {
     format!("{:016x}", fnv1a64(text.as_bytes()))
+}
+
+/// The run identity of a map sweep's folder: its base problem, grid and engine (the maps of
+/// any pairs of one such run may share a folder).
+pub fn maps_folder_fingerprint(base: &Problem, grid: usize, e: &EngineTag) -> String {
+    fingerprint(&format!(
+        "hsm-gpu sweep maps folder v1\n{}\ngrid={grid}\nengine={}/{}\n",
+        base.to_toml(),
+        e.name,
+        e.precision
+    ))
 }

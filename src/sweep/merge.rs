@@ -5,6 +5,7 @@ use super::error::{input, io_err, SweepError};
 use super::files::read_json;
 use super::full::{write_full_outputs, FullHeader, FullResult, TopDesign};
 use super::full_state::FullState;
+use super::result_check::check_result;
 use super::shard::Shard;
 use crate::design::Design;
 use std::collections::BTreeMap;
@@ -51,6 +52,9 @@ pub fn merge_results(parts: &[(String, FullResult)]) -> Result<FullResult, Sweep
     let count = first.shard.count;
     let mut seen: BTreeMap<u64, &str> = BTreeMap::new();
     let mut state: Option<FullState> = None;
+    for (name, r) in parts {
+        check_result(r).map_err(|e| input(format!("{name}: {e}")))?;
+    }
     for (name, r) in parts {
         if r.format != first.format || r.fingerprint != first.fingerprint {
             return Err(input(format!(

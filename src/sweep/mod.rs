@@ -26,7 +26,9 @@
 //! * [`tables`]: the CSV tables (map cells, best designs, marginals);
 //! * [`exact_sum`]: the order-independent exact sum; `full_state`: the full grid's
 //!   accumulated state; [`full`]: the full-grid job; [`checkpoint`]: its checkpoint and resume;
-//! * [`merge`]: combining shard results;
+//! * [`merge`]: combining shard results; [`result_check`]: the invariants of a full result or
+//!   checkpoint, checked whenever one is read;
+//! * [`lock`]: the exclusive lock on an output folder and its run identity;
 //! * [`error`], `files`: the error type and the JSON/atomic file helpers.
 
 pub mod args;
@@ -39,10 +41,12 @@ pub mod fingerprint;
 pub mod full;
 mod full_state;
 pub mod grid;
+pub mod lock;
 pub mod map;
 pub mod maps;
 pub mod merge;
 pub mod render;
+pub mod result_check;
 pub mod shard;
 pub mod tables;
 
@@ -55,12 +59,13 @@ pub use cell::Cell;
 pub use checkpoint::checkpoint_file;
 pub use error::SweepError;
 pub use exact_sum::ExactSum;
-pub use fingerprint::{fnv1a64, EngineTag};
+pub use fingerprint::{fnv1a64, maps_folder_fingerprint, EngineTag};
 pub use full::{
     full_file, full_fingerprint, full_shard_designs, run_full, FullOptions, FullReport, FullResult,
     LevelStats, TopDesign, VarMarginal,
 };
 pub use grid::{decode_index, full_design, full_levels, levels};
+pub use lock::{claim_identity, lock_folder, FolderLock};
 pub use map::{compute_map, map_fingerprint, map_stem, BestCell, MapResult, MapSummary};
 pub use maps::{
     maps_cells, run_maps, MapsOptions, MapsReport, MapsSummary, OVERVIEW_FILE, SUMMARY_FILE,
