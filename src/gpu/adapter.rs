@@ -63,9 +63,68 @@ fn backends() -> wgpu::Backends {
 }
 
 fn new_instance() -> wgpu::Instance {
+    quiet_headless_wayland_probe();
     let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
     desc.backends = backends();
     wgpu::Instance::new(desc)
+}
+
+/// Keep Mesa's device-select layer from printing `error: XDG_RUNTIME_DIR is invalid or not set`
+/// on a headless machine.
+///
+/// wgpu's Vulkan instance always enables the platform's surface extensions (wgpu 30 has no
+/// instance option to leave them out), and Mesa's implicit layer `VK_LAYER_MESA_device_select`,
+/// seeing `VK_KHR_wayland_surface`, calls `wl_display_connect(NULL)` in
+/// `vkEnumeratePhysicalDevices` to order the GPUs by the compositor's. Without
+/// `XDG_RUNTIME_DIR` libwayland cannot form a socket path and logs that error on stderr before
+/// failing; the layer then goes on as without a compositor. When the connection cannot succeed
+/// anyway (no absolute `XDG_RUNTIME_DIR`, no `WAYLAND_SOCKET`, no absolute `WAYLAND_DISPLAY`),
+/// this points `XDG_RUNTIME_DIR` at a private empty directory, as Qt does
+/// (`$TMPDIR/runtime-<uid>`, mode 0700, owned by this user): the connection then fails
+/// quietly with the same result, and the layer's other choices (`MESA_VK_DEVICE_SELECT`,
+/// `DRI_PRIME`, the boot VGA) are untouched. Only this process's environment changes, once,
+/// before its first Vulkan call (every instance is made after this), and never when the user
+/// set the variable. Disabling the layer (`NODEVICE_SELECT=1`) would also silence it, but
+/// would change the adapter order on multi-GPU machines.
+fn quiet_headless_wayland_probe() {
+    #[cfg(all(unix, not(target_os = "macos"), not(target_os = "android")))]
+    {
+        static ONCE: std::sync::Once = std::sync::Once::new();
+        ONCE.call_once(|| {
+            let absolute = |name: &str| {
+                std::env::var_os(name).is_some_and(|v| std::path::Path::new(&v).is_absolute())
+            };
+            if absolute("XDG_RUNTIME_DIR")
+                || std::env::var_os("WAYLAND_SOCKET").is_some()
+                || absolute("WAYLAND_DISPLAY")
+            {
+                return;
+            }
+            if let Some(dir) = private_runtime_dir() {
+                // Before any Vulkan call of this process (the Once blocks every other caller
+                // of `new_instance` until it is done), so no driver thread reads the
+                // environment meanwhile.
+                std::env::set_var("XDG_RUNTIME_DIR", dir);
+            }
+        });
+    }
+}
+
+/// `$TMPDIR/runtime-<uid>`: created with mode 0700, or reused when it is a real directory
+/// (not a link) owned by this user with mode 0700; `None` otherwise.
+#[cfg(all(unix, not(target_os = "macos"), not(target_os = "android")))]
+fn private_runtime_dir() -> Option<std::path::PathBuf> {
+    use std::os::unix::fs::{DirBuilderExt, MetadataExt, PermissionsExt};
+    // The effective uid owns /proc/self.
+    let uid = std::fs::metadata("/proc/self").ok()?.uid();
+    let dir = std::env::temp_dir().join(format!("runtime-{uid}"));
+    if std::fs::DirBuilder::new().mode(0o700).create(&dir).is_err() {
+        let m = std::fs::symlink_metadata(&dir).ok()?;
+        if !m.is_dir() || m.uid() != uid || m.permissions().mode() & 0o777 != 0o700 {
+            return None;
+        }
+    }
+    Some(dir)
 }
 
 fn type_rank(t: wgpu::DeviceType) -> u32 {
@@ -103,21 +162,19 @@ pub(super) fn choose(options: &GpuOptions) -> Result<ChosenAdapter, EngineError>
     let all = pollster::block_on(instance.enumerate_adapters(backends()));
     if all.is_empty() {
         return Err(EngineError::NoAdapter(
-            "wgpu found no adapter (no Vulkan, Metal or DX12 driver?)".into(),
+            "no Vulkan, Metal or DX12 adapter".into(),
         ));
     }
-    let seen: Vec<String> = all
-        .iter()
-        .map(|a| describe(&a.get_info()).to_string())
-        .collect();
+    let mut seen: Vec<String> = all.iter().map(|a| a.get_info().name).collect();
+    seen.dedup();
     let mut candidates: Vec<wgpu::Adapter> = all
         .into_iter()
         .filter(|a| options.allow_software || a.get_info().device_type != wgpu::DeviceType::Cpu)
         .collect();
     if candidates.is_empty() {
         return Err(EngineError::NoAdapter(format!(
-            "only software adapters found ({}); allow them with --backend gpu",
-            seen.join("; ")
+            "software adapter only: {}; --backend gpu uses it",
+            seen.join(", ")
         )));
     }
     let wants_f64 = options.precision == Precision::F64;
