@@ -190,3 +190,45 @@ fn the_sweep_draws_through_the_png_renderer_and_reports_its_errors() {
     assert_eq!(err.to_string(), path.display().to_string());
     assert!(std::error::Error::source(&err).is_some());
 }
+
+#[test]
+fn shared_and_per_map_colour_ranges() {
+    use hsm_gpu::plot::{ColourScale, PngMapsWith};
+    use hsm_gpu::sweep::{run_maps, MapsOptions};
+    let p = Problem::new(Design::paper_optimum());
+    let e = FastEngine::new();
+    let opts = MapsOptions {
+        grid: 6,
+        pairs: vec![(Var::H, Var::Beta), (Var::L, Var::RB)],
+        chunk: 100,
+        resume: false,
+    };
+    let shared = tempfile::tempdir().unwrap();
+    run_maps(&e, &p, shared.path(), &opts, &PngMapsWith(ColourScale::Shared), &|_| {}).unwrap();
+    let per_map = tempfile::tempdir().unwrap();
+    run_maps(&e, &p, per_map.path(), &opts, &PngMapsWith(ColourScale::PerMap), &|_| {}).unwrap();
+    for name in ["h-beta.png", "l-r_b.png", "overview.png"] {
+        check(&shared.path().join(name), decode_size(&per_map.path().join(name)));
+    }
+    // On the shared range a map is drawn again once every map is known: its image differs from
+    // the one on its own range (the other map spans more).
+    let a = decode(&shared.path().join("h-beta.png")).2;
+    let b = decode(&per_map.path().join("h-beta.png")).2;
+    assert_ne!(a, b, "the shared range redraws the maps");
+}
+
+fn decode_size(path: &Path) -> (u32, u32) {
+    let (w, h, _, _) = decode(path);
+    (w, h)
+}
+
+#[test]
+fn convergence_with_restarts() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("conv.png");
+    let pts: Vec<(f64, f64)> = (1..200)
+        .map(|k| (k as f64 * 24.0, 2e-8 * (1.0 + 300.0 / k as f64)))
+        .collect();
+    plot::convergence_restarts_png(&path, &pts, &[1200.0, 3000.0], "restarts").unwrap();
+    check(&path, plot::CONVERGENCE_SIZE);
+}

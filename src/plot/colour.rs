@@ -125,6 +125,16 @@ impl Reason {
 /// colour), so that a few very poor designs do not flatten the rest of the scale.
 pub const CLIP_SHARE: f64 = 0.02;
 
+/// Which colour range the maps of a sweep are drawn on (`sweep --colour-scale`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ColourScale {
+    /// One range over every map of the sweep (the maps compare by colour).
+    #[default]
+    Shared,
+    /// Each map (and each overview panel) on its own range (each map's detail shows).
+    PerMap,
+}
+
 /// The log10 GEAF colour scale of some maps.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct Scale {
@@ -177,6 +187,11 @@ impl Scale {
 
     fn t(&self, log10: f64) -> f64 {
         (log10 - self.lo) / (self.hi - self.lo)
+    }
+
+    /// The GEAF ratio the colour range spans (top colour over bottom colour).
+    pub(super) fn ratio(&self) -> f64 {
+        10f64.powf(self.hi - self.lo)
     }
 
     /// Decimals for tick labels of this range.

@@ -1,4 +1,5 @@
-//! The optimiser's convergence plot: best GEAF (log scale) against evaluations.
+//! The optimiser's convergence plot: best GEAF against evaluations, both on log scales (the
+//! progress of a run sits in its first few hundred evaluations), with the IPOP restarts marked.
 
 use super::style::{font, render, PlotError};
 use plotters::prelude::*;
@@ -7,17 +8,34 @@ use std::path::Path;
 /// Pixel size of a convergence plot.
 pub const CONVERGENCE_SIZE: (u32, u32) = (800, 500);
 
-/// Best GEAF (log scale) against evaluations ([`CONVERGENCE_SIZE`]). Points whose GEAF is not
-/// a positive finite number are left out.
+/// Best GEAF against evaluations, both on log scales ([`CONVERGENCE_SIZE`]). Points whose
+/// GEAF is not a positive finite number, or whose evaluation count is not positive, are left
+/// out.
 pub fn convergence_png(path: &Path, points: &[(f64, f64)], title: &str) -> Result<(), PlotError> {
+    convergence_restarts_png(path, points, &[], title)
+}
+
+/// [`convergence_png`] with a dashed vertical line and the run number at each evaluation count
+/// of `restarts` (where an IPOP restart began).
+pub fn convergence_restarts_png(
+    path: &Path,
+    points: &[(f64, f64)],
+    restarts: &[f64],
+    title: &str,
+) -> Result<(), PlotError> {
     let pts: Vec<(f64, f64)> = points
         .iter()
         .copied()
-        .filter(|(e, g)| e.is_finite() && g.is_finite() && *g > 0.0)
+        .filter(|(e, g)| e.is_finite() && *e > 0.0 && g.is_finite() && *g > 0.0)
         .collect();
     render(path, CONVERGENCE_SIZE, |root| {
-        let xmax = pts.iter().map(|p| p.0).fold(0.0, f64::max).max(1.0);
-        let xmin = pts.iter().map(|p| p.0).fold(xmax, f64::min).min(0.0);
+        let xmax = pts.iter().map(|p| p.0).fold(10.0, f64::max);
+        let xmin = pts
+            .iter()
+            .map(|p| p.0)
+            .fold(xmax, f64::min)
+            .min(1.0)
+            .max(1.0);
         let (mut ylo, mut yhi) = pts
             .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
@@ -37,11 +55,13 @@ pub fn convergence_png(path: &Path, points: &[(f64, f64)], title: &str) -> Resul
             .margin(16)
             .x_label_area_size(50)
             .y_label_area_size(90)
-            .build_cartesian_2d(xmin..xmax * 1.02, (ylo..yhi).log_scale())?;
+            .build_cartesian_2d((xmin..xmax * 1.2).log_scale(), (ylo..yhi).log_scale())?;
         chart
             .configure_mesh()
-            .x_desc("evaluations")
-            .y_desc("best GEAF")
+            .x_desc("evaluations (log scale)")
+            .y_desc("best feasible GEAF (log scale)")
+            .x_labels(12)
+            .y_labels(12)
             .x_label_formatter(&|v| format!("{v:.0}"))
             .y_label_formatter(&|v| format!("{v:.1e}"))
             .label_style(font(14))
@@ -49,16 +69,40 @@ pub fn convergence_png(path: &Path, points: &[(f64, f64)], title: &str) -> Resul
             .light_line_style(RGBColor(235, 235, 235))
             .draw()?;
         let blue = RGBColor(31, 119, 180);
+        let grey = RGBColor(150, 150, 150);
+        for (k, &r) in restarts.iter().enumerate() {
+            if !(r > xmin && r < xmax * 1.2) {
+                continue;
+            }
+            // dashed: short segments in log y
+            let steps = 40;
+            let ratio = (yhi / ylo).powf(1.0 / steps as f64);
+            chart.draw_series((0..steps).step_by(2).map(|s| {
+                let y0 = ylo * ratio.powi(s);
+                PathElement::new(vec![(r, y0), (r, y0 * ratio)], grey.stroke_width(1))
+            }))?;
+            chart.draw_series(std::iter::once(Text::new(
+                format!("restart {}", k + 1),
+                (r * 1.03, yhi / 1.25),
+                font(12),
+            )))?;
+        }
         chart.draw_series(LineSeries::new(pts.iter().copied(), blue.stroke_width(2)))?;
         if pts.len() <= 200 {
             chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, blue.filled())))?;
         }
         let (xr, yr) = chart.plotting_area().get_pixel_range();
         let note = match pts.last() {
-            Some(&(e, g)) => format!("best GEAF {g:.4e} after {e:.0} evaluations"),
+            Some(&(e, g)) if restarts.is_empty() => {
+                format!("best GEAF {g:.4e} after {e:.0} evaluations")
+            }
+            Some(&(e, g)) => format!(
+                "best GEAF {g:.4e} after {e:.0} evaluations, {} restarts (dashed)",
+                restarts.len()
+            ),
             None => "no feasible design yet".to_string(),
         };
-        root.draw(&Text::new(note, (xr.end - 330, yr.start + 12), font(14)))?;
+        root.draw(&Text::new(note, (xr.end - 420, yr.end - 30), font(14)))?;
         Ok(())
     })
 }

@@ -1,7 +1,8 @@
 //! HexaSlide designs drawn like the paper's Fig. 5: top and side views at the region-centre
-//! pose.
+//! pose, with a legend, the design's variables with units and its GEAF.
 
 use super::style::{font, render, PlotError};
+use crate::accuracy::{geaf, EafMethod};
 use crate::design::{Design, RegionSpec, Var};
 use crate::geometry::Geometry;
 use crate::kinematics::{inverse, Pose};
@@ -14,15 +15,27 @@ use std::path::Path;
 pub const DESIGN_PANEL: u32 = 460;
 /// Height of the side view of a design in [`designs_png`].
 pub const DESIGN_SIDE: u32 = 330;
-/// Height of the text line under each design's views.
-const DESIGN_FOOTER: u32 = 40;
+/// Height of the text lines under each design's views.
+const DESIGN_FOOTER: u32 = 62;
+/// Height of the legend strip under every column.
+const DESIGN_LEGEND: u32 = 56;
+/// The side view looks horizontally along this azimuth (degrees from x) plus 90: its
+/// horizontal axis u = x cos(a) + y sin(a) lies off every mirror line of the three-fold
+/// symmetric design, so no chain hides another (the x-z view hid three of the six).
+pub const SIDE_VIEW_AZIMUTH: f64 = 20.0;
 
 /// Pixel size of [`designs_png`] for `n` designs.
 pub fn designs_size(n: usize) -> (u32, u32) {
     (
         DESIGN_PANEL * n.max(1) as u32,
-        DESIGN_PANEL + DESIGN_SIDE + DESIGN_FOOTER,
+        DESIGN_PANEL + DESIGN_SIDE + DESIGN_FOOTER + DESIGN_LEGEND,
     )
+}
+
+/// The horizontal coordinate of the side view.
+fn side_u(p: &Vec3) -> f64 {
+    let a = SIDE_VIEW_AZIMUTH.to_radians();
+    p.x * a.cos() + p.y * a.sin()
 }
 
 /// What is drawn of one design.
@@ -48,8 +61,10 @@ fn drawing(d: &Design) -> Drawing {
 }
 
 /// Draw HexaSlide designs like the paper's Fig. 5: per design a column with the top view (x-y)
-/// above the side view (x-z): base circle, the six rails from A_i,0 to A_i,1, the sliders and
-/// links at the region-centre pose, and the platform hexagon. Size: [`designs_size`].
+/// above a side view (horizontal axis u at [`SIDE_VIEW_AZIMUTH`] to x, so all six chains show):
+/// the r_a circle, the six rails from A_i,0 (square) to A_i,1, the sliders and links at the
+/// region-centre pose, and the platform hexagon; under them the variables with units and the
+/// GEAF over the default region, and one legend for all columns. Size: [`designs_size`].
 pub fn designs_png(path: &Path, designs: &[(&str, Design)]) -> Result<(), PlotError> {
     let size = designs_size(designs.len());
     render(path, size, |root| {
@@ -67,7 +82,7 @@ pub fn designs_png(path: &Path, designs: &[(&str, Design)]) -> Result<(), PlotEr
             }
             reach = pts
                 .iter()
-                .map(|p| p.x.abs().max(p.y.abs()))
+                .map(|p| p.x.hypot(p.y))
                 .fold(reach.max(d.r_a), f64::max);
             zmax = pts.iter().map(|p| p.z).fold(zmax, f64::max);
         }
@@ -78,7 +93,9 @@ pub fn designs_png(path: &Path, designs: &[(&str, Design)]) -> Result<(), PlotEr
         let zhi = (zlo + 2.0 * reach * aspect).max(zmax * 1.1);
         for (k, ((label, d), dr)) in designs.iter().zip(drawings).enumerate() {
             let x0 = k as i32 * DESIGN_PANEL as i32;
-            let col = root.clone().shrink((x0, 0), (DESIGN_PANEL, size.1));
+            let col = root
+                .clone()
+                .shrink((x0, 0), (DESIGN_PANEL, size.1 - DESIGN_LEGEND));
             let (top, rest) = col.split_vertically(DESIGN_PANEL);
             let (side, footer) = rest.split_vertically(DESIGN_SIDE);
 
@@ -157,13 +174,16 @@ pub fn designs_png(path: &Path, designs: &[(&str, Design)]) -> Result<(), PlotEr
 
             // side view
             let mut c = ChartBuilder::on(&side)
-                .caption(format!("{label}: side view"), font(18))
+                .caption(
+                    format!("{label}: side view (u at {SIDE_VIEW_AZIMUTH:.0} deg to x)"),
+                    font(16),
+                )
                 .margin(10)
                 .x_label_area_size(36)
                 .y_label_area_size(56)
                 .build_cartesian_2d(-reach..reach, zlo..zhi)?;
             c.configure_mesh()
-                .x_desc("x [mm]")
+                .x_desc("u [mm]")
                 .y_desc("z [mm]")
                 .x_label_formatter(&|v| format!("{v:.0}"))
                 .y_label_formatter(&|v| format!("{v:.0}"))
@@ -179,30 +199,45 @@ pub fn designs_png(path: &Path, designs: &[(&str, Design)]) -> Result<(), PlotEr
             )))?;
             for i in 0..CHAINS {
                 c.draw_series(std::iter::once(PathElement::new(
-                    vec![(dr.a0[i].x, dr.a0[i].z), (dr.a1[i].x, dr.a1[i].z)],
+                    vec![
+                        (side_u(&dr.a0[i]), dr.a0[i].z),
+                        (side_u(&dr.a1[i]), dr.a1[i].z),
+                    ],
                     rail.stroke_width(6),
+                )))?;
+                let (u, z) = (side_u(&dr.a0[i]), dr.a0[i].z);
+                c.draw_series(std::iter::once(Rectangle::new(
+                    [
+                        (u - reach * 0.012, z - reach * 0.012),
+                        (u + reach * 0.012, z + reach * 0.012),
+                    ],
+                    RGBColor(60, 60, 60).filled(),
                 )))?;
             }
             match &dr.pose {
                 Some((s, b, centre)) => {
                     for i in 0..CHAINS {
                         c.draw_series(std::iter::once(PathElement::new(
-                            vec![(s[i].x, s[i].z), (b[i].x, b[i].z)],
+                            vec![(side_u(&s[i]), s[i].z), (side_u(&b[i]), b[i].z)],
                             link.stroke_width(2),
                         )))?;
                         c.draw_series(std::iter::once(Circle::new(
-                            (s[i].x, s[i].z),
+                            (side_u(&s[i]), s[i].z),
                             5,
                             link.filled(),
                         )))?;
                     }
-                    let xs = b.iter().map(|p| p.x);
-                    let lo = xs.clone().fold(f64::INFINITY, f64::min);
-                    let hi = xs.fold(f64::NEG_INFINITY, f64::max);
+                    let us = b.iter().map(side_u);
+                    let lo = us.clone().fold(f64::INFINITY, f64::min);
+                    let hi = us.fold(f64::NEG_INFINITY, f64::max);
                     c.draw_series(std::iter::once(PathElement::new(
                         vec![(lo, centre.z), (hi, centre.z)],
                         plat.stroke_width(5),
                     )))?;
+                    c.draw_series(
+                        b.iter()
+                            .map(|p| Circle::new((side_u(p), p.z), 4, plat.filled())),
+                    )?;
                 }
                 None => {
                     c.plotting_area().draw(&Text::new(
@@ -213,17 +248,106 @@ pub fn designs_png(path: &Path, designs: &[(&str, Design)]) -> Result<(), PlotEr
                 }
             }
 
-            let text = format!(
-                "h {:.1} mm, beta {:.2}, psi {:.2} deg, l {:.1}, r_b {:.1} mm, alpha {:.2} deg",
-                d.get(Var::H),
-                d.get(Var::Beta),
-                d.get(Var::Psi),
-                d.get(Var::L),
-                d.get(Var::RB),
-                d.get(Var::Alpha)
-            );
-            footer.draw(&Text::new(text, (10, 10), font(12)))?;
+            let g = Geometry::from_design(d);
+            let geaf_text = match Region::new(&g, &RegionSpec::default()) {
+                Some(r) => {
+                    let v = geaf(&g, &r, EafMethod::Determinant);
+                    if v.geaf.is_finite() {
+                        format!(
+                            "GEAF {:.4e} (mean EAF over {} region poses)",
+                            v.geaf, v.poses
+                        )
+                    } else {
+                        "GEAF undefined (a region pose is unreachable or singular)".to_string()
+                    }
+                }
+                None => "GEAF undefined (no central region)".to_string(),
+            };
+            let lines = [
+                geaf_text,
+                format!(
+                    "h {:.1} mm, beta {:.2} deg, psi {:.2} deg, l {:.1} mm,",
+                    d.get(Var::H),
+                    d.get(Var::Beta),
+                    d.get(Var::Psi),
+                    d.get(Var::L),
+                ),
+                format!(
+                    "r_b {:.1} mm, alpha {:.2} deg (r_a {:.0} mm, stroke {:.0} mm)",
+                    d.get(Var::RB),
+                    d.get(Var::Alpha),
+                    d.r_a,
+                    d.lambda_max
+                ),
+            ];
+            for (k, line) in lines.iter().enumerate() {
+                footer.draw(&Text::new(line.as_str(), (12, 4 + 19 * k as i32), font(13)))?;
+            }
         }
+        let strip = root
+            .clone()
+            .shrink((0, size.1 - DESIGN_LEGEND), (size.0, DESIGN_LEGEND));
+        design_legend(&strip, rail, link, plat)?;
         Ok(())
     })
+}
+
+/// The legend strip: what each mark of the views is.
+fn design_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    rail: RGBColor,
+    link: RGBColor,
+    plat: RGBColor,
+) -> super::style::DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let dark = RGBColor(60, 60, 60);
+    let circle = RGBColor(170, 170, 170);
+    let (w, _) = area.dim_in_pixel();
+    let items: [(&str, u8); 7] = [
+        ("r_a circle (rail starts)", 0),
+        ("rail A_i,0 .. A_i,1", 1),
+        ("rail start A_i,0", 2),
+        ("slider", 3),
+        ("link", 4),
+        ("platform, joints B_i", 5),
+        ("(region-centre pose)", 6),
+    ];
+    let per_row = 4usize;
+    let step = (w as i32 - 20) / per_row as i32;
+    for (k, (text, kind)) in items.iter().enumerate() {
+        let x = 12 + step * (k % per_row) as i32;
+        let y = 12 + 24 * (k / per_row) as i32;
+        match *kind {
+            0 => area.draw(&PathElement::new(
+                vec![(x, y), (x + 26, y)],
+                circle.stroke_width(1),
+            ))?,
+            1 => area.draw(&PathElement::new(
+                vec![(x, y), (x + 26, y)],
+                rail.stroke_width(6),
+            ))?,
+            2 => area.draw(&Rectangle::new(
+                [(x + 9, y - 4), (x + 17, y + 4)],
+                dark.filled(),
+            ))?,
+            3 => area.draw(&Circle::new((x + 13, y), 5, link.filled()))?,
+            4 => area.draw(&PathElement::new(
+                vec![(x, y), (x + 26, y)],
+                link.stroke_width(2),
+            ))?,
+            5 => {
+                area.draw(&Rectangle::new(
+                    [(x, y - 5), (x + 26, y + 5)],
+                    plat.mix(0.25).filled(),
+                ))?;
+                area.draw(&Circle::new((x + 13, y), 4, plat.filled()))?;
+            }
+            _ => {}
+        }
+        let tx = if *kind == 6 { x } else { x + 34 };
+        area.draw(&Text::new(*text, (tx, y - 7), font(13)))?;
+    }
+    Ok(())
 }

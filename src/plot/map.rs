@@ -19,6 +19,30 @@ pub(super) fn axis_label(v: Var) -> String {
     format!("{} [{}]", v.name(), v.unit())
 }
 
+/// A tick label with as many decimals as the axis span needs: "600" on a 600..1400 mm axis,
+/// not "600.0".
+pub(super) fn tick(v: f64, span: &Range<f64>) -> String {
+    let w = (span.end - span.start).abs();
+    let decimals = if w >= 20.0 {
+        0
+    } else if w >= 2.0 {
+        1
+    } else {
+        2
+    };
+    let text = format!("{v:.decimals$}");
+    // "-0" reads as a different number from "0"
+    if text
+        .trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        text.trim_start_matches('-').to_string()
+    } else {
+        text
+    }
+}
+
 /// Data range of a map axis: the levels with half a cell either side.
 pub(super) fn axis_range(levels: &[f64]) -> Range<f64> {
     let n = levels.len();
@@ -57,9 +81,11 @@ fn in_range(r: &Range<f64>, v: f64) -> bool {
     v >= r.start && v <= r.end
 }
 
-/// Draw the base-design and best-cell markers on a map chart.
+/// Draw the base-design and best-cell markers of a map chart on `root`, at the chart's pixel
+/// positions: a marker on a border cell is drawn whole, not clipped by the plotting area.
 pub(super) fn draw_markers<DB: DrawingBackend>(
-    chart: &mut ChartContext<
+    root: &DrawingArea<DB, Shift>,
+    chart: &ChartContext<
         '_,
         DB,
         Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
@@ -75,19 +101,41 @@ where
 {
     let bx = base.get(map.x);
     let by = base.get(map.y);
+    let (ox, oy) = root.get_base_pixel();
+    let px = |x: f64, y: f64| {
+        let (u, v) = chart.backend_coord(&(x, y));
+        (u - ox, v - oy)
+    };
     if in_range(xr, bx) && in_range(yr, by) {
-        base_marker(chart.plotting_area(), (bx, by), size)?;
+        base_marker(root, px(bx, by), size)?;
     }
     if let Some(b) = map.best() {
-        best_marker(chart.plotting_area(), (b.x, b.y), size)?;
+        best_marker(root, px(b.x, b.y), size)?;
     }
     Ok(())
 }
 
-/// Draw one map as PNG ([`MAP_SIZE`]).
+/// Draw one map as PNG ([`MAP_SIZE`]) on its own colour range.
 pub fn map_png(path: &Path, map: &MapResult, base: &Problem) -> Result<(), PlotError> {
+    map_png_on(path, map, base, &[])
+}
+
+/// Draw one map as PNG ([`MAP_SIZE`]) on the colour range shared by `all` (the sweep's maps;
+/// empty: the map's own range). The image states what the range spans, as a GEAF ratio, and
+/// what the map itself spans.
+pub fn map_png_on(
+    path: &Path,
+    map: &MapResult,
+    base: &Problem,
+    all: &[MapResult],
+) -> Result<(), PlotError> {
     render(path, MAP_SIZE, |root| {
-        let scale = Scale::of(std::iter::once(map));
+        let own = Scale::of(std::iter::once(map));
+        let scale = if all.len() > 1 {
+            Scale::of(all.iter())
+        } else {
+            own
+        };
         let (left, right) = root.split_horizontally(MAP_SIZE.1 as i32);
         let xr = axis_range(&map.xs);
         let yr = axis_range(&map.ys);
@@ -114,14 +162,31 @@ pub fn map_png(path: &Path, map: &MapResult, base: &Problem) -> Result<(), PlotE
             .y_desc(axis_label(map.y))
             .x_labels(8)
             .y_labels(8)
+            .x_label_formatter(&|v| tick(*v, &xr))
+            .y_label_formatter(&|v| tick(*v, &yr))
             .label_style(font(14))
             .axis_desc_style(font(16))
             .draw()?;
         let px = chart.plotting_area().get_pixel_range();
         paint_cells(root, px, map, &scale)?;
-        draw_markers(&mut chart, map, &base.design, &xr, &yr, 7)?;
+        draw_markers(root, &chart, map, &base.design, &xr, &yr, 7)?;
         let (bar_area, legend_area) = right.split_vertically(400);
         colour_bar(&bar_area.margin(50, 0, 0, 60), &scale)?;
+        let note = if all.len() > 1 {
+            vec![
+                format!("colours shared by {} maps:", all.len()),
+                format!("GEAF x{:.2} bottom to top;", scale.ratio()),
+                format!("this map spans x{:.2}", own.ratio()),
+            ]
+        } else {
+            vec![
+                "this map's own colour range:".to_string(),
+                format!("GEAF x{:.2} bottom to top", scale.ratio()),
+            ]
+        };
+        for (k, line) in note.iter().enumerate() {
+            bar_area.draw(&Text::new(line.as_str(), (12, 2 + 15 * k as i32), font(12)))?;
+        }
         let reasons = reasons_present(std::iter::once(map));
         legend(&legend_area, (20, 20), &reasons, map.best().is_some())?;
         if let Some(b) = map.best() {

@@ -7,8 +7,11 @@ use std::error::Error;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
-/// The bundled font (DejaVu Sans; licence in data/fonts/).
-static FONT: &[u8] = include_bytes!("../../data/fonts/DejaVuSans.ttf");
+use super::text::{GlyphText, FONT};
+
+/// The backend every plot draws on: the bitmap, with [`GlyphText`]'s text.
+pub(super) type Backend<'a> = GlyphText<BitMapBackend<'a>>;
+
 const SANS: &str = "sans-serif";
 
 /// What can go wrong drawing a plot. Each variant displays its context (the file); the cause
@@ -59,7 +62,7 @@ pub(super) fn font(size: u32) -> TextStyle<'static> {
 pub(super) fn render(
     path: &Path,
     size: (u32, u32),
-    draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> DrawResult,
+    draw: impl FnOnce(&DrawingArea<Backend<'_>, Shift>) -> DrawResult,
 ) -> Result<(), PlotError> {
     register_font();
     let fail = |source: Box<dyn Error + Send + Sync>| PlotError::Draw {
@@ -68,7 +71,7 @@ pub(super) fn render(
     };
     let mut buf = vec![255u8; size.0 as usize * size.1 as usize * 3];
     {
-        let root = BitMapBackend::with_buffer(&mut buf, size).into_drawing_area();
+        let root = GlyphText::new(BitMapBackend::with_buffer(&mut buf, size)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| fail(e.into()))?;
         draw(&root).map_err(fail)?;
         root.present().map_err(|e| fail(e.into()))?;

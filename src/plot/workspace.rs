@@ -44,7 +44,7 @@ type DrawResult = Result<(), Box<dyn std::error::Error>>;
 fn render(
     path: &Path,
     size: (u32, u32),
-    draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> DrawResult,
+    draw: impl FnOnce(&DrawingArea<super::style::Backend<'_>, Shift>) -> DrawResult,
 ) -> Result<(), WorkspacePlotError> {
     register_font();
     let fail = |m: String| WorkspacePlotError::Draw {
@@ -53,7 +53,8 @@ fn render(
     };
     let mut buf = vec![255u8; size.0 as usize * size.1 as usize * 3];
     {
-        let root = BitMapBackend::with_buffer(&mut buf, size).into_drawing_area();
+        let root = super::text::GlyphText::new(BitMapBackend::with_buffer(&mut buf, size))
+            .into_drawing_area();
         root.fill(&WHITE).map_err(|e| fail(e.to_string()))?;
         draw(&root).map_err(|e| fail(e.to_string()))?;
         root.present().map_err(|e| fail(e.to_string()))?;
