@@ -11,16 +11,19 @@ use std::path::PathBuf;
 
 #[derive(Args, Debug)]
 pub struct EafArgs {
-    /// Design file (TOML).
+    /// Design file (TOML; lengths mm, angles degrees).
     #[arg(long)]
     design: PathBuf,
-    /// One pose: x,y,z,theta,psi,phi (mm, degrees).
+    /// One pose: x,y,z,theta,psi,phi. x, y, z: the platform centre in mm (base frame, z up);
+    /// theta, psi, phi: degrees, rotation R = Rx(theta) Ry(psi) Rz(phi). Write --pose=-30,...
+    /// when the first value is negative.
     #[arg(long, allow_hyphen_values = true, conflicts_with = "poses")]
     pose: Option<String>,
-    /// A pose table (CSV: x,y,z,theta,psi,phi).
+    /// A pose table (CSV with header x,y,z,theta,psi,phi; mm and degrees as for --pose).
     #[arg(long, requires = "out")]
     poses: Option<PathBuf>,
-    /// Output table for --poses ('-' for stdout).
+    /// Output table for --poses ('-' for stdout): the input columns, then
+    /// reachable,in_stroke,eaf,lambda1..lambda6 (mm),status.
     #[arg(long)]
     out: Option<PathBuf>,
     /// One JSON object on stdout.

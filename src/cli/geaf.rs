@@ -14,7 +14,7 @@ pub struct GeafArgs {
     /// Design file (TOML); with --designs, the base for r_a, lambda_max, region and limits.
     #[arg(long)]
     design: Option<PathBuf>,
-    /// A design table (CSV: h,beta,psi,l,r_b,alpha[,r_a,lambda_max]).
+    /// A design table (CSV: h,beta,psi,l,r_b,alpha[,r_a,lambda_max]; mm and degrees).
     #[arg(long, requires = "out")]
     designs: Option<PathBuf>,
     /// Output table for --designs ('-' for stdout).

@@ -5,6 +5,7 @@ mod eaf;
 mod geaf;
 mod montecarlo;
 mod optimise;
+mod progress;
 mod reproduce;
 mod sweep;
 mod tolerance;
@@ -69,7 +70,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// EAF at one pose, or at every pose of a CSV table.
+    /// EAF at one pose, or at every pose of a CSV table (mm; R = Rx(theta) Ry(psi) Rz(phi), degrees).
     Eaf(eaf::EafArgs),
     /// GEAF and constraints of one design, or of every design of a CSV table.
     Geaf(geaf::GeafArgs),
@@ -82,7 +83,8 @@ enum Command {
     Reproduce(reproduce::ReproduceArgs),
     /// Throughput of every available engine on one fixed workload.
     Bench(bench::BenchArgs),
-    /// Design-space maps of GEAF over pairs of variables, or the full N^6 grid.
+    /// Design-space maps of GEAF over pairs of variables (--grid), or the full N^6 grid (--full);
+    /// one of the two is required.
     Sweep(sweep::SweepArgs),
     /// Combine the shards of a `sweep --full --shard I/N` into the result of one run.
     Merge(sweep::MergeArgs),
@@ -232,8 +234,20 @@ pub fn plot_convergence(path: &Path, log: &[hsm_gpu::optimise::LogRow]) -> Resul
         .iter()
         .map(|r| (r.evaluations as f64, r.best_geaf))
         .collect();
-    hsm_gpu::plot::convergence_png(path, &points, "optimise: best feasible GEAF")
-        .with_context(|| format!("writing {}", path.display()))
+    // An IPOP restart begins where the run number changes: mark it at the evaluations done
+    // before its first generation.
+    let restarts: Vec<f64> = log
+        .windows(2)
+        .filter(|w| w[1].run != w[0].run)
+        .map(|w| w[0].evaluations as f64)
+        .collect();
+    hsm_gpu::plot::convergence_restarts_png(
+        path,
+        &points,
+        &restarts,
+        "optimise: best feasible GEAF",
+    )
+    .with_context(|| format!("writing {}", path.display()))
 }
 
 /// Draw the designs side by side (top and side views).

@@ -1,5 +1,6 @@
 //! `hsm-gpu montecarlo`: Monte Carlo error propagation beside the exact covariance.
 
+use super::progress::Progress;
 use super::{bad, engine_json, load_problem, print_json, EngineArgs};
 use anyhow::Result;
 use clap::Args;
@@ -8,7 +9,7 @@ use std::path::PathBuf;
 
 #[derive(Args, Debug)]
 pub struct McArgs {
-    /// Design file (TOML); its [budget] table sets the error sizes.
+    /// Design file (TOML); its [budget] table sets the error sizes (um).
     #[arg(long)]
     design: PathBuf,
     /// Number of trials.
@@ -22,20 +23,6 @@ pub struct McArgs {
     json: bool,
     #[command(flatten)]
     engine: EngineArgs,
-}
-
-/// A progress bar on stderr (hidden when stderr is not a terminal).
-pub fn progress_bar(total: u64, what: &str) -> indicatif::ProgressBar {
-    let pb = indicatif::ProgressBar::new(total);
-    pb.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{msg} [{bar:40}] {pos}/{len} ({per_sec}, {eta} left)",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
-    );
-    pb.set_message(what.to_string());
-    pb
 }
 
 pub const LABELS: [&str; 6] = [
@@ -73,12 +60,12 @@ pub fn run(a: &McArgs) -> Result<()> {
         )));
     }
     let sel = a.engine.select()?;
-    let pb = progress_bar(a.trials, "trials");
+    let pb = Progress::bar(a.trials, "trials");
     // An analysis error (a region pose where the model is undefined) is bad input, exit 2.
     let report = sel
         .engine
         .montecarlo(&p, a.trials, a.seed, &|done| pb.set_position(done))?;
-    pb.finish_and_clear();
+    pb.finish();
     if a.json {
         let mut v = serde_json::to_value(&report)?;
         v["engine"] = engine_json(&sel);

@@ -103,11 +103,7 @@ pub fn run_optimiser(
     opts: &OptimiseOptions,
 ) -> Result<(OptimiseResult, super::Selection)> {
     let sel = a.select()?;
-    let pb = indicatif::ProgressBar::new_spinner();
-    pb.set_style(
-        indicatif::ProgressStyle::with_template("{spinner} {msg} [{elapsed}]")
-            .expect("valid template"),
-    );
+    let pb = super::progress::Progress::spinner("optimise");
     // The f64 polish after an f32 search runs on the fast CPU engine.
     let polish = FastEngine::new();
     let what = match opts.objective {
@@ -115,13 +111,12 @@ pub fn run_optimiser(
         Objective::ToleranceCost { .. } => "tolerance cost",
     };
     let r = optimise(start, sel.engine.as_ref(), &polish, opts, |row| {
-        pb.set_message(format!(
+        pb.message(format!(
             "run {} generation {} evaluations {} best {what} {:.5e} sigma {:.2e}",
             row.run, row.generation, row.evaluations, row.best_geaf, row.sigma
         ));
-        pb.tick();
     })?;
-    pb.finish_and_clear();
+    pb.finish();
     Ok((r, sel))
 }
 

@@ -1,11 +1,12 @@
 //! `hsm-gpu sweep` (design-space maps, or the full N^6 grid) and `hsm-gpu merge` (shards of a
 //! full sweep).
 
-use super::{bad, engine_json, load_problem, montecarlo::progress_bar, print_json, EngineArgs};
+use super::progress::Progress;
+use super::{bad, engine_json, load_problem, print_json, EngineArgs};
 use anyhow::Result;
 use clap::Args;
 use hsm_gpu::design::Var;
-use hsm_gpu::plot::PngMaps;
+use hsm_gpu::plot::{ColourScale, PngMapsWith};
 use hsm_gpu::sweep::{
     self, FullOptions, FullResult, MapRenderer, MapsOptions, NoPlots, Shard, SweepError,
     DEFAULT_CHUNK,
@@ -16,6 +17,7 @@ use std::time::{Duration, Instant};
 #[derive(Args, Debug)]
 pub struct SweepArgs {
     /// Levels per map axis: coarse (64), dense (256) or a number N >= 2 (N x N cells per map).
+    /// One of --grid (maps) and --full (the N^6 grid) is required.
     #[arg(long, value_name = "coarse|dense|N", required_unless_present = "full")]
     pub grid: Option<String>,
     /// Base design file (TOML): the fixed variables, region, bounds and limits.
@@ -29,7 +31,7 @@ pub struct SweepArgs {
     #[arg(long, value_name = "LIST", conflicts_with = "full")]
     pub vars: Option<String>,
     /// Instead of maps: the full grid of N levels on each of the six variables (N^6 designs),
-    /// streamed in chunks.
+    /// streamed in chunks. One of --grid and --full is required.
     #[arg(long, value_name = "N", conflicts_with = "grid")]
     pub full: Option<usize>,
     /// With --full: how many of the best feasible designs to keep [default: 20].
@@ -53,6 +55,11 @@ pub struct SweepArgs {
     /// With --full: stop after this many chunks (with a checkpoint; --resume continues).
     #[arg(long, value_name = "CHUNKS")]
     pub max_chunks: Option<u64>,
+    /// Maps: the colour range of the images: shared (one range over every map, so colours
+    /// compare across maps) or per-map (each map and overview panel on its own range). Each
+    /// image prints the GEAF ratio its range spans.
+    #[arg(long, value_enum, default_value = "shared", conflicts_with = "full")]
+    pub colour_scale: ColourScaleArg,
     /// Maps: skip the PNG images (CSV and JSON only).
     #[arg(long, conflicts_with = "full")]
     pub no_plots: bool,
@@ -61,6 +68,13 @@ pub struct SweepArgs {
     pub json: bool,
     #[command(flatten)]
     pub engine: EngineArgs,
+}
+
+/// `--colour-scale`.
+#[derive(Clone, Copy, clap::ValueEnum, Debug, PartialEq, Eq)]
+pub enum ColourScaleArg {
+    Shared,
+    PerMap,
 }
 
 #[derive(Args, Debug)]
@@ -129,14 +143,18 @@ fn run_maps(a: &SweepArgs) -> Result<()> {
         chunk: a.chunk,
         resume: a.resume,
     };
-    let renderer: &dyn MapRenderer = if a.no_plots { &NoPlots } else { &PngMaps };
-    let pb = progress_bar(sweep::maps_cells(&opts), "designs");
+    let png = PngMapsWith(match a.colour_scale {
+        ColourScaleArg::Shared => ColourScale::Shared,
+        ColourScaleArg::PerMap => ColourScale::PerMap,
+    });
+    let renderer: &dyn MapRenderer = if a.no_plots { &NoPlots } else { &png };
+    let pb = Progress::bar(sweep::maps_cells(&opts), "designs");
     let t0 = Instant::now();
     let report = sweep::run_maps(sel.engine.as_ref(), &base, &a.out, &opts, renderer, &|k| {
         pb.inc(k)
     })
     .map_err(sweep_err)?;
-    pb.finish_and_clear();
+    pb.finish();
     let secs = t0.elapsed().as_secs_f64();
     let eaf = (report.designs * report.poses as u64) as f64;
     if a.json {
@@ -230,7 +248,7 @@ fn print_full(r: &FullResult) {
     for (k, t) in r.best.iter().take(5).enumerate() {
         let d = &t.design;
         println!(
-            "  #{:<2} GEAF {:.6e}  h {} beta {} psi {} l {} r_b {} alpha {}",
+            "  #{:<2} GEAF {:.6e}  h {:.2} mm, beta {:.2} deg, psi {:.2} deg, l {:.2} mm, r_b {:.2} mm, alpha {:.2} deg",
             k + 1,
             t.geaf,
             d.h,
@@ -260,14 +278,14 @@ fn run_full(a: &SweepArgs, n: usize) -> Result<()> {
         max_chunks: a.max_chunks,
         checkpoint_every: Duration::from_secs(a.checkpoint_every.unwrap_or(30)),
     };
-    let pb = progress_bar(
+    let pb = Progress::bar(
         sweep::full_shard_designs(&opts).map_err(sweep_err)?,
         "designs",
     );
     let t0 = Instant::now();
     let report = sweep::run_full(sel.engine.as_ref(), &base, &a.out, &opts, &|k| pb.inc(k))
         .map_err(sweep_err)?;
-    pb.finish_and_clear();
+    pb.finish();
     let secs = t0.elapsed().as_secs_f64();
     let eaf = (report.designs * report.poses as u64) as f64;
     let r = &report.result;

@@ -16,10 +16,10 @@ pub struct WorkspaceArgs {
     /// Grid cells per side over the bounding box (N^3 points).
     #[arg(long, default_value_t = workspace::DEFAULT_GRID)]
     grid: usize,
-    /// Platform orientation theta,psi,phi (degrees, R = Rx Ry Rz).
+    /// Platform orientation theta,psi,phi (degrees, R = Rx(theta) Ry(psi) Rz(phi)).
     #[arg(long, allow_hyphen_values = true, default_value = "0,0,0")]
     orientation: String,
-    /// Also the accuracy-constrained workspace: largest 3 sigma position error <= X um.
+    /// Also the accuracy-constrained workspace: largest 3 sigma position error <= X (um).
     #[arg(long, allow_hyphen_values = true)]
     max_error: Option<f64>,
     /// Directory for workspace.png and the section tables (section_xy.csv, section_xz.csv).
