@@ -1,6 +1,7 @@
 //! The GPU engine against the f64 reference, on whatever adapter wgpu finds (lavapipe in CI).
-//! Without an adapter every test prints "skipped: no GPU adapter" and passes, unless
-//! HSM_GPU_REQUIRE=1, when a missing adapter fails.
+//! A libtest-mimic harness: without an adapter (or without f64 shaders, for the f64 checks)
+//! each test that needs one shows as `ignored` in the summary, unless HSM_GPU_REQUIRE=1, when a
+//! missing adapter fails.
 //!
 //! The checks are written once over `&dyn Engine` (`suite`) and run for GPU f32 and f64 (and
 //! can run for any other engine with the tolerances of its precision).
@@ -15,6 +16,7 @@ use hsm_gpu::engine::{assess_reference, Engine, Precision, ReferenceEngine};
 use hsm_gpu::error::EngineError;
 use hsm_gpu::montecarlo;
 use hsm_gpu::philox::{philox4x32_10, seed_key, trial_counter};
+use libtest_mimic::{Arguments, Trial};
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -23,26 +25,22 @@ macro_rules! suite {
         mod $name {
             use super::*;
 
-            #[test]
-            fn eaf_pairs_match_the_reference() {
+            pub fn eaf_pairs_match_the_reference() {
                 let Some(e) = $engine else { return };
                 check_pairs(e, $pairs, &$tol);
             }
 
-            #[test]
-            fn eaf_grid_matches_the_reference() {
+            pub fn eaf_grid_matches_the_reference() {
                 let Some(e) = $engine else { return };
                 check_grid(e, 64, 500, &$tol);
             }
 
-            #[test]
-            fn geaf_and_feasibility_match_the_reference() {
+            pub fn geaf_and_feasibility_match_the_reference() {
                 let Some(e) = $engine else { return };
                 check_assess(e, $designs, &$tol);
             }
 
-            #[test]
-            fn sweep_map_cells_match_the_reference() {
+            pub fn sweep_map_cells_match_the_reference() {
                 let Some(e) = $engine else { return };
                 check_sweep_map(e, &$tol);
             }
@@ -65,13 +63,11 @@ suite!(
     1000
 );
 
-#[test]
 fn montecarlo_matches_cpu_and_analytic() {
     let Some(e) = gpu_f32() else { return };
     check_montecarlo(e, 100_000);
 }
 
-#[test]
 fn montecarlo_does_not_depend_on_the_chunk_size() {
     let (Some(a), Some(b)) = (gpu_f32(), gpu_small_chunks()) else {
         return;
@@ -87,7 +83,6 @@ fn montecarlo_does_not_depend_on_the_chunk_size() {
     assert_ne!(sa, sd, "another seed");
 }
 
-#[test]
 fn philox_words_are_bit_identical_to_the_cpu() {
     let Some(e) = gpu_f32() else { return };
     let seed = 0xDEAD_BEEF_1234_5678u64;
@@ -119,7 +114,6 @@ fn philox_words_are_bit_identical_to_the_cpu() {
 ///   case is cbrt near u = 0, where 2^-24 moves r u^(1/3) by up to 6.5e-4 r).
 ///
 /// A chunked read-back (one block per chunk) is bit-identical to one chunk.
-#[test]
 fn montecarlo_draw_buffer_matches_the_cpu_draws() {
     use hsm_gpu::error_model::columns;
     let (Some(e), Some(small)) = (gpu_f32(), gpu_small_chunks()) else {
@@ -184,7 +178,6 @@ fn montecarlo_draw_buffer_matches_the_cpu_draws() {
     );
 }
 
-#[test]
 fn batches_larger_than_one_binding_match_one_chunk() {
     let (Some(a), Some(b)) = (gpu_f32(), gpu_small_chunks()) else {
         return;
@@ -232,7 +225,6 @@ fn batches_larger_than_one_binding_match_one_chunk() {
     }
 }
 
-#[test]
 fn bad_input_is_an_error_not_a_panic() {
     let Some(e) = gpu_f32() else { return };
     let d = [Design::paper_initial()];
@@ -251,7 +243,6 @@ fn bad_input_is_an_error_not_a_panic() {
     assert_eq!(a, ReferenceEngine.assess(&p, &[far]).unwrap());
 }
 
-#[test]
 fn software_adapters_only_with_allow_software() {
     let adapters = hsm_gpu::gpu::list_adapters();
     eprintln!("adapters: {adapters:?}");
@@ -269,7 +260,6 @@ fn software_adapters_only_with_allow_software() {
     }
 }
 
-#[test]
 fn paper_designs_reproduce_the_reference() {
     let Some(e) = gpu_f32() else { return };
     let base = Problem::new(Design::paper_initial());
@@ -296,8 +286,6 @@ fn paper_designs_reproduce_the_reference() {
 }
 
 /// Warm throughput figures (not a check): `cargo test --test gpu -- --ignored --nocapture`.
-#[test]
-#[ignore]
 fn throughput_figures() {
     let Some(e) = gpu_f32() else { return };
     let (designs, _) = random_pairs(2000, 7);
@@ -348,7 +336,6 @@ fn throughput_figures() {
 
 /// The optimiser on the f32 GPU engine: its optimum lies on the stroke limit, where f32 and f64
 /// verdicts can differ, so the result is polished in f64 and must be feasible for the reference.
-#[test]
 fn optimiser_on_the_f32_engine_returns_a_reference_feasible_optimum() {
     let Some(e) = gpu_f32() else { return };
     let start = Problem::new(Design::paper_initial());
@@ -367,7 +354,6 @@ fn optimiser_on_the_f32_engine_returns_a_reference_feasible_optimum() {
 /// The device's region link clearances (link to rail, link to link: distance, chains, pose)
 /// equal the reference `region_link_clearance` (f64: 1e-9 mm, f32: 1e-2 mm) on random designs
 /// and the paper designs, and the census counts equal the reference's.
-#[test]
 fn device_link_clearances_match_the_reference() {
     use hsm_gpu::collision::region_link_clearance;
     let mut r = rng(21);
@@ -439,7 +425,6 @@ fn device_link_clearances_match_the_reference() {
 
 /// Undecided poses (verdict left to the host) occur in a test workload and are resolved: the
 /// host path ran, and the results equal the reference (the census as a whole, the samples).
-#[test]
 fn undecided_poses_are_resolved_on_the_host() {
     for (e, tol) in [(gpu_f32(), F32_TOL), (gpu_f64(), F64_TOL)] {
         let Some(e) = e else { continue };
@@ -475,4 +460,154 @@ fn undecided_poses_are_resolved_on_the_host() {
         );
         assert!(excused * 50 <= ds.len());
     }
+}
+
+/// Which engine a test needs: it is ignored when that engine is missing.
+#[derive(Clone, Copy)]
+enum Needs {
+    F32,
+    F64,
+    Nothing,
+}
+
+fn available(needs: Needs) -> bool {
+    match needs {
+        Needs::F32 => gpu_f32().is_some(),
+        Needs::F64 => gpu_f64().is_some(),
+        Needs::Nothing => true,
+    }
+}
+
+fn main() -> std::process::ExitCode {
+    let args = Arguments::from_args();
+    // (name, test, needs, ignored unless asked for with --ignored)
+    let tests: Vec<(&str, fn(), Needs, bool)> = vec![
+        (
+            "gpu_f32::eaf_pairs_match_the_reference",
+            gpu_f32::eaf_pairs_match_the_reference,
+            Needs::F32,
+            false,
+        ),
+        (
+            "gpu_f32::eaf_grid_matches_the_reference",
+            gpu_f32::eaf_grid_matches_the_reference,
+            Needs::F32,
+            false,
+        ),
+        (
+            "gpu_f32::geaf_and_feasibility_match_the_reference",
+            gpu_f32::geaf_and_feasibility_match_the_reference,
+            Needs::F32,
+            false,
+        ),
+        (
+            "gpu_f32::sweep_map_cells_match_the_reference",
+            gpu_f32::sweep_map_cells_match_the_reference,
+            Needs::F32,
+            false,
+        ),
+        (
+            "gpu_f64::eaf_pairs_match_the_reference",
+            gpu_f64::eaf_pairs_match_the_reference,
+            Needs::F64,
+            false,
+        ),
+        (
+            "gpu_f64::eaf_grid_matches_the_reference",
+            gpu_f64::eaf_grid_matches_the_reference,
+            Needs::F64,
+            false,
+        ),
+        (
+            "gpu_f64::geaf_and_feasibility_match_the_reference",
+            gpu_f64::geaf_and_feasibility_match_the_reference,
+            Needs::F64,
+            false,
+        ),
+        (
+            "gpu_f64::sweep_map_cells_match_the_reference",
+            gpu_f64::sweep_map_cells_match_the_reference,
+            Needs::F64,
+            false,
+        ),
+        (
+            "montecarlo_matches_cpu_and_analytic",
+            montecarlo_matches_cpu_and_analytic,
+            Needs::F32,
+            false,
+        ),
+        (
+            "montecarlo_does_not_depend_on_the_chunk_size",
+            montecarlo_does_not_depend_on_the_chunk_size,
+            Needs::F32,
+            false,
+        ),
+        (
+            "philox_words_are_bit_identical_to_the_cpu",
+            philox_words_are_bit_identical_to_the_cpu,
+            Needs::F32,
+            false,
+        ),
+        (
+            "montecarlo_draw_buffer_matches_the_cpu_draws",
+            montecarlo_draw_buffer_matches_the_cpu_draws,
+            Needs::F32,
+            false,
+        ),
+        (
+            "batches_larger_than_one_binding_match_one_chunk",
+            batches_larger_than_one_binding_match_one_chunk,
+            Needs::F32,
+            false,
+        ),
+        (
+            "bad_input_is_an_error_not_a_panic",
+            bad_input_is_an_error_not_a_panic,
+            Needs::F32,
+            false,
+        ),
+        (
+            "software_adapters_only_with_allow_software",
+            software_adapters_only_with_allow_software,
+            Needs::Nothing,
+            false,
+        ),
+        (
+            "paper_designs_reproduce_the_reference",
+            paper_designs_reproduce_the_reference,
+            Needs::F32,
+            false,
+        ),
+        ("throughput_figures", throughput_figures, Needs::F32, true),
+        (
+            "optimiser_on_the_f32_engine_returns_a_reference_feasible_optimum",
+            optimiser_on_the_f32_engine_returns_a_reference_feasible_optimum,
+            Needs::F32,
+            false,
+        ),
+        (
+            "device_link_clearances_match_the_reference",
+            device_link_clearances_match_the_reference,
+            Needs::F32,
+            false,
+        ),
+        (
+            "undecided_poses_are_resolved_on_the_host",
+            undecided_poses_are_resolved_on_the_host,
+            Needs::F32,
+            false,
+        ),
+    ];
+    let trials = tests
+        .into_iter()
+        .map(|(name, test, needs, opt_in)| {
+            let missing = !available(needs);
+            Trial::test(name, move || {
+                test();
+                Ok(())
+            })
+            .with_ignored_flag(opt_in || missing)
+        })
+        .collect();
+    libtest_mimic::run(&args, trials).exit_code()
 }
