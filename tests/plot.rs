@@ -204,11 +204,30 @@ fn shared_and_per_map_colour_ranges() {
         resume: false,
     };
     let shared = tempfile::tempdir().unwrap();
-    run_maps(&e, &p, shared.path(), &opts, &PngMapsWith(ColourScale::Shared), &|_| {}).unwrap();
+    run_maps(
+        &e,
+        &p,
+        shared.path(),
+        &opts,
+        &PngMapsWith(ColourScale::Shared),
+        &|_| {},
+    )
+    .unwrap();
     let per_map = tempfile::tempdir().unwrap();
-    run_maps(&e, &p, per_map.path(), &opts, &PngMapsWith(ColourScale::PerMap), &|_| {}).unwrap();
+    run_maps(
+        &e,
+        &p,
+        per_map.path(),
+        &opts,
+        &PngMapsWith(ColourScale::PerMap),
+        &|_| {},
+    )
+    .unwrap();
     for name in ["h-beta.png", "l-r_b.png", "overview.png"] {
-        check(&shared.path().join(name), decode_size(&per_map.path().join(name)));
+        check(
+            &shared.path().join(name),
+            decode_size(&per_map.path().join(name)),
+        );
     }
     // On the shared range a map is drawn again once every map is known: its image differs from
     // the one on its own range (the other map spans more).

@@ -55,7 +55,10 @@ pub fn convergence_restarts_png(
             .margin(16)
             .x_label_area_size(50)
             .y_label_area_size(90)
-            .build_cartesian_2d((xmin..xmax * 1.2).log_scale(), (ylo..yhi).log_scale())?;
+            .build_cartesian_2d(
+                (xmin..xmax * 1.2).log_scale(),
+                (ylo..yhi).log_scale().with_key_points(log_keys(ylo, yhi)),
+            )?;
         chart
             .configure_mesh()
             .x_desc("evaluations (log scale)")
@@ -71,7 +74,7 @@ pub fn convergence_restarts_png(
         let blue = RGBColor(31, 119, 180);
         let grey = RGBColor(150, 150, 150);
         for (k, &r) in restarts.iter().enumerate() {
-            if !(r > xmin && r < xmax * 1.2) {
+            if r <= xmin || r >= xmax * 1.2 {
                 continue;
             }
             // dashed: short segments in log y
@@ -92,17 +95,43 @@ pub fn convergence_restarts_png(
             chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, blue.filled())))?;
         }
         let (xr, yr) = chart.plotting_area().get_pixel_range();
-        let note = match pts.last() {
-            Some(&(e, g)) if restarts.is_empty() => {
-                format!("best GEAF {g:.4e} after {e:.0} evaluations")
+        let notes: Vec<String> = match pts.last() {
+            Some(&(e, g)) => {
+                let mut v = vec![
+                    format!("best GEAF {g:.4e}"),
+                    format!("after {e:.0} evaluations"),
+                ];
+                match restarts.len() {
+                    0 => {}
+                    1 => v.push("1 restart (dashed)".into()),
+                    k => v.push(format!("{k} restarts (dashed)")),
+                }
+                v
             }
-            Some(&(e, g)) => format!(
-                "best GEAF {g:.4e} after {e:.0} evaluations, {} restarts (dashed)",
-                restarts.len()
-            ),
-            None => "no feasible design yet".to_string(),
+            None => vec!["no feasible design yet".to_string()],
         };
-        root.draw(&Text::new(note, (xr.end - 420, yr.end - 30), font(14)))?;
+        for (k, line) in notes.iter().enumerate() {
+            root.draw(&Text::new(
+                line.as_str(),
+                (xr.start + 12, yr.start + 8 + 18 * k as i32),
+                font(14),
+            ))?;
+        }
         Ok(())
     })
+}
+
+/// Labels at 1, 2 and 5 times each power of ten within [lo, hi].
+fn log_keys(lo: f64, hi: f64) -> Vec<f64> {
+    let mut keys = Vec::new();
+    let (k0, k1) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    for k in k0..=k1 {
+        for m in [1.0, 2.0, 5.0] {
+            let v = m * 10f64.powi(k);
+            if v >= lo && v <= hi {
+                keys.push(v);
+            }
+        }
+    }
+    keys
 }
