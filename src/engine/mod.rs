@@ -17,7 +17,7 @@ use crate::constraints::{
 use crate::design::{Design, Problem};
 use crate::error::EngineError;
 use crate::kinematics::Pose;
-use crate::math::Real;
+use crate::math::{Real, Vec3};
 use crate::montecarlo::McReport;
 use serde::Serialize;
 
@@ -88,6 +88,45 @@ impl Assessment {
     }
 }
 
+/// A regular grid of platform-centre positions (the constant-orientation workspace's cell
+/// centres, or a block of them): point (ix, iy, iz), 0 <= i_k < n[k], lies at
+/// `lo[k] + ((first[k] + i_k) as Real + 0.5) * step[k]` on axis k; points are listed x fastest,
+/// index `(iz * n[1] + iy) * n[0] + ix`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PositionGrid {
+    pub lo: [Real; 3],
+    pub step: [Real; 3],
+    /// Index of this block's first point in the whole grid, per axis.
+    pub first: [usize; 3],
+    /// Points per axis.
+    pub n: [usize; 3],
+}
+
+impl PositionGrid {
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.n.iter().product()
+    }
+
+    /// Whether the grid has no point.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Coordinate `i` (local index) on axis `k`.
+    #[inline]
+    pub fn coordinate(&self, k: usize, i: usize) -> Real {
+        self.lo[k] + ((self.first[k] + i) as Real + 0.5) * self.step[k]
+    }
+
+    /// The point of (local) index `at`.
+    pub fn point(&self, at: usize) -> Vec3 {
+        let [nx, ny, _] = self.n;
+        let idx = [at % nx, (at / nx) % ny, at / (nx * ny)];
+        Vec3::from_fn(|k, _| self.coordinate(k, idx[k]))
+    }
+}
+
 /// Arithmetic precision of an engine.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
 #[serde(rename_all = "snake_case")]
@@ -120,6 +159,29 @@ pub trait Engine: Send + Sync {
         seed: u64,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<McReport, EngineError>;
+    /// The status of `design` at every point of `grid` at one orientation (`angles`, rad; R =
+    /// Rx Ry Rz), in the grid's order: the constant-orientation workspace's census (MODEL.md,
+    /// Workspace). The same statuses as [`Engine::eaf_grid`] at those poses, which is what this
+    /// default does; the throughput engines override it with a kernel that rotates the
+    /// platform joints once and skips the EAF.
+    fn position_statuses(
+        &self,
+        design: &Design,
+        angles: &Vec3,
+        grid: &PositionGrid,
+    ) -> Result<Vec<PoseStatus>, EngineError> {
+        let poses: Vec<Pose> = (0..grid.len())
+            .map(|k| Pose {
+                position: grid.point(k),
+                angles: *angles,
+            })
+            .collect();
+        Ok(self
+            .eaf_grid(std::slice::from_ref(design), &poses)?
+            .iter()
+            .map(|v| v.status)
+            .collect())
+    }
 }
 
 pub(crate) fn check_pairs(designs: &[Design], poses: &[Pose]) -> Result<(), EngineError> {

@@ -21,7 +21,7 @@ use crate::accuracy::{GeafResult, PoseStatus};
 use crate::collision::{Rails, RegionLinkClearance};
 use crate::constraints::static_violations;
 use crate::design::{Design, Problem, RegionSpec};
-use crate::engine::{check_pairs, Assessment, EafValue, Engine, Precision};
+use crate::engine::{check_pairs, Assessment, EafValue, Engine, PositionGrid, Precision};
 use crate::error::EngineError;
 use crate::error_model::{
     bound_verdict, condition_number, scaled_plucker_matrix, BoundVerdict, KAPPA_SINGULAR,
@@ -35,6 +35,7 @@ use crate::region::{centre_height, region_points};
 use rayon::prelude::*;
 
 pub mod kernel;
+pub mod workspace;
 
 pub use kernel::{Kernel, RegionTables, LANES};
 
@@ -587,5 +588,13 @@ impl Engine for FastEngine {
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<McReport, EngineError> {
         Ok(self.run(|| crate::montecarlo::run(problem, trials, seed, progress))?)
+    }
+    fn position_statuses(
+        &self,
+        design: &Design,
+        angles: &crate::math::Vec3,
+        grid: &PositionGrid,
+    ) -> Result<Vec<PoseStatus>, EngineError> {
+        Ok(self.run(|| workspace::position_statuses(self.kernel, design, angles, grid)))
     }
 }
