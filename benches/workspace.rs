@@ -1,7 +1,8 @@
-//! `cargo bench --bench workspace`: the constant-orientation workspace grid (N = 64, paper
-//! initial design, R = I) on the fast CPU engine, reported as grid points per second: the
-//! engine's status of every cell centre through `Engine::eaf_grid` in slabs. Where there is an
-//! adapter (lavapipe included) the GPU f32 engine is measured too.
+//! `cargo bench --bench workspace`: the constant-orientation workspace grid (paper initial
+//! design, R = I) reported as grid points per second: on the fast CPU engine at N = 256 the
+//! grid's flags (statuses by `Engine::position_statuses`, the link-interference rule at the
+//! inside points: what `hsm-gpu workspace` times as its grid) and the statuses alone; where
+//! there is an adapter (lavapipe included) the GPU f32 engine's flags at N = 64.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use hsm_gpu::design::{Design, ErrorBudget};
@@ -16,7 +17,10 @@ use hsm_gpu::workspace::grid::PointJob;
 use std::hint::black_box;
 use std::time::Duration;
 
-const N: usize = 64;
+/// Grid size on the CPU.
+const N: usize = 256;
+/// Grid size on the GPU (lavapipe is slow).
+const N_GPU: usize = 64;
 
 fn job(engine: &dyn Engine) -> PointJob<'_> {
     let d = Design::paper_initial();
@@ -36,7 +40,7 @@ fn grid(c: &mut Criterion) {
     let mut group = c.benchmark_group("workspace");
     group
         .sample_size(10)
-        .measurement_time(Duration::from_secs(5))
+        .measurement_time(Duration::from_secs(10))
         .throughput(Throughput::Elements((N * N * N) as u64));
     let fast = FastEngine::new();
     let j = job(&fast);
@@ -44,14 +48,18 @@ fn grid(c: &mut Criterion) {
     group.bench_function(format!("cpu/{N}^3"), |b| {
         b.iter(|| black_box(j.grid_flags(black_box(&bounds), N).unwrap()))
     });
+    group.bench_function(format!("cpu statuses/{N}^3"), |b| {
+        b.iter(|| black_box(j.grid_status_flags(black_box(&bounds), N).unwrap()))
+    });
     let gpu = GpuEngine::new(&GpuOptions {
         allow_software: true,
         ..Default::default()
     });
     if let Ok(gpu) = gpu {
         let j = job(&gpu);
-        group.bench_function(format!("gpu f32/{N}^3"), |b| {
-            b.iter(|| black_box(j.grid_flags(black_box(&bounds), N).unwrap()))
+        group.throughput(Throughput::Elements((N_GPU * N_GPU * N_GPU) as u64));
+        group.bench_function(format!("gpu f32/{N_GPU}^3"), |b| {
+            b.iter(|| black_box(j.grid_flags(black_box(&bounds), N_GPU).unwrap()))
         });
     }
     group.finish();

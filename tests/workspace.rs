@@ -299,6 +299,78 @@ fn the_fast_cpu_and_gpu_engines_agree_except_at_the_boundary() {
     compare_engines(&FastEngine::new(), gpu);
 }
 
+/// The whole computation on the fast CPU engine (its status kernel, the block-wise link rule)
+/// and on the reference engine (eaf_grid with the SVD verdict, per point): the same counts
+/// and volumes, also at a link limit where many points interfere.
+#[test]
+fn the_fast_workspace_counts_equal_the_reference_engine() {
+    let fast = FastEngine::new();
+    for (name, d) in paper() {
+        for deg in ORIENTATIONS {
+            for clearance in [50.0, 150.0] {
+                let s = WorkspaceSpec {
+                    link_clearance: clearance,
+                    ..spec(20, deg)
+                };
+                let a = workspace(&fast, &d, &s);
+                let b = workspace(&hsm_gpu::engine::ReferenceEngine, &d, &s);
+                assert_eq!(a.counts, b.counts, "{name} {deg:?} {clearance}");
+                assert_eq!(a.volume_mm3, b.volume_mm3);
+                assert_eq!(a.volume_collision_free_mm3, b.volume_collision_free_mm3);
+                assert_eq!(a.volume_half_grid_mm3, b.volume_half_grid_mm3);
+                assert_eq!(a.boundary_cells, b.boundary_cells);
+                if clearance > 100.0 {
+                    assert!(
+                        a.counts.interfering > 0 && a.counts.interfering < a.counts.ok,
+                        "{name} {deg:?}: {:?}",
+                        a.counts
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// The grid's interference bits (decided block by block) against the hook at every inside
+/// point, on a grid whose slabs are partly filled (N not a multiple of the slab depth).
+#[test]
+fn the_grid_link_rule_equals_the_hook_at_every_inside_point() {
+    let fast = FastEngine::new();
+    for (name, d) in paper() {
+        for deg in [ORIENTATIONS[0], ORIENTATIONS[2]] {
+            for clearance in [50.0, 120.0, 200.0] {
+                let j = PointJob {
+                    link_clearance: clearance,
+                    ..job(&fast, &d, deg)
+                };
+                let b = workspace_box(&j.geometry, &j.rotation);
+                let n = 30;
+                let f = j.grid_flags(&b, n).unwrap();
+                let h = hsm_gpu::workspace::grid::cell_size(&b, n);
+                let mut interfering = 0;
+                for (k, &fl) in f.iter().enumerate() {
+                    let inside = fl & flag::STATUS == PoseStatus::Ok.code() as u8;
+                    let p =
+                        hsm_gpu::workspace::grid::centre(&b, &h, [k % n, (k / n) % n, k / (n * n)]);
+                    let frame = Frame {
+                        position: p,
+                        rotation: j.rotation,
+                    };
+                    let want =
+                        inside && hsm_gpu::workspace::interferes(&j.geometry, &frame, clearance);
+                    assert_eq!(
+                        fl & flag::INTERFERING != 0,
+                        want,
+                        "{name} {deg:?} {clearance} cell {k}"
+                    );
+                    interfering += want as usize;
+                }
+                eprintln!("{name} {deg:?} limit {clearance}: {interfering} interfering cells");
+            }
+        }
+    }
+}
+
 #[test]
 fn the_three_sigma_shortcut_equals_the_full_covariance() {
     let mut rng = common::rng(3);

@@ -1,25 +1,33 @@
 //! Chunked evaluation of workspace points on an engine: the N^3 grid in slabs of z layers
-//! (memory stays bounded: one slab of poses per worker, never all N^3), the plane sections,
+//! (memory stays bounded: one slab per worker, never all N^3 poses), the plane sections,
 //! and the z range on the axis (a fine scan refined by subdivision).
 //!
-//! Every point is classified by the engine's [`EafValue::status`] through
-//! [`Engine::eaf_grid`]; inside points (status ok) then get the collision hook
-//! [`super::interferes`] and, where asked, the analytic 3 sigma of [`super::accuracy`] (f64).
+//! The grid's statuses come from [`Engine::position_statuses`] (a status-only kernel on the
+//! fast CPU engine; [`Engine::eaf_grid`] at those poses elsewhere); inside points (status ok)
+//! then get the link-interference rule, block by block ([`super::interference`]: the verdict
+//! of the collision hook [`super::interferes`] at every point), and, where asked, the analytic
+//! 3 sigma of [`super::accuracy`] (f64). The sections and the axis take the EAF and status of
+//! each point through [`Engine::eaf_grid`].
 
 use super::accuracy::PositionAccuracy;
 use super::bounds::Aabb;
+use super::interference::{LinkRule, TILE};
 use crate::accuracy::PoseStatus;
 use crate::design::Design;
-use crate::engine::{EafValue, Engine};
+use crate::engine::{EafValue, Engine, PositionGrid};
 use crate::error::EngineError;
 use crate::geometry::Geometry;
 use crate::kinematics::{Frame, Pose};
 use crate::math::{Mat3, Real, Vec3};
 use rayon::prelude::*;
 
-/// Poses per engine call (about 3 MB of poses): large enough for a GPU dispatch, small enough
-/// that a few slabs in flight stay cheap.
+/// Points per engine call at most (about 3 MB of poses on the default path), unless one z layer
+/// is more: large enough for a GPU dispatch, small enough that a few slabs in flight stay cheap.
 pub const CHUNK_POINTS: usize = 1 << 16;
+
+/// z layers per slab: the link-interference rule decides blocks of [`TILE`]^2 columns of a
+/// slab at once ([`LinkRule`]).
+pub const SLAB_LAYERS: usize = TILE;
 
 /// Bits of a grid cell's flag byte.
 pub mod flag {
@@ -130,29 +138,78 @@ impl PointJob<'_> {
             .collect())
     }
 
-    /// The flag bytes of the N^3 cell centres of `bounds`, index (iz * N + iy) * N + ix,
-    /// evaluated in slabs of z layers, the slabs in parallel.
+    /// The flag bytes of the N^3 cell centres of `bounds`, index (iz * N + iy) * N + ix: the
+    /// statuses from [`Engine::position_statuses`], then at the inside points the
+    /// link-interference rule ([`LinkRule`], the verdict of [`super::interferes`]) and, where
+    /// a limit is set, the 3 sigma error. Evaluated in slabs of [`SLAB_LAYERS`] z layers, the
+    /// slabs in parallel; the engine gets at most [`CHUNK_POINTS`] points (at least one layer)
+    /// per call.
     pub fn grid_flags(&self, bounds: &Aabb, n: usize) -> Result<Vec<u8>, EngineError> {
+        self.grid_flags_of(bounds, n, true)
+    }
+
+    /// The statuses only (the flag bytes without [`flag::INTERFERING`] and
+    /// [`flag::ACCURATE`]): what the volume needs.
+    pub fn grid_status_flags(&self, bounds: &Aabb, n: usize) -> Result<Vec<u8>, EngineError> {
+        self.grid_flags_of(bounds, n, false)
+    }
+
+    fn grid_flags_of(&self, bounds: &Aabb, n: usize, all: bool) -> Result<Vec<u8>, EngineError> {
         let layer = n * n;
-        let layers_per_chunk = (CHUNK_POINTS / layer).max(1);
         let mut flags = vec![0u8; layer * n];
         let h = cell_size(bounds, n);
-        let limit = self.max_error_um;
+        let limit = self.max_error_um.filter(|_| all);
+        let rule = all.then(|| LinkRule::new(&self.geometry, &self.rotation, self.link_clearance));
+        let per_call = (CHUNK_POINTS / layer).max(1);
         flags
-            .par_chunks_mut(layers_per_chunk * layer)
+            .par_chunks_mut(SLAB_LAYERS * layer)
             .enumerate()
             .try_for_each(|(c, out)| -> Result<(), EngineError> {
-                let z0 = c * layers_per_chunk;
-                let points: Vec<Vec3> = (0..out.len())
-                    .map(|k| {
-                        let (iz, rest) = (z0 + k / layer, k % layer);
-                        let (iy, ix) = (rest / n, rest % n);
-                        centre(bounds, &h, [ix, iy, iz])
-                    })
-                    .collect();
-                let states = self.evaluate(&points, limit.is_some())?;
-                for (o, s) in out.iter_mut().zip(&states) {
-                    *o = s.flags(limit);
+                let z0 = c * SLAB_LAYERS;
+                let layers = out.len() / layer;
+                for (k, part) in out.chunks_mut(per_call * layer).enumerate() {
+                    let grid = PositionGrid {
+                        lo: bounds.lo,
+                        step: h,
+                        first: [0, 0, z0 + k * per_call],
+                        n: [n, n, part.len() / layer],
+                    };
+                    let states =
+                        self.engine
+                            .position_statuses(&self.design, &self.angles, &grid)?;
+                    for (o, s) in part.iter_mut().zip(&states) {
+                        *o = s.code() as u8 & flag::STATUS;
+                    }
+                }
+                let grid = PositionGrid {
+                    lo: bounds.lo,
+                    step: h,
+                    first: [0, 0, z0],
+                    n: [n, n, layers],
+                };
+                let ok = PoseStatus::Ok.code() as u8;
+                if let Some(rule) = &rule {
+                    for k in rule.interfering(&grid, |k| out[k] == ok) {
+                        out[k] |= flag::INTERFERING;
+                    }
+                }
+                if let Some(lim) = limit {
+                    let accurate: Vec<usize> = (0..out.len())
+                        .into_par_iter()
+                        .filter(|&k| out[k] & flag::STATUS == ok)
+                        .filter(|&k| {
+                            let frame = Frame {
+                                position: grid.point(k),
+                                rotation: self.rotation,
+                            };
+                            self.accuracy
+                                .max_three_sigma(&self.geometry, &frame)
+                                .is_some_and(|e| e <= lim)
+                        })
+                        .collect();
+                    for k in accurate {
+                        out[k] |= flag::ACCURATE;
+                    }
                 }
                 Ok(())
             })?;

@@ -6,6 +6,8 @@
 //!   capsule boxes; derivation there);
 //! * [`grid`]: the N^3 cell centres of that box evaluated on an [`Engine`] in slabs, the plane
 //!   sections and the z range on the axis;
+//! * [`interference`]: the link-interference rule on the grid, decided for blocks of points
+//!   at once (exactly the verdict of [`interferes`] at each point);
 //! * [`accuracy`]: the accuracy-constrained part, where the largest analytic 3 sigma position
 //!   error (Table 2 budget) is within a limit.
 //!
@@ -18,6 +20,7 @@
 pub mod accuracy;
 pub mod bounds;
 pub mod grid;
+pub mod interference;
 
 use crate::accuracy::PoseStatus;
 use crate::design::Problem;
@@ -338,11 +341,7 @@ pub fn compute(
         .copied();
     let volume_half_grid = (n >= 4 && !bounds.is_empty())
         .then(|| -> Result<Real, EngineError> {
-            let half = PointJob {
-                max_error_um: None,
-                ..job
-            };
-            let f = half.grid_flags(&bounds, n / 2)?;
+            let f = job.grid_status_flags(&bounds, n / 2)?;
             let inside = f.iter().filter(|&&f| is_inside(f)).count();
             let h2 = cell_size(&bounds, n / 2);
             Ok(inside as Real * h2.iter().product::<Real>())
