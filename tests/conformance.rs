@@ -68,7 +68,7 @@ const GPU_F64: Sizes = Sizes {
     mc_trials: 20_000,
 };
 
-/// The five checks of one engine, as trials named `<instance>::<check>`; all ignored when the
+/// The six checks of one engine, as trials named `<instance>::<check>`; all ignored when the
 /// engine is not available here.
 fn trials(
     instance: &str,
@@ -77,7 +77,7 @@ fn trials(
     sizes: Sizes,
 ) -> Vec<Trial> {
     type Check = fn(&'static dyn Engine, &Tol, Sizes);
-    let checks: [(&str, Check); 5] = [
+    let checks: [(&str, Check); 6] = [
         ("eaf_pairs_match_the_reference", |e, t, s| {
             check_pairs(e, s.pairs, t)
         }),
@@ -89,6 +89,9 @@ fn trials(
         }),
         ("sweep_map_cells_match_the_reference", |e, t, _| {
             check_sweep_map(e, t)
+        }),
+        ("workspace_statuses_match_the_reference", |e, t, _| {
+            check_workspace(e, t)
         }),
         (
             "montecarlo_matches_the_cpu_and_the_analytic_value",

@@ -11,6 +11,7 @@ use hsm_gpu::engine::{assess_reference, Assessment, EafValue, Engine, ReferenceE
 use hsm_gpu::error_model::{BOUND_MARGIN, KAPPA_SINGULAR};
 use hsm_gpu::geometry::Geometry;
 use hsm_gpu::kinematics::Pose;
+use hsm_gpu::math::Vec3;
 use hsm_gpu::montecarlo;
 use rayon::prelude::*;
 use std::time::Instant;
@@ -483,4 +484,143 @@ pub fn check_montecarlo(e: &dyn Engine, trials: u64) {
             c.max_abs[j]
         );
     }
+}
+
+/// Points where the reference status changes along the segment `from`-`to` (`samples`
+/// evenly spaced points, each change bisected to ~1e-9 mm).
+fn status_changes(g: &Geometry, angles: &Vec3, from: Vec3, to: Vec3, samples: usize) -> Vec<Vec3> {
+    let status = |p: &Vec3| {
+        hsm_gpu::accuracy::eaf_svd(
+            g,
+            &Pose {
+                position: *p,
+                angles: *angles,
+            },
+        )
+        .status
+    };
+    let at = |s: f64| from + (to - from) * s;
+    let mut out = Vec::new();
+    let mut prev = (0.0, status(&from));
+    for k in 1..samples {
+        let s = k as f64 / (samples - 1) as f64;
+        let st = status(&at(s));
+        if st != prev.1 {
+            let (mut lo, mut hi) = (prev.0, s);
+            for _ in 0..60 {
+                let mid = 0.5 * (lo + hi);
+                if status(&at(mid)) == prev.1 {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            out.push(at(0.5 * (lo + hi)));
+        }
+        prev = (s, st);
+    }
+    out
+}
+
+/// The constant-orientation workspace's statuses ([`Engine::position_statuses`]) of both paper
+/// designs at three orientations against the reference engine's: a 12^3 grid over each
+/// workspace box, and grids of 21 points 1e-6 mm apart across every status change (stroke
+/// limits, the unreachable boundary, ...) on the axis and on the x line at the box's mid
+/// height. A status may differ only at a boundary within the engine's tolerance.
+pub fn check_workspace(e: &dyn Engine, t: &Tol) {
+    use hsm_gpu::engine::PositionGrid;
+    use hsm_gpu::math::rotation_xyz;
+    use hsm_gpu::workspace::{bounds::workspace_box, grid::cell_size};
+    let t0 = Instant::now();
+    let mut points = 0usize;
+    for d in [Design::paper_initial(), Design::paper_optimum()] {
+        let g = Geometry::from_design(&d);
+        for deg in [[0.0, 0.0, 0.0], [5.0, -5.0, 10.0], [-15.0, 10.0, 30.0]] {
+            let angles = Vec3::from_fn(|k, _| f64::to_radians(deg[k]));
+            let b = workspace_box(&g, &rotation_xyz(angles.x, angles.y, angles.z));
+            let n = 12;
+            let mut grids = vec![PositionGrid {
+                lo: b.lo,
+                step: cell_size(&b, n),
+                first: [0; 3],
+                n: [n; 3],
+            }];
+            let zm = 0.5 * (b.lo[2] + b.hi[2]);
+            let lines = [
+                (
+                    Vec3::new(0.0, 0.0, b.lo[2]),
+                    Vec3::new(0.0, 0.0, b.hi[2]),
+                    2,
+                ),
+                (Vec3::new(b.lo[0], 0.0, zm), Vec3::new(b.hi[0], 0.0, zm), 0),
+            ];
+            for (from, to, axis) in lines {
+                let changes = status_changes(&g, &angles, from, to, 400);
+                assert!(changes.len() >= 2, "{deg:?}: {changes:?}");
+                for p in changes {
+                    let step = 1e-6;
+                    let mut lo = [p.x, p.y, p.z];
+                    let mut st = [1.0; 3];
+                    let mut cnt = [1; 3];
+                    for k in 0..3 {
+                        lo[k] -= 0.5 * st[k];
+                    }
+                    lo[axis] = p[axis] - 10.5 * step;
+                    st[axis] = step;
+                    cnt[axis] = 21;
+                    grids.push(PositionGrid {
+                        lo,
+                        step: st,
+                        first: [0; 3],
+                        n: cnt,
+                    });
+                }
+            }
+            for (k, grid) in grids.iter().enumerate() {
+                let got = e.position_statuses(&d, &angles, grid).unwrap();
+                let want = ReferenceEngine
+                    .position_statuses(&d, &angles, grid)
+                    .unwrap();
+                assert_eq!(got.len(), grid.len());
+                points += grid.len();
+                if k > 0 {
+                    // the fine grid straddles the change
+                    assert!(want.iter().any(|s| *s != want[0]), "{deg:?} grid {k}");
+                }
+                let mut differ = 0;
+                for (i, (a, w)) in got.iter().zip(&want).enumerate() {
+                    if a != w {
+                        let pose = Pose {
+                            position: grid.point(i),
+                            angles,
+                        };
+                        let bd = boundary(&d, &pose);
+                        assert!(
+                            near_boundary(&bd, t),
+                            "{} {deg:?} grid {k} point {i} {:?}: {a:?} vs reference {w:?} away \
+                             from any boundary ({bd:?})",
+                            e.name(),
+                            pose.position
+                        );
+                        differ += 1;
+                    }
+                }
+                if k == 0 {
+                    assert!(differ * 100 <= grid.len(), "{deg:?}: {differ} differ");
+                    for s in [
+                        PoseStatus::Ok,
+                        PoseStatus::OutOfStroke,
+                        PoseStatus::Unreachable,
+                    ] {
+                        assert!(want.contains(&s), "{deg:?}: no {s:?} point");
+                    }
+                }
+            }
+        }
+    }
+    eprintln!(
+        "{} position_statuses: {points} points in {:.3} s (reference included)",
+        e.name(),
+        t0.elapsed().as_secs_f64()
+    );
 }
