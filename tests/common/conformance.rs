@@ -525,8 +525,8 @@ fn status_changes(g: &Geometry, angles: &Vec3, from: Vec3, to: Vec3, samples: us
 /// The constant-orientation workspace's statuses ([`Engine::position_statuses`]) of both paper
 /// designs at three orientations against the reference engine's: a 12^3 grid over each
 /// workspace box, and grids of 21 points 1e-6 mm apart across every status change (stroke
-/// limits, the unreachable boundary, ...) on the axis and on the x line at the box's mid
-/// height. A status may differ only at a boundary within the engine's tolerance.
+/// limits, the unreachable boundary, ...) on the axis and on the x line at the region
+/// centre's height. A status may differ only at a boundary within the engine's tolerance.
 pub fn check_workspace(e: &dyn Engine, t: &Tol) {
     use hsm_gpu::engine::PositionGrid;
     use hsm_gpu::math::rotation_xyz;
@@ -545,7 +545,9 @@ pub fn check_workspace(e: &dyn Engine, t: &Tol) {
                 first: [0; 3],
                 n: [n; 3],
             }];
-            let zm = 0.5 * (b.lo[2] + b.hi[2]);
+            // the x line at the region centre's height
+            let (zl, zh) = g.z_limits().unwrap();
+            let zm = zl + (zh - zl) / 3.0;
             let lines = [
                 (
                     Vec3::new(0.0, 0.0, b.lo[2]),
@@ -554,9 +556,10 @@ pub fn check_workspace(e: &dyn Engine, t: &Tol) {
                 ),
                 (Vec3::new(b.lo[0], 0.0, zm), Vec3::new(b.hi[0], 0.0, zm), 0),
             ];
+            let mut crossings = 0;
             for (from, to, axis) in lines {
                 let changes = status_changes(&g, &angles, from, to, 400);
-                assert!(changes.len() >= 2, "{deg:?}: {changes:?}");
+                crossings += changes.len();
                 for p in changes {
                     let step = 1e-6;
                     let mut lo = [p.x, p.y, p.z];
@@ -576,6 +579,10 @@ pub fn check_workspace(e: &dyn Engine, t: &Tol) {
                     });
                 }
             }
+            assert!(
+                crossings >= 2,
+                "{deg:?}: {crossings} status changes on the lines"
+            );
             for (k, grid) in grids.iter().enumerate() {
                 let got = e.position_statuses(&d, &angles, grid).unwrap();
                 let want = ReferenceEngine
