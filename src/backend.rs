@@ -190,4 +190,14 @@ impl Engine for Fallback {
     ) -> Result<McReport, EngineError> {
         self.call(|e| e.montecarlo(problem, trials, seed, progress))
     }
+    fn montecarlo_exact(
+        &self,
+        problem: &Problem,
+        trials: u64,
+        seed: u64,
+        scale: f64,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<crate::exact::ExactReport, EngineError> {
+        self.call(|e| e.montecarlo_exact(problem, trials, seed, scale, progress))
+    }
 }

@@ -20,6 +20,7 @@ pub mod engine;
 pub mod error;
 pub mod error_groups;
 pub mod error_model;
+pub mod exact;
 pub mod fast;
 pub mod geometry;
 pub mod gpu;

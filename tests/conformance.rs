@@ -22,6 +22,7 @@ struct Sizes {
     grid: (usize, usize),
     designs: usize,
     mc_trials: u64,
+    exact_trials: u64,
 }
 
 /// The fast engine with one kernel build (None, with a note, where this CPU cannot run it).
@@ -48,24 +49,28 @@ const REFERENCE: Sizes = Sizes {
     grid: (8, 100),
     designs: 40,
     mc_trials: 20_000,
+    exact_trials: 200,
 };
 const FAST: Sizes = Sizes {
     pairs: 200_000,
     grid: (64, 500),
     designs: 2_000,
     mc_trials: 20_000,
+    exact_trials: 2_000,
 };
 const GPU_F32: Sizes = Sizes {
     pairs: 1_000_000,
     grid: (64, 500),
     designs: 3_000,
     mc_trials: 100_000,
+    exact_trials: 2_000,
 };
 const GPU_F64: Sizes = Sizes {
     pairs: 100_000,
     grid: (64, 500),
     designs: 1_000,
     mc_trials: 20_000,
+    exact_trials: 2_000,
 };
 
 /// The five checks of one engine, as trials named `<instance>::<check>`; all ignored when the
@@ -77,7 +82,7 @@ fn trials(
     sizes: Sizes,
 ) -> Vec<Trial> {
     type Check = fn(&'static dyn Engine, &Tol, Sizes);
-    let checks: [(&str, Check); 5] = [
+    let checks: [(&str, Check); 6] = [
         ("eaf_pairs_match_the_reference", |e, t, s| {
             check_pairs(e, s.pairs, t)
         }),
@@ -94,6 +99,15 @@ fn trials(
             "montecarlo_matches_the_cpu_and_the_analytic_value",
             |e, _, s| check_montecarlo(e, s.mc_trials),
         ),
+        ("montecarlo_exact_matches_the_f64_cpu", |e, _, s| {
+            // The GPU's exact kernel is f32 at either precision.
+            let t = if e.name() == "gpu" {
+                EXACT_F32_TOL
+            } else {
+                EXACT_F64_TOL
+            };
+            check_montecarlo_exact(e, s.exact_trials, &t)
+        }),
     ];
     checks
         .into_iter()

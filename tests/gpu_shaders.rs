@@ -150,6 +150,19 @@ fn host_structs_match_the_wgsl_layouts() {
               actuator, link, platform_joint, base_joint, rail_alignment, pad0, pad1, pad2),
     );
     check(
+        Kernel::Exact,
+        F32,
+        "ExactParams",
+        host!(layout::ExactParams; first_lo, first_hi, trials_lo, trials_hi, n_poses, n_blocks, seed_lo, seed_hi,
+              actuator, link, platform_joint, base_joint, rail_alignment, pad0, pad1, pad2),
+    );
+    check(
+        Kernel::Exact,
+        F32,
+        "ExactPose",
+        host!(layout::ExactPose; n, b, a, c, half_inv_l, r, platform_length, g_inv),
+    );
+    check(
         Kernel::Philox,
         F32,
         "PhiloxParams",
@@ -231,6 +244,24 @@ fn header_constants_are_the_rust_values() {
         (layout::MC_SUM, layout::MC_SUM_SQ, layout::MC_MAX_ABS),
         (0, 6, 12)
     );
+    // The exact partial: seven 6-vectors, samples, failures, then the iteration histogram.
+    assert_eq!(
+        (
+            table["EX_SUM_CROSS"],
+            table["EX_SAMPLES"],
+            table["EX_HIST"],
+            table["EXACT_PARTIAL_STRIDE"]
+        ),
+        (30, 42, 44, 44 + layout::EXACT_ITERATIONS + 1)
+    );
+    let f32s: std::collections::HashMap<&str, f64> =
+        layout::header_f32_constants().into_iter().collect();
+    assert_eq!(
+        f32s["EXACT_TOL_MM"],
+        hsm_gpu::exact::machine::STEP_TOLERANCE_MM
+    );
+    assert_eq!(f32s["EXACT_UM_TO_MM"], 1e-3);
+    assert_eq!(f32s["EXACT_TO_E_UNITS"], 1e3);
     // Every generated constant reaches every kernel with its value, at both precisions.
     for k in Kernel::ALL {
         for p in [Precision::F32, Precision::F64] {
@@ -239,6 +270,13 @@ fn header_constants_are_the_rust_values() {
                 assert_eq!(
                     constant(&m, name),
                     naga::Literal::U32(v),
+                    "{k:?} {p:?} {name}"
+                );
+            }
+            for (name, v) in layout::header_f32_constants() {
+                assert_eq!(
+                    constant(&m, name),
+                    naga::Literal::F32(v as f32),
                     "{k:?} {p:?} {name}"
                 );
             }
@@ -385,6 +423,8 @@ fn every_buffer_struct_has_a_checked_host_mirror() {
         "GeafParams",
         "McParams",
         "PhiloxParams",
+        "ExactParams",
+        "ExactPose",
     ];
     for k in Kernel::ALL {
         let m = parse(k, Precision::F32);

@@ -23,6 +23,7 @@ const LAYERS: &[(&str, &[&str])] = &[
             "collision",
             "constraints",
             "montecarlo",
+            "exact",
             "paper",
             "io",
             "table",

@@ -1,8 +1,11 @@
-//! `hsm-gpu montecarlo`: Monte Carlo error propagation beside the exact covariance.
+//! `hsm-gpu montecarlo`: Monte Carlo error propagation beside the exact covariance; with
+//! `--exact` also through the exact kinematics of the perturbed machine, and with `--scales`
+//! the linearity table (one exact run per error scale).
 
 use super::{bad, engine_json, load_problem, print_json, EngineArgs};
 use anyhow::Result;
 use clap::Args;
+use hsm_gpu::exact::ExactReport;
 use hsm_gpu::montecarlo::McReport;
 use std::path::PathBuf;
 
@@ -17,6 +20,15 @@ pub struct McArgs {
     /// Seed of the Philox4x32-10 stream.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Also propagate every trial through the exact kinematics of the perturbed machine.
+    #[arg(long)]
+    exact: bool,
+    /// With --exact: multiply every error by this factor.
+    #[arg(long, default_value_t = 1.0, requires = "exact")]
+    scale: f64,
+    /// The linearity table: one exact run per error scale (comma-separated; implies --exact).
+    #[arg(long, value_delimiter = ',', num_args = 1.., conflicts_with = "scale")]
+    scales: Vec<f64>,
     /// One JSON object on stdout.
     #[arg(long)]
     json: bool,
@@ -72,6 +84,19 @@ pub fn run(a: &McArgs) -> Result<()> {
             a.trials
         )));
     }
+    for s in a.scales.iter().chain([&a.scale]) {
+        if !(s.is_finite() && *s >= 0.0) {
+            return Err(bad(format!(
+                "--scale/--scales must be finite and non-negative, got {s}"
+            )));
+        }
+    }
+    if !a.scales.is_empty() {
+        return run_linearity(a, &p);
+    }
+    if a.exact {
+        return run_exact(a, &p);
+    }
     let sel = a.engine.select()?;
     let pb = progress_bar(a.trials, "trials");
     // An analysis error (a region pose where the model is undefined) is bad input, exit 2.
@@ -91,5 +116,125 @@ pub fn run(a: &McArgs) -> Result<()> {
         );
         print_report(&report);
         Ok(())
+    }
+}
+
+/// `--exact`: the exact-kinematics Monte Carlo at one scale.
+fn run_exact(a: &McArgs, p: &hsm_gpu::Problem) -> Result<()> {
+    let sel = a.engine.select()?;
+    let pb = progress_bar(a.trials, "trials");
+    let r = sel
+        .engine
+        .montecarlo_exact(p, a.trials, a.seed, a.scale, &|done| pb.set_position(done))?;
+    pb.finish_and_clear();
+    if a.json {
+        let mut v = serde_json::to_value(&r)?;
+        v["engine"] = engine_json(&sel);
+        v["units"] = serde_json::json!("x, y, z in um; theta_x, theta_y, theta_z in deg");
+        return print_json(&v);
+    }
+    println!(
+        "{} trials, seed {}, errors x {}: max over region poses of 3 sigma, linear model and exact kinematics",
+        r.linear.trials, r.linear.seed, r.scale
+    );
+    print_exact_report(&r);
+    Ok(())
+}
+
+/// Print an exact report as a table and its convergence line.
+pub fn print_exact_report(r: &ExactReport) {
+    println!(
+        "{:<12} {:>14} {:>14} {:>14} {:>11} {:>11} {:>14}",
+        "3 sigma",
+        "E d_eps (MC)",
+        "exact (MC)",
+        "analytic",
+        "rel. gap",
+        "lin. ratio",
+        "max |exact-lin|"
+    );
+    for (j, label) in LABELS.iter().enumerate() {
+        println!(
+            "{:<12} {:>14.6} {:>14.6} {:>14.6} {:>11.3e} {:>11.3e} {:>14.4e}",
+            label,
+            r.linear.three_sigma_mc[j],
+            r.three_sigma_exact[j],
+            r.linear.three_sigma_analytic[j],
+            r.relative_gap[j],
+            r.linearisation_ratio[j],
+            r.linearisation_error[j]
+        );
+    }
+    println!("{}", convergence_line(r));
+}
+
+/// One line on the Newton runs.
+pub fn convergence_line(r: &ExactReport) -> String {
+    let c = &r.convergence;
+    format!(
+        "Newton: {} of {} trial-poses converged to 1e-9 mm ({} failed), {:.2} iterations on average, at most {}",
+        c.converged, c.trial_poses, c.failed, c.iterations_mean, c.iterations_max
+    )
+}
+
+/// `--scales`: the linearity table.
+fn run_linearity(a: &McArgs, p: &hsm_gpu::Problem) -> Result<()> {
+    let sel = a.engine.select()?;
+    let n = a.scales.len() as u64;
+    let pb = progress_bar(a.trials * n, "trials");
+    let mut reports = Vec::new();
+    for (k, s) in a.scales.iter().enumerate() {
+        let base = k as u64 * a.trials;
+        reports.push(
+            sel.engine
+                .montecarlo_exact(p, a.trials, a.seed, *s, &|done| {
+                    pb.set_position(base + done)
+                })?,
+        );
+    }
+    pb.finish_and_clear();
+    if a.json {
+        let v = serde_json::json!({
+            "trials": a.trials,
+            "seed": a.seed,
+            "scales": reports,
+            "engine": engine_json(&sel),
+            "units": "x, y, z in um; theta_x, theta_y, theta_z in deg",
+        });
+        return print_json(&v);
+    }
+    println!(
+        "{} trials, seed {}: the linear model against the exact kinematics as the errors grow",
+        a.trials, a.seed
+    );
+    print_linearity_table(&reports);
+    Ok(())
+}
+
+/// The linearity table: per scale, the relative gap of the 3 sigma (largest over components),
+/// the linearisation ratio sigma(dX_exact - E d_eps) / sigma(E d_eps) (largest over
+/// components and poses), the largest linearisation error of x and theta_x, failures.
+pub fn print_linearity_table(reports: &[ExactReport]) {
+    println!(
+        "{:>8} {:>14} {:>14} {:>16} {:>18} {:>8} {:>8}",
+        "scale",
+        "rel. gap 3sig",
+        "lin. ratio",
+        "max |d x| um",
+        "max |d theta_x| deg",
+        "iter.",
+        "failed"
+    );
+    for r in reports {
+        println!(
+            "{:>8} {:>14.3e} {:>14.3e} {:>16.4e} {:>18.4e} {:>8.2} {:>8}",
+            r.scale,
+            r.max_relative_gap(),
+            r.max_linearisation_ratio(),
+            r.linearisation_error[0],
+            r.linearisation_error[3],
+            r.convergence.iterations_mean,
+            r.convergence.failed
+        );
     }
 }

@@ -14,6 +14,10 @@ use hsm_gpu::workspace;
 use serde_json::json;
 use std::path::PathBuf;
 
+/// Trials of the exact-kinematics line (per design, at Table 2's budget): enough for the
+/// linearisation ratio to ~3 % (its relative statistical error is about 1 / sqrt(2 n)).
+const EXACT_TRIALS: u64 = 500;
+
 /// Grid of the workspace comparison (cells per side).
 const WORKSPACE_GRID: usize = 96;
 
@@ -102,6 +106,13 @@ pub fn run(a: &ReproduceArgs) -> Result<()> {
     let reduction_paper_opt = ratio(rows[0].geaf, rows[1].geaf);
     let reduction_engine_opt = ratio(rows[0].geaf, rows[2].geaf);
     let xy = |k: usize| [0, 1].map(|j| 1.0 - rows[k].mc[j] / rows[0].mc[j]);
+    // Does the linear model hold at Table 2's budget? The exact kinematics of both paper designs.
+    let exact = [&rows[0], &rows[1]].map(|r| {
+        sel.engine
+            .montecarlo_exact(&Problem::new(r.design), EXACT_TRIALS, a.seed, 1.0, &|_| {})
+    });
+    let [exact_initial, exact_optimum] = exact;
+    let (exact_initial, exact_optimum) = (exact_initial?, exact_optimum?);
     // The workspaces of the three designs (paper Fig. 6), at R = I on the default grid.
     let mut spaces = Vec::new();
     for r in &rows {
@@ -185,6 +196,19 @@ pub fn run(a: &ReproduceArgs) -> Result<()> {
                 "grid": w.grid,
             }))).collect::<serde_json::Map<_, _>>(),
             "figures": figures,
+            "exact_kinematics": {
+                "trials": EXACT_TRIALS,
+                "initial": {
+                    "relative_gap": exact_initial.relative_gap.map(num),
+                    "linearisation_ratio": exact_initial.linearisation_ratio.map(num),
+                    "failed": exact_initial.convergence.failed,
+                },
+                "optimum": {
+                    "relative_gap": exact_optimum.relative_gap.map(num),
+                    "linearisation_ratio": exact_optimum.linearisation_ratio.map(num),
+                    "failed": exact_optimum.convergence.failed,
+                },
+            },
             "engine": engine_json(&sel),
         }))
     } else {
@@ -267,6 +291,15 @@ pub fn run(a: &ReproduceArgs) -> Result<()> {
             100.0 * paper::XY_REDUCTION
         );
         println!("{}", paper::TABLE3_RESIDUAL);
+        println!(
+            "Exact kinematics at Table 2's budget ({EXACT_TRIALS} trials): |dX_exact - E d_eps| / |E d_eps| {:.1e} initial, {:.1e} paper optimum; 3 sigma moves by {:.1e} / {:.1e} (relative; {} / {} Newton failures)",
+            exact_initial.max_linearisation_ratio(),
+            exact_optimum.max_linearisation_ratio(),
+            exact_initial.max_relative_gap(),
+            exact_optimum.max_relative_gap(),
+            exact_initial.convergence.failed,
+            exact_optimum.convergence.failed
+        );
         println!();
         println!("Workspace at R = I (paper Fig. 6; grid {WORKSPACE_GRID}^3 over a box that contains it)");
         println!(

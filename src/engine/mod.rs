@@ -16,6 +16,7 @@ use crate::constraints::{
 };
 use crate::design::{Design, Problem};
 use crate::error::EngineError;
+use crate::exact::ExactReport;
 use crate::kinematics::Pose;
 use crate::math::Real;
 use crate::montecarlo::McReport;
@@ -120,6 +121,22 @@ pub trait Engine: Send + Sync {
         seed: u64,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<McReport, EngineError>;
+    /// Exact-kinematics Monte Carlo (MODEL.md) of one problem with every error multiplied by
+    /// `scale`: dX_exact of the perturbed machine beside E d_eps from the same draws. The
+    /// default is the f64 reference path ([`crate::exact::montecarlo::run`]) on the calling
+    /// thread pool.
+    fn montecarlo_exact(
+        &self,
+        problem: &Problem,
+        trials: u64,
+        seed: u64,
+        scale: Real,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<ExactReport, EngineError> {
+        Ok(crate::exact::montecarlo::run(
+            problem, trials, seed, scale, progress,
+        )?)
+    }
 }
 
 pub(crate) fn check_pairs(designs: &[Design], poses: &[Pose]) -> Result<(), EngineError> {

@@ -7,6 +7,7 @@ use crate::collision::region_link_clearance;
 use crate::constraints::static_violations;
 use crate::design::{Design, Problem};
 use crate::error::EngineError;
+use crate::exact::ExactReport;
 use crate::geometry::Geometry;
 use crate::kinematics::Pose;
 use crate::montecarlo::McReport;
@@ -82,5 +83,20 @@ impl Engine for ReferenceEngine {
             .build()
             .map_err(|e| EngineError::Device(format!("cannot start a thread: {e}")))?;
         Ok(pool.install(|| crate::montecarlo::run(problem, trials, seed, progress))?)
+    }
+    fn montecarlo_exact(
+        &self,
+        problem: &Problem,
+        trials: u64,
+        seed: u64,
+        scale: f64,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<ExactReport, EngineError> {
+        // Plain f64 Newton, one thread.
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .map_err(|e| EngineError::Device(format!("cannot start a thread: {e}")))?;
+        Ok(pool.install(|| crate::exact::montecarlo::run(problem, trials, seed, scale, progress))?)
     }
 }

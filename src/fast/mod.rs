@@ -34,6 +34,7 @@ use crate::montecarlo::McReport;
 use crate::region::{centre_height, region_points};
 use rayon::prelude::*;
 
+pub mod exact;
 pub mod kernel;
 
 pub use kernel::{Kernel, RegionTables, LANES};
@@ -587,5 +588,15 @@ impl Engine for FastEngine {
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<McReport, EngineError> {
         Ok(self.run(|| crate::montecarlo::run(problem, trials, seed, progress))?)
+    }
+    fn montecarlo_exact(
+        &self,
+        problem: &Problem,
+        trials: u64,
+        seed: u64,
+        scale: f64,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<crate::exact::ExactReport, EngineError> {
+        Ok(self.run(|| exact::run(problem, trials, seed, scale, progress))?)
     }
 }

@@ -39,6 +39,37 @@ pub const MC_MAX_ABS: u32 = MC_SUM_SQ + POSE_COMPONENTS as u32;
 pub const MC_PARTIAL_STRIDE: u32 = MC_MAX_ABS + POSE_COMPONENTS as u32;
 /// Floats per pose of the Monte Carlo accumulator: `value[18]` then `compensation[18]`.
 pub const MC_ACC_STRIDE: u32 = 2 * MC_PARTIAL_STRIDE;
+/// Trials per exact Monte Carlo block: one `exact_solve` invocation runs a block at one pose in
+/// trial order and writes one partial; the host folds the partials in block order.
+pub const EXACT_BLOCK: u32 = 64;
+/// Invocations per workgroup of the exact Monte Carlo draw (one trial each).
+pub const EXACT_DRAW_WG: u32 = 64;
+/// Invocations per workgroup of the exact Newton kernel (one (block, pose) each).
+pub const EXACT_SOLVE_WG: u32 = 64;
+/// Chord iterations of the device's exact Newton (the first is the linear step) before a run
+/// counts as not converged.
+pub const EXACT_ITERATIONS: u32 = 40;
+/// Bins of the iteration histogram in a partial (0 ..= EXACT_ITERATIONS).
+pub const EXACT_HIST: u32 = EXACT_ITERATIONS + 1;
+/// Offsets of an exact Monte Carlo (block, pose) partial: seven 6-vectors (sums of x_lin,
+/// x_lin^2, largest |x_lin|, sums of y, y^2, x_lin y, largest |y|; y = dX_exact - x_lin, E
+/// units), then samples, failures and the iteration histogram.
+pub const EX_SUM_LIN: u32 = 0;
+pub const EX_SUM_SQ_LIN: u32 = EX_SUM_LIN + POSE_COMPONENTS as u32;
+pub const EX_MAX_LIN: u32 = EX_SUM_SQ_LIN + POSE_COMPONENTS as u32;
+pub const EX_SUM_DIFF: u32 = EX_MAX_LIN + POSE_COMPONENTS as u32;
+pub const EX_SUM_SQ_DIFF: u32 = EX_SUM_DIFF + POSE_COMPONENTS as u32;
+pub const EX_SUM_CROSS: u32 = EX_SUM_SQ_DIFF + POSE_COMPONENTS as u32;
+pub const EX_MAX_DIFF: u32 = EX_SUM_CROSS + POSE_COMPONENTS as u32;
+pub const EX_SAMPLES: u32 = EX_MAX_DIFF + POSE_COMPONENTS as u32;
+pub const EX_FAILED: u32 = EX_SAMPLES + 1;
+pub const EX_HIST: u32 = EX_FAILED + 1;
+/// Floats per exact (block, pose) partial.
+pub const EXACT_PARTIAL_STRIDE: u32 = EX_HIST + EXACT_HIST;
+/// The f32 device's relative step floor: a step at most this times |y| is at f32's resolution
+/// of y (2^-19 = 16 ulp), where the 1e-9 mm test cannot be met (large scales).
+pub const EXACT_STEP_RELATIVE: f64 = 1.0 / 524_288.0;
+
 /// Entries of E per pose (6 x 48, row-major).
 pub const E_ENTRIES: usize = POSE_COMPONENTS * ERROR_SOURCES;
 /// `vec4<f32>` per error vector (the Monte Carlo propagation holds a row of E as this many
@@ -150,11 +181,14 @@ const _: () = {
     assert!(ERROR_SOURCES == columns::BASE_JOINT + 3 * CHAINS);
     // The error vectors of one block live in workgroup memory: within WebGPU's 16 KiB default.
     assert!(MC_EPS_BLOCK_BYTES <= 16384);
+    // The exact partial: seven pose-component vectors, then samples, failures, histogram.
+    assert!(EX_SAMPLES == 7 * POSE_COMPONENTS as u32);
+    assert!(EXACT_PARTIAL_STRIDE == EX_HIST + EXACT_ITERATIONS + 1);
 };
 
 /// The `u32` constants of the generated shader header, by WGSL name (the one list the header
 /// is written from and the shader tests check).
-pub fn header_u32_constants() -> [(&'static str, u32); 30] {
+pub fn header_u32_constants() -> [(&'static str, u32); 46] {
     [
         ("EAF_WG", EAF_WG),
         ("GEAF_WG", GEAF_WG),
@@ -186,6 +220,34 @@ pub fn header_u32_constants() -> [(&'static str, u32); 30] {
         ("NO_POSE", NO_POSE),
         ("MAX_WORKGROUPS_PER_DIM", MAX_WORKGROUPS_PER_DIM),
         ("DRAWS_PER_TRIAL", DRAWS_PER_TRIAL as u32),
+        ("EXACT_BLOCK", EXACT_BLOCK),
+        ("EXACT_DRAW_WG", EXACT_DRAW_WG),
+        ("EXACT_SOLVE_WG", EXACT_SOLVE_WG),
+        ("EXACT_ITERATIONS", EXACT_ITERATIONS),
+        ("EXACT_HIST", EXACT_HIST),
+        ("EX_SUM_LIN", EX_SUM_LIN),
+        ("EX_SUM_SQ_LIN", EX_SUM_SQ_LIN),
+        ("EX_MAX_LIN", EX_MAX_LIN),
+        ("EX_SUM_DIFF", EX_SUM_DIFF),
+        ("EX_SUM_SQ_DIFF", EX_SUM_SQ_DIFF),
+        ("EX_SUM_CROSS", EX_SUM_CROSS),
+        ("EX_MAX_DIFF", EX_MAX_DIFF),
+        ("EX_SAMPLES", EX_SAMPLES),
+        ("EX_FAILED", EX_FAILED),
+        ("EX_HIST", EX_HIST),
+        ("EXACT_PARTIAL_STRIDE", EXACT_PARTIAL_STRIDE),
+    ]
+}
+
+/// The `f32` constants of the header (the exact Monte Carlo kernel is always f32): its step
+/// tolerance ([`crate::exact::machine::STEP_TOLERANCE_MM`]), relative step floor, and unit
+/// factors (um to mm, mm and rad to E's units).
+pub fn header_f32_constants() -> [(&'static str, f64); 4] {
+    [
+        ("EXACT_TOL_MM", crate::exact::machine::STEP_TOLERANCE_MM),
+        ("EXACT_STEP_RELATIVE", EXACT_STEP_RELATIVE),
+        ("EXACT_UM_TO_MM", crate::exact::machine::UM_TO_MM),
+        ("EXACT_TO_E_UNITS", crate::exact::montecarlo::TO_E_UNITS),
     ]
 }
 
@@ -224,6 +286,9 @@ pub fn header(precision: Precision) -> String {
     for (name, v) in header_real_constants(precision) {
         let _ = writeln!(s, "const {name}: real = {v:e};");
     }
+    for (name, v) in header_f32_constants() {
+        let _ = writeln!(s, "const {name}: f32 = {v:e};");
+    }
     for (name, v) in header_bool_constants(precision) {
         let _ = writeln!(s, "const {name}: bool = {v};");
     }
@@ -241,15 +306,18 @@ pub enum Kernel {
     MonteCarlo,
     /// `philox_blocks` (always f32).
     Philox,
+    /// `exact_draw` and `exact_solve`: the exact-kinematics Monte Carlo (always f32).
+    Exact,
 }
 
 impl Kernel {
     /// Every kernel.
-    pub const ALL: [Kernel; 4] = [
+    pub const ALL: [Kernel; 5] = [
         Kernel::Eaf,
         Kernel::Geaf,
         Kernel::MonteCarlo,
         Kernel::Philox,
+        Kernel::Exact,
     ];
 
     /// Whether the kernel has an f64 variant.
@@ -264,6 +332,7 @@ impl Kernel {
             Kernel::Geaf => &["geaf_census"],
             Kernel::MonteCarlo => &["mc_draw", "mc_rows", "mc_merge"],
             Kernel::Philox => &["philox_blocks"],
+            Kernel::Exact => &["exact_draw", "exact_solve"],
         }
     }
 
@@ -306,11 +375,18 @@ impl Kernel {
             b(0, "pp", Uniform(size_of::<PhiloxParams>() as u64)),
             b(1, "words", ReadWrite),
         ];
+        const EXACT: [Binding; 4] = [
+            b(0, "xp", Uniform(size_of::<ExactParams>() as u64)),
+            b(1, "poses", ReadOnly),
+            b(2, "eps", ReadWrite),
+            b(3, "partials", ReadWrite),
+        ];
         match self {
             Kernel::Eaf => &EAF,
             Kernel::Geaf => &GEAF,
             Kernel::MonteCarlo => &MONTECARLO,
             Kernel::Philox => &PHILOX,
+            Kernel::Exact => &EXACT,
         }
     }
 
@@ -327,6 +403,7 @@ impl Kernel {
             Kernel::Geaf => &[MODEL_WGSL, COLLISION_WGSL, GEAF_WGSL],
             Kernel::MonteCarlo => &[PHILOX_WGSL, MONTECARLO_WGSL],
             Kernel::Philox => &[PHILOX_WGSL, PHILOX_TEST_WGSL],
+            Kernel::Exact => &[PHILOX_WGSL, EXACT_WGSL],
         };
         let mut s = header(p);
         for part in parts {
@@ -363,6 +440,7 @@ const GEAF_WGSL: &str = include_str!("../../shaders/geaf.wgsl");
 const PHILOX_WGSL: &str = include_str!("../../shaders/philox.wgsl");
 const PHILOX_TEST_WGSL: &str = include_str!("../../shaders/philox_test.wgsl");
 const MONTECARLO_WGSL: &str = include_str!("../../shaders/montecarlo.wgsl");
+const EXACT_WGSL: &str = include_str!("../../shaders/exact.wgsl");
 
 /// Uniform parameters of `eaf_grid` / `eaf_pairs` (WGSL `EafParams`).
 #[repr(C)]
@@ -405,6 +483,70 @@ pub struct McParams {
     pub pad0: u32,
     pub pad1: u32,
     pub pad2: u32,
+}
+
+/// Uniform parameters of the exact Monte Carlo kernels (WGSL `ExactParams`): trials
+/// [first, first + EXACT_BLOCK n_blocks) of `trials`, and the (scaled) error budget.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
+pub struct ExactParams {
+    pub first_lo: u32,
+    pub first_hi: u32,
+    pub trials_lo: u32,
+    pub trials_hi: u32,
+    pub n_poses: u32,
+    pub n_blocks: u32,
+    pub seed_lo: u32,
+    pub seed_hi: u32,
+    pub actuator: f32,
+    pub link: f32,
+    pub platform_joint: f32,
+    pub base_joint: f32,
+    pub rail_alignment: f32,
+    pub pad0: u32,
+    pub pad1: u32,
+    pub pad2: u32,
+}
+
+/// The nominal quantities of one region pose for `exact_solve` (WGSL `ExactPose`), computed
+/// in f64 on the host ([`crate::exact::NominalPose`]) and rounded to f32: chain i at
+/// [3i, 3i + 3), R and G^-1 row-major.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
+pub struct ExactPose {
+    pub n: [f32; 18],
+    pub b: [f32; 18],
+    pub a: [f32; 18],
+    pub c: [f32; 6],
+    /// 1 / (2 l_i).
+    pub half_inv_l: [f32; 6],
+    pub r: [f32; 9],
+    pub platform_length: f32,
+    pub g_inv: [f32; 36],
+}
+
+impl ExactPose {
+    /// From the model's nominal pose.
+    pub fn new(nom: &crate::exact::NominalPose) -> ExactPose {
+        let mut e = ExactPose::zeroed();
+        for i in 0..CHAINS {
+            for k in 0..3 {
+                e.n[3 * i + k] = nom.n[i][k] as f32;
+                e.b[3 * i + k] = nom.b[i][k] as f32;
+                e.a[3 * i + k] = nom.a[i][k] as f32;
+            }
+            e.c[i] = nom.c[i] as f32;
+            e.half_inv_l[i] = (0.5 / nom.l[i]) as f32;
+        }
+        for k in 0..9 {
+            e.r[k] = nom.rotation[(k / 3, k % 3)] as f32;
+        }
+        for k in 0..36 {
+            e.g_inv[k] = nom.g_inv[(k / 6, k % 6)] as f32;
+        }
+        e.platform_length = nom.platform_length as f32;
+        e
+    }
 }
 
 /// Uniform parameters of `philox_blocks` (WGSL `PhiloxParams`).

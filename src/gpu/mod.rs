@@ -29,6 +29,10 @@
 //! and pipeline layouts, built once), [`layout`] (every fact shared with the WGSL: constants of
 //! the generated header, bindings, struct mirrors), `kernels/` (one host driver per kernel).
 //!
+//! * Exact-kinematics Monte Carlo: the same draws, the perturbed machine's forward kinematics
+//!   by an f32 chord Newton in the difference formulation of [`crate::exact::machine`] (nominal
+//!   quantities precomputed in f64 per region pose), block partials folded in f64 on the host.
+//!
 //! Precision: f32 by default; [`Precision::F64`] needs the adapter's `SHADER_F64` feature
 //! (trigonometry is always done on the host, as SPIR-V has no f64 sin/cos). The Monte Carlo
 //! kernel is always f32.
@@ -330,5 +334,32 @@ impl Engine for GpuEngine {
     ) -> Result<McReport, EngineError> {
         let (es, sums) = self.montecarlo_sums(problem, trials, seed, progress)?;
         Ok(report_from_sums(problem, &es, &sums, seed))
+    }
+
+    fn montecarlo_exact(
+        &self,
+        problem: &Problem,
+        trials: u64,
+        seed: u64,
+        scale: f64,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<crate::exact::ExactReport, EngineError> {
+        use crate::exact::montecarlo as exact;
+        exact::check_arguments(trials)?;
+        let q = exact::scaled_problem(problem, scale)?;
+        let (es, noms) = exact::prepare(&q)?;
+        let sums = self.ctx.op(|| {
+            kernels::exact::run(
+                &self.ctx,
+                &self.pipes,
+                self.options.mc_trials_per_chunk,
+                &noms,
+                &q.budget,
+                trials,
+                seed,
+                progress,
+            )
+        })?;
+        Ok(exact::report_from_sums(&q, &es, &sums, seed, scale))
     }
 }

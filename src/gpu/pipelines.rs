@@ -25,6 +25,8 @@ pub(super) struct Pipelines {
     pub mc_rows: Pipeline,
     pub mc_merge: Pipeline,
     pub philox: Pipeline,
+    pub exact_draw: Pipeline,
+    pub exact_solve: Pipeline,
 }
 
 fn layout_entry(b: &Binding) -> wgpu::BindGroupLayoutEntry {
@@ -96,6 +98,7 @@ impl Pipelines {
         let geaf = program(Kernel::Geaf);
         let mc = program(Kernel::MonteCarlo);
         let philox = program(Kernel::Philox);
+        let exact = program(Kernel::Exact);
         let pipes = Pipelines {
             eaf_grid: pipe(&eaf, "eaf_grid"),
             eaf_pairs: pipe(&eaf, "eaf_pairs"),
@@ -104,6 +107,8 @@ impl Pipelines {
             mc_rows: pipe(&mc, "mc_rows"),
             mc_merge: pipe(&mc, "mc_merge"),
             philox: pipe(&philox, "philox_blocks"),
+            exact_draw: pipe(&exact, "exact_draw"),
+            exact_solve: pipe(&exact, "exact_solve"),
         };
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(device_err("cannot build the compute pipelines", e));

@@ -484,3 +484,87 @@ pub fn check_montecarlo(e: &dyn Engine, trials: u64) {
         );
     }
 }
+
+/// Tolerances of the exact-kinematics Monte Carlo against the fast f64 CPU on the same draws.
+#[derive(Debug, Clone, Copy)]
+pub struct ExactTol {
+    /// Relative error of three_sigma_exact and of three_sigma_mc.
+    pub three_sigma: f64,
+    /// Relative error of linearisation_error (the largest |dX_exact - E d_eps|) and of the
+    /// linearisation ratio.
+    pub linearisation: f64,
+}
+
+/// The f64 engines: the same root to ~1e-13 mm (the chord's remaining error).
+pub const EXACT_F64_TOL: ExactTol = ExactTol {
+    three_sigma: 1e-10,
+    linearisation: 1e-6,
+};
+
+/// The f32 GPU: draws rounded to f32 (relative ~1e-7 per error, ~1e-6 through the ball's pow,
+/// sin and cos), nominal quantities and G^-1 rounded to f32, the difference y = dX_exact -
+/// E d_eps solved in f32 directly (measured: see `check_montecarlo_exact`'s output).
+pub const EXACT_F32_TOL: ExactTol = ExactTol {
+    three_sigma: 1e-5,
+    linearisation: 1e-3,
+};
+
+/// The exact-kinematics Monte Carlo against the fast f64 CPU engine (same seed, same draws), at
+/// Table 2's budget and at 100 times it.
+pub fn check_montecarlo_exact(e: &dyn Engine, trials: u64, t: &ExactTol) {
+    let cpu = hsm_gpu::fast::FastEngine::new();
+    for d in [Design::paper_initial(), Design::paper_optimum()] {
+        let p = Problem::new(d);
+        for scale in [1.0, 100.0] {
+            let t0 = Instant::now();
+            let g = e.montecarlo_exact(&p, trials, 11, scale, &|_| {}).unwrap();
+            let dt = t0.elapsed().as_secs_f64();
+            let c = cpu
+                .montecarlo_exact(&p, trials, 11, scale, &|_| {})
+                .unwrap();
+            let poses = p.region.pose_count() as f64;
+            eprintln!(
+                "{} montecarlo_exact x{scale}: {trials} trials x {poses} poses in {dt:.3} s ({:.3e} trial-poses/s), {:.2} iterations, {} failed",
+                e.name(),
+                trials as f64 * poses / dt,
+                g.convergence.iterations_mean,
+                g.convergence.failed
+            );
+            assert_eq!(g.convergence.failed, 0, "{}: failed runs", e.name());
+            assert_eq!(g.linear.trials, trials);
+            let mut worst = [0.0f64; 4];
+            for j in 0..6 {
+                let errs = [
+                    rel_err(g.three_sigma_exact[j], c.three_sigma_exact[j]),
+                    rel_err(g.linear.three_sigma_mc[j], c.linear.three_sigma_mc[j]),
+                    rel_err(g.linearisation_error[j], c.linearisation_error[j]),
+                    rel_err(g.linearisation_ratio[j], c.linearisation_ratio[j]),
+                ];
+                for (w, x) in worst.iter_mut().zip(errs) {
+                    *w = w.max(x);
+                }
+                assert!(
+                    errs[0] <= t.three_sigma && errs[1] <= t.three_sigma,
+                    "component {j} x{scale}: 3 sigma exact {} vs cpu {}, linear {} vs {}",
+                    g.three_sigma_exact[j],
+                    c.three_sigma_exact[j],
+                    g.linear.three_sigma_mc[j],
+                    c.linear.three_sigma_mc[j]
+                );
+                assert!(
+                    errs[2] <= t.linearisation && errs[3] <= t.linearisation,
+                    "component {j} x{scale}: linearisation error {} vs cpu {}, ratio {} vs {}",
+                    g.linearisation_error[j],
+                    c.linearisation_error[j],
+                    g.linearisation_ratio[j],
+                    c.linearisation_ratio[j]
+                );
+                assert!(rel_err(g.three_sigma_exact[j], c.three_sigma_exact[j]).is_finite());
+            }
+            eprintln!(
+                "  relative error vs f64 cpu: 3 sigma exact {:.2e}, 3 sigma linear {:.2e}, linearisation error {:.2e}, ratio {:.2e}",
+                worst[0], worst[1], worst[2], worst[3]
+            );
+        }
+    }
+}

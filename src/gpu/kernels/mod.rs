@@ -6,8 +6,10 @@
 //! * [`geaf`]: the region census per design, folded into [`crate::accuracy::GeafResult`].
 //! * [`montecarlo`]: the Monte Carlo draw, propagation and fixed-order merge.
 //! * [`philox`]: the Philox test kernel (bit-identity with [`crate::philox`]).
+//! * [`exact`]: the exact-kinematics Monte Carlo (draw, f32 Newton, block partials).
 
 pub(super) mod eaf;
+pub(super) mod exact;
 pub(super) mod geaf;
 pub(super) mod montecarlo;
 pub(super) mod philox;
