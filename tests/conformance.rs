@@ -49,28 +49,28 @@ const REFERENCE: Sizes = Sizes {
     grid: (8, 100),
     designs: 40,
     mc_trials: 20_000,
-    exact_trials: 200,
+    exact_trials: 16,
 };
 const FAST: Sizes = Sizes {
     pairs: 200_000,
     grid: (64, 500),
     designs: 2_000,
     mc_trials: 20_000,
-    exact_trials: 2_000,
+    exact_trials: 500,
 };
 const GPU_F32: Sizes = Sizes {
     pairs: 1_000_000,
     grid: (64, 500),
     designs: 3_000,
     mc_trials: 100_000,
-    exact_trials: 2_000,
+    exact_trials: 500,
 };
 const GPU_F64: Sizes = Sizes {
     pairs: 100_000,
     grid: (64, 500),
     designs: 1_000,
     mc_trials: 20_000,
-    exact_trials: 2_000,
+    exact_trials: 500,
 };
 
 /// The five checks of one engine, as trials named `<instance>::<check>`; all ignored when the

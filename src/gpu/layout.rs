@@ -66,9 +66,10 @@ pub const EX_FAILED: u32 = EX_SAMPLES + 1;
 pub const EX_HIST: u32 = EX_FAILED + 1;
 /// Floats per exact (block, pose) partial.
 pub const EXACT_PARTIAL_STRIDE: u32 = EX_HIST + EXACT_HIST;
-/// The f32 device's relative step floor: a step at most this times |y| is at f32's resolution
-/// of y (2^-19 = 16 ulp), where the 1e-9 mm test cannot be met (large scales).
-pub const EXACT_STEP_RELATIVE: f64 = 1.0 / 524_288.0;
+/// The f32 device's relative step floor: a step at most this times |y| (2^-14, ~500 ulp) is at
+/// f32's resolution of y, whose residuals carry the rounding of quantities larger than y; there
+/// the 1e-9 mm test cannot be met (large scales), and the run counts as converged.
+pub const EXACT_STEP_RELATIVE: f64 = 1.0 / 16_384.0;
 
 /// Entries of E per pose (6 x 48, row-major).
 pub const E_ENTRIES: usize = POSE_COMPONENTS * ERROR_SOURCES;

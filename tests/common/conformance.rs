@@ -503,10 +503,11 @@ pub const EXACT_F64_TOL: ExactTol = ExactTol {
 
 /// The f32 GPU: draws rounded to f32 (relative ~1e-7 per error, ~1e-6 through the ball's pow,
 /// sin and cos), nominal quantities and G^-1 rounded to f32, the difference y = dX_exact -
-/// E d_eps solved in f32 directly (measured: see `check_montecarlo_exact`'s output).
+/// E d_eps solved in f32 directly. Measured on lavapipe (both paper designs, x1 and x100, 500
+/// trials): 3 sigma within 1.2e-7, linearisation error and ratio within 3.6e-7 of the f64 CPU.
 pub const EXACT_F32_TOL: ExactTol = ExactTol {
-    three_sigma: 1e-5,
-    linearisation: 1e-3,
+    three_sigma: 1e-6,
+    linearisation: 1e-5,
 };
 
 /// The exact-kinematics Monte Carlo against the fast f64 CPU engine (same seed, same draws), at
