@@ -34,6 +34,7 @@ use crate::montecarlo::McReport;
 use crate::region::{centre_height, region_points};
 use rayon::prelude::*;
 
+pub mod exact;
 pub mod kernel;
 pub mod workspace;
 
@@ -596,5 +597,15 @@ impl Engine for FastEngine {
         grid: &PositionGrid,
     ) -> Result<Vec<PoseStatus>, EngineError> {
         Ok(self.run(|| workspace::position_statuses(self.kernel, design, angles, grid)))
+    }
+    fn montecarlo_exact(
+        &self,
+        problem: &Problem,
+        trials: u64,
+        seed: u64,
+        scale: f64,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<crate::exact::ExactReport, EngineError> {
+        Ok(self.run(|| exact::run(problem, trials, seed, scale, progress))?)
     }
 }
