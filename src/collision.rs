@@ -264,6 +264,8 @@ pub struct Rails {
     mid: [P3; CHAINS],
     /// 1 / |rail|^2 (0 for a zero stroke).
     inv_len2: f64,
+    /// Half the length of each rail, a hair long (see [`SAFE`]).
+    half_rail: [f64; CHAINS],
 }
 
 /// The order in which a link meets the other chains' rails and links: neighbours first, so
@@ -281,6 +283,7 @@ impl Rails {
             d,
             mid: std::array::from_fn(|i| at(&a0[i], &d[i], 0.5)),
             inv_len2: if len2 > 0.0 { 1.0 / len2 } else { 0.0 },
+            half_rail: d.map(|x| 0.5 * dot(&x, &x).sqrt() * SAFE),
         }
     }
 
@@ -309,35 +312,74 @@ impl Rails {
         b: &[P3; CHAINS],
         below: f64,
     ) -> LinkClearance {
+        self.link_clearance_under(lambda, b, [below, below], 0)
+    }
+
+    /// [`Rails::link_clearance_below`] with separate limits for the link-to-rail and the
+    /// link-to-link measure (`below = [rail, link]`) and the pairs of `skip` left out: bit
+    /// [`Rails::rail_pair_bit`]`(i, j)` and [`Rails::link_pair_bit`]`(i, j)`, set by the caller
+    /// only for pairs it has shown to be at least the limit apart (as [`Rails::region_skips`]
+    /// does), so the result is that of [`Rails::link_clearance_below`] wherever a measure comes
+    /// below its limit, and the limit itself (chains 0, 0) otherwise.
+    ///
+    /// Each pair is first tested by the spheres around the midpoints (half-lengths l / 2 and
+    /// lambda_max / 2: no root, no dot products with the segment vectors), then by the
+    /// separating axis, and only then measured.
+    #[inline]
+    pub fn link_clearance_under(
+        &self,
+        lambda: &[f64; CHAINS],
+        b: &[P3; CHAINS],
+        below: [f64; 2],
+        skip: u64,
+    ) -> LinkClearance {
         let slider: [P3; CHAINS] = std::array::from_fn(|i| at(&self.a0[i], &self.a[i], lambda[i]));
         let link: [P3; CHAINS] = std::array::from_fn(|i| sub(&b[i], &slider[i]));
         let mid: [P3; CHAINS] = std::array::from_fn(|i| at(&slider[i], &link[i], 0.5));
+        let len2: [f64; CHAINS] = std::array::from_fn(|i| dot(&link[i], &link[i]));
         let inv: [f64; CHAINS] = std::array::from_fn(|i| {
-            let x = dot(&link[i], &link[i]);
+            let x = len2[i];
             if x > 0.0 {
                 1.0 / x
             } else {
                 0.0
             }
         });
+        // Half-lengths (a hair long, so the sphere test stays conservative under rounding).
+        let half: [f64; CHAINS] = std::array::from_fn(|i| 0.5 * len2[i].sqrt() * SAFE);
         let mut out = LinkClearance::NONE;
-        // Squared running minima and their roots, starting at `below`.
-        let (mut rail_best, mut link_best) = (below * below, below * below);
-        let (mut rail_root, mut link_root) = (below, below);
-        // Separating-axis bound along the line of the midpoints: segment k projects onto
-        // u = delta / |delta| as an interval of half-width |v_k . u| / 2 (v_k the segment
-        // vector) around its midpoint, so distance >= |delta| - (|v1.delta| + |v2.delta|) /
-        // (2 |delta|). Skip when that exceeds the running minimum `root`.
-        let far = |m1: &P3, v1: &P3, m2: &P3, v2: &P3, root: f64| {
+        // Squared running minima and their roots, starting at the limits.
+        let (mut rail_best, mut link_best) = (below[0] * below[0], below[1] * below[1]);
+        let (mut rail_root, mut link_root) = (below[0], below[1]);
+        // Sphere bound: distance >= |delta| - h1 - h2; then the separating-axis bound along
+        // the line of the midpoints: segment k projects onto u = delta / |delta| as an
+        // interval of half-width |v_k . u| / 2 (v_k the segment vector) around its midpoint,
+        // so distance >= |delta| - (|v1.delta| + |v2.delta|) / (2 |delta|). Skip when either
+        // exceeds the running minimum `root`.
+        let far = |m1: &P3, v1: &P3, h1: f64, m2: &P3, v2: &P3, h2: f64, root: f64| {
             let delta = sub(m1, m2);
             let n2 = dot(&delta, &delta);
+            let r = root * SAFE + h1 + h2;
+            if n2 > r * r {
+                return true;
+            }
             let reach = 0.5 * (dot(v1, &delta).abs() + dot(v2, &delta).abs());
             n2 - reach > root * n2.sqrt()
         };
         for i in 0..CHAINS {
-            for o in OTHERS {
+            for (k, o) in OTHERS.into_iter().enumerate() {
                 let j = (i + o) % CHAINS;
-                if far(&mid[i], &link[i], &self.mid[j], &self.d[j], rail_root) {
+                if skip & (1 << (5 * i + k)) != 0
+                    || far(
+                        &mid[i],
+                        &link[i],
+                        half[i],
+                        &self.mid[j],
+                        &self.d[j],
+                        self.half_rail[j],
+                        rail_root,
+                    )
+                {
                     continue;
                 }
                 let r = sub(&slider[i], &self.a0[j]);
@@ -353,7 +395,11 @@ impl Rails {
                 }
             }
             for j in i + 1..CHAINS {
-                if far(&mid[i], &link[i], &mid[j], &link[j], link_root) {
+                if skip & (1 << Rails::link_pair_bit(i, j)) != 0
+                    || far(
+                        &mid[i], &link[i], half[i], &mid[j], &link[j], half[j], link_root,
+                    )
+                {
                     continue;
                 }
                 let r = sub(&slider[i], &slider[j]);
@@ -373,7 +419,62 @@ impl Rails {
         out.link_link.distance = link_best.sqrt();
         out
     }
+
+    /// The bit of [`Rails::link_clearance_under`]'s `skip` for link `i` against rail `j`.
+    pub fn rail_pair_bit(i: usize, j: usize) -> u32 {
+        let o = (j + CHAINS - i) % CHAINS;
+        let k = OTHERS.iter().position(|&x| x == o).expect("another chain");
+        (5 * i + k) as u32
+    }
+
+    /// The bit of [`Rails::link_clearance_under`]'s `skip` for links `i` and `j` (i < j).
+    pub fn link_pair_bit(i: usize, j: usize) -> u32 {
+        debug_assert!(i < j && j < CHAINS);
+        // Pairs (i, j > i) in order: 30 + the number of pairs before row i, + (j - i - 1).
+        (30 + i * (2 * CHAINS - i - 1) / 2 + (j - i - 1)) as u32
+    }
+
+    /// The pairs that cannot come closer than `below` anywhere in a region, as a `skip` mask
+    /// for [`Rails::link_clearance_under`]: `lo[i]` and `hi[i]` bound every point of link `i`
+    /// (its slider and platform joint) over the region's reachable poses, so its distance from
+    /// rail `j` (or link `j`) is at least the distance of their axis-aligned boxes.
+    pub fn region_skips(&self, lo: &[P3; CHAINS], hi: &[P3; CHAINS], below: [f64; 2]) -> u64 {
+        let gap2 = |alo: &P3, ahi: &P3, blo: &P3, bhi: &P3| {
+            (0..3)
+                .map(|c| {
+                    let g = (alo[c] - bhi[c]).max(blo[c] - ahi[c]).max(0.0);
+                    g * g
+                })
+                .sum::<f64>()
+        };
+        let lim = |x: f64| {
+            let r = x * SAFE;
+            r * r
+        };
+        let mut skip = 0u64;
+        for i in 0..CHAINS {
+            for j in 0..CHAINS {
+                if j == i {
+                    continue;
+                }
+                let end = at(&self.a0[j], &self.d[j], 1.0);
+                let rlo: P3 = std::array::from_fn(|c| self.a0[j][c].min(end[c]));
+                let rhi: P3 = std::array::from_fn(|c| self.a0[j][c].max(end[c]));
+                if gap2(&lo[i], &hi[i], &rlo, &rhi) > lim(below[0]) {
+                    skip |= 1 << Rails::rail_pair_bit(i, j);
+                }
+                if j > i && gap2(&lo[i], &hi[i], &lo[j], &hi[j]) > lim(below[1]) {
+                    skip |= 1 << Rails::link_pair_bit(i, j);
+                }
+            }
+        }
+        skip
+    }
 }
+
+/// Relative slack of the conservative skips of [`Rails::link_clearance_under`] (far above the
+/// rounding of the bounds, far below any distance that matters).
+const SAFE: f64 = 1.0 + 1e-9;
 
 /// Link interference at one solved pose.
 pub fn link_clearance(g: &Geometry, sol: &IkSolution) -> LinkClearance {

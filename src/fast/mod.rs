@@ -371,9 +371,14 @@ impl Assessor {
 }
 
 /// The link clearances of a design over its region (`points` x `rotations`, in
-/// [`crate::region::Region`] order), by [`Rails::link_clearance_below`] at every reachable pose:
-/// the fast census's form of [`crate::collision::region_link_clearance`], exact below `below`
-/// (the rule's limit), reading `below` where no pair comes closer.
+/// [`crate::region::Region`] order), by [`Rails::link_clearance_under`] at every reachable
+/// pose: the fast census's form of [`crate::collision::region_link_clearance`], exact below
+/// `below` (the rule's limit), reading `below` where no pair comes closer.
+///
+/// The inverse kinematics of every pose comes first; the boxes of each link over the region
+/// then rule out the pairs that are never within `below` ([`Rails::region_skips`]), and each
+/// pose is asked only for distances below the region's running minima (a pose that comes no
+/// closer cannot change the result, which keeps the first pose of a tie).
 pub fn region_links(
     g: &FlatGeometry,
     points: &[V3],
@@ -381,12 +386,14 @@ pub fn region_links(
     below: f64,
 ) -> RegionLinkClearance {
     let rails = Rails::new(&g.a0, &g.a, g.lambda_max);
-    let mut out = RegionLinkClearance::NONE;
     let rbs: Vec<[V3; CHAINS]> = rotations
         .iter()
         .map(|r| g.bp.each_ref().map(|b| mat_vec(r, b)))
         .collect();
-    let mut k = 0;
+    let mut poses: Vec<Option<([f64; CHAINS], [V3; CHAINS])>> =
+        Vec::with_capacity(points.len() * rbs.len());
+    let mut lo = [[f64::INFINITY; 3]; CHAINS];
+    let mut hi = [[f64::NEG_INFINITY; 3]; CHAINS];
     for oc in points {
         for rb in &rbs {
             let mut lambda = [0.0; CHAINS];
@@ -407,10 +414,29 @@ pub fn region_links(
                 }
                 lambda[i] = ad - disc.sqrt();
             }
-            let c = reachable.then(|| rails.link_clearance_below(&lambda, &b, below));
-            out.record(k, c.as_ref());
-            k += 1;
+            if reachable {
+                for i in 0..CHAINS {
+                    for c in 0..3 {
+                        let s = g.a0[i][c] + lambda[i] * g.a[i][c];
+                        lo[i][c] = lo[i][c].min(s).min(b[i][c]);
+                        hi[i][c] = hi[i][c].max(s).max(b[i][c]);
+                    }
+                }
+            }
+            poses.push(reachable.then_some((lambda, b)));
         }
+    }
+    let skip = rails.region_skips(&lo, &hi, [below, below]);
+    let mut out = RegionLinkClearance::NONE;
+    for (k, p) in poses.iter().enumerate() {
+        let c = p.as_ref().map(|(lambda, b)| {
+            let limits = [
+                below.min(out.link_rail.distance),
+                below.min(out.link_link.distance),
+            ];
+            rails.link_clearance_under(lambda, b, limits, skip)
+        });
+        out.record(k, c.as_ref());
     }
     out
 }
