@@ -13,7 +13,7 @@ use crate::kinematics::inverse;
 use crate::math::{Mat6x48, Real, CHAINS, ERROR_SOURCES};
 use crate::philox::{self, TrialStream};
 use crate::region::Region;
-use nalgebra::{DMatrix, Dyn, OMatrix, U6};
+use nalgebra::DMatrix;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -193,29 +193,81 @@ pub fn block_sums(
     first: u64,
     count: u64,
 ) -> McSums {
-    let mut acc = McSums::new(es.len());
-    acc.trials = count;
+    block_sums_stacked(&stack(es), budget, seed, first, count)
+}
+
+/// The error matrices of every pose stacked into one (6 poses) x 48 matrix (row 6 p + j is
+/// row j of pose p's E), so that a block of trials maps through every pose in one GEMM.
+pub fn stack(es: &[Mat6x48]) -> DMatrix<Real> {
+    DMatrix::from_fn(6 * es.len(), ERROR_SOURCES, |r, k| es[r / 6][(r % 6, k)])
+}
+
+/// Poses per GEMM of [`block_sums_stacked`]: 32 poses x 256 trials of dX (384 KiB) stay in
+/// the core's L2 cache between the product and the moments.
+const POSES_PER_GEMM: usize = 32;
+
+/// [`block_sums`] on the [`stack`]ed error matrices: the block's error vectors are drawn and
+/// packed once (a 48 x n matrix), and each run of [`POSES_PER_GEMM`] poses is one matrix
+/// product dX = E Eps ((6 x 32) x n), whose columns (one trial each, poses and components
+/// contiguous) feed the moments. Each dX entry is the same dot product over the 48 sources as
+/// in a per-pose product and the moments add the trials in order, so the sums equal a per-pose
+/// loop's.
+pub fn block_sums_stacked(
+    stacked: &DMatrix<Real>,
+    budget: &ErrorBudget,
+    seed: u64,
+    first: u64,
+    count: u64,
+) -> McSums {
+    let rows = stacked.nrows();
     let n = count as usize;
-    // The block's error vectors as the columns of a 48 x n matrix, so each pose is one
-    // matrix product dX = E Eps (6 x n).
     let mut eps = DMatrix::<Real>::zeros(ERROR_SOURCES, n);
     for (c, t) in (first..first + count).enumerate() {
         eps.column_mut(c)
             .copy_from_slice(&draw_errors(budget, seed, t));
     }
-    let mut dx = OMatrix::<Real, U6, Dyn>::zeros(n);
-    for (p, e) in es.iter().enumerate() {
-        e.mul_to(&eps, &mut dx);
-        for col in dx.column_iter() {
-            for j in 0..6 {
-                let v = col[j];
-                acc.sum[p][j] += v;
-                acc.sum_sq[p][j] += v * v;
-                acc.max_abs[p][j] = acc.max_abs[p][j].max(v.abs());
+    let mut sum = vec![0.0; rows];
+    let mut sum_sq = vec![0.0; rows];
+    let mut max_abs = vec![0.0f64; rows];
+    let chunk = 6 * POSES_PER_GEMM;
+    let mut dx = DMatrix::<Real>::zeros(chunk.min(rows), n);
+    let mut r0 = 0;
+    while r0 < rows {
+        let nr = chunk.min(rows - r0);
+        if nr != dx.nrows() {
+            dx = DMatrix::<Real>::zeros(nr, n);
+        }
+        dx.gemm(1.0, &stacked.rows(r0, nr), &eps, 0.0);
+        let (s, q, m) = (
+            &mut sum[r0..r0 + nr],
+            &mut sum_sq[r0..r0 + nr],
+            &mut max_abs[r0..r0 + nr],
+        );
+        for col in dx.as_slice().chunks_exact(nr) {
+            for (((v, s), q), m) in col
+                .iter()
+                .zip(s.iter_mut())
+                .zip(q.iter_mut())
+                .zip(m.iter_mut())
+            {
+                *s += v;
+                *q += v * v;
+                *m = m.max(v.abs());
             }
         }
+        r0 += nr;
     }
-    acc
+    let six = |x: &[Real]| -> Vec<[Real; 6]> {
+        x.chunks_exact(6)
+            .map(|c| std::array::from_fn(|j| c[j]))
+            .collect()
+    };
+    McSums {
+        trials: count,
+        sum: six(&sum),
+        sum_sq: six(&sum_sq),
+        max_abs: six(&max_abs),
+    }
 }
 
 /// Monte Carlo sums over `trials` trials, in blocks of [`TRIAL_BLOCK`] reduced in order;
@@ -228,6 +280,7 @@ pub fn simulate(
     progress: &(dyn Fn(u64) + Sync),
 ) -> McSums {
     let blocks = trials.div_ceil(TRIAL_BLOCK);
+    let stacked = stack(es);
     let mut total = McSums::new(es.len());
     const GROUP: u64 = 64;
     let mut b0 = 0;
@@ -238,7 +291,7 @@ pub fn simulate(
             .map(|b| {
                 let first = b * TRIAL_BLOCK;
                 let count = TRIAL_BLOCK.min(trials - first);
-                block_sums(es, budget, seed, first, count)
+                block_sums_stacked(&stacked, budget, seed, first, count)
             })
             .collect();
         for part in &parts {
