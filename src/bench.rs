@@ -38,13 +38,80 @@ pub struct EngineFigures {
     /// Designs assessed and EAF evaluations made.
     pub designs: usize,
     pub evaluations: usize,
+    /// Best of the timed repetitions (s).
     pub seconds: f64,
     pub eaf_per_second: f64,
+    /// Median of the timed repetitions (s) and its EAF/s.
+    pub median_seconds: f64,
+    pub median_eaf_per_second: f64,
+    /// Device time of the kernels (timestamp queries) of the median repetition, where the
+    /// engine reports it; its EAF/s and the host's share of the end-to-end time.
+    pub kernel_seconds: Option<f64>,
+    pub kernel_eaf_per_second: Option<f64>,
+    pub host_share: Option<f64>,
     /// Against the reference engine's EAF/s (when it ran).
     pub speedup_vs_reference: Option<f64>,
     /// Monte Carlo trial-poses per second (trials x region poses / time).
     pub mc_trial_poses_per_second: Option<f64>,
     pub mc_trials: u64,
+    /// The Monte Carlo's device kernel time and trial-poses/s from it, where reported.
+    pub mc_kernel_seconds: Option<f64>,
+    pub mc_kernel_trial_poses_per_second: Option<f64>,
+    /// Largest |3 sigma MC / 3 sigma analytic - 1| over the six components (a sampled sigma
+    /// has a relative standard error of about 1 / sqrt(2 trials): 0.7 % for 1e4 trials).
+    pub mc_vs_analytic: Option<f64>,
+}
+
+/// Agreement of one engine's assessments with another's on the same designs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Agreement {
+    pub designs: usize,
+    /// Largest |GEAF_a / GEAF_b - 1| over the designs where both are finite.
+    pub max_rel_geaf_error: f64,
+    /// Designs where one GEAF is finite and the other not.
+    pub finiteness_mismatches: usize,
+    /// Designs whose feasibility verdicts differ.
+    pub verdict_mismatches: usize,
+}
+
+/// How far the assessments `a` are from `b` (the same designs in the same order).
+pub fn agreement(a: &[crate::engine::Assessment], b: &[crate::engine::Assessment]) -> Agreement {
+    let mut out = Agreement {
+        designs: a.len().min(b.len()),
+        max_rel_geaf_error: 0.0,
+        finiteness_mismatches: 0,
+        verdict_mismatches: 0,
+    };
+    for (x, y) in a.iter().zip(b) {
+        match (x.geaf_value(), y.geaf_value()) {
+            (Some(p), Some(q)) => {
+                out.max_rel_geaf_error = out.max_rel_geaf_error.max((p / q - 1.0).abs())
+            }
+            (None, None) => {}
+            _ => out.finiteness_mismatches += 1,
+        }
+        out.verdict_mismatches += usize::from(x.feasible() != y.feasible());
+    }
+    out
+}
+
+/// Largest |mc / analytic - 1| of a Monte Carlo report's six 3-sigma components.
+pub fn mc_vs_analytic(r: &crate::montecarlo::McReport) -> f64 {
+    r.three_sigma_mc
+        .iter()
+        .zip(&r.three_sigma_analytic)
+        .map(|(m, a)| (m / a - 1.0).abs())
+        .fold(0.0, f64::max)
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
 }
 
 /// Time `engine` on the first `designs` designs of the workload, best of `repeats`, and its
@@ -56,33 +123,70 @@ pub fn measure(
     repeats: usize,
     mc_trials: u64,
 ) -> Result<EngineFigures, EngineError> {
+    measure_timed(engine, base, designs, repeats, mc_trials, &|| None).map(|(f, _)| f)
+}
+
+/// [`measure`] with `kernel_seconds` read after each call (the device time of the engine's
+/// last call, e.g. [`crate::gpu::GpuEngine::last_kernel_seconds`]), one untimed warm-up call
+/// first when `repeats` > 1; also returns the assessments of the last repetition.
+pub fn measure_timed(
+    engine: &dyn Engine,
+    base: &Problem,
+    designs: &[Design],
+    repeats: usize,
+    mc_trials: u64,
+    kernel_seconds: &dyn Fn() -> Option<f64>,
+) -> Result<(EngineFigures, Vec<crate::engine::Assessment>), EngineError> {
     let poses = base.region.pose_count();
-    let mut best = f64::INFINITY;
+    if repeats > 1 {
+        std::hint::black_box(engine.assess(base, designs)?);
+    }
+    let mut times = Vec::new();
+    let mut kernels = Vec::new();
+    let mut last = Vec::new();
     for _ in 0..repeats.max(1) {
         let t = Instant::now();
         let out = engine.assess(base, designs)?;
-        let s = t.elapsed().as_secs_f64();
-        std::hint::black_box(out);
-        best = best.min(s);
+        times.push(t.elapsed().as_secs_f64());
+        kernels.extend(kernel_seconds());
+        last = std::hint::black_box(out);
     }
+    let best = times.iter().copied().fold(f64::INFINITY, f64::min);
+    let med = median(times.clone());
+    let kernel = (kernels.len() == times.len()).then(|| median(kernels));
     let evaluations = designs.len() * poses;
-    let mc = if mc_trials > 0 {
+    let (mut mc, mut mc_kernel, mut mc_check) = (None, None, None);
+    if mc_trials > 0 {
         let t = Instant::now();
-        engine.montecarlo(base, mc_trials, SEED, &|_| {})?;
-        Some((mc_trials as f64 * poses as f64) / t.elapsed().as_secs_f64())
-    } else {
-        None
-    };
-    Ok(EngineFigures {
-        name: engine.name().to_string(),
-        device: engine.device(),
-        precision: engine.precision(),
-        designs: designs.len(),
-        evaluations,
-        seconds: best,
-        eaf_per_second: evaluations as f64 / best,
-        speedup_vs_reference: None,
-        mc_trial_poses_per_second: mc,
-        mc_trials,
-    })
+        let r = engine.montecarlo(base, mc_trials, SEED, &|_| {})?;
+        let s = t.elapsed().as_secs_f64();
+        mc = Some((mc_trials as f64 * poses as f64) / s);
+        mc_kernel = kernel_seconds();
+        mc_check = Some(mc_vs_analytic(&r));
+    }
+    let per_s = |s: f64| evaluations as f64 / s;
+    Ok((
+        EngineFigures {
+            name: engine.name().to_string(),
+            device: engine.device(),
+            precision: engine.precision(),
+            designs: designs.len(),
+            evaluations,
+            seconds: best,
+            eaf_per_second: per_s(best),
+            median_seconds: med,
+            median_eaf_per_second: per_s(med),
+            kernel_seconds: kernel,
+            kernel_eaf_per_second: kernel.map(per_s),
+            host_share: kernel.map(|k| (1.0 - k / med).max(0.0)),
+            speedup_vs_reference: None,
+            mc_trial_poses_per_second: mc,
+            mc_trials,
+            mc_kernel_seconds: mc_kernel,
+            mc_kernel_trial_poses_per_second: mc_kernel
+                .map(|k| mc_trials as f64 * poses as f64 / k),
+            mc_vs_analytic: mc_check,
+        },
+        last,
+    ))
 }

@@ -4,9 +4,13 @@ use super::{print_json, warn_on_fallback, BackendArg, EngineArgs};
 use anyhow::Result;
 use clap::Args;
 use hsm_gpu::backend::{self, Backend};
-use hsm_gpu::bench::{measure, random_designs, EngineFigures, DESIGNS, SEED};
+use hsm_gpu::bench::{
+    agreement, measure, measure_timed, random_designs, EngineFigures, DESIGNS, SEED,
+};
 use hsm_gpu::design::Problem;
 use hsm_gpu::engine::{Engine, Precision, ReferenceEngine};
+use hsm_gpu::error::EngineError;
+use hsm_gpu::gpu::{GpuEngine, GpuOptions};
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
@@ -19,9 +23,23 @@ pub struct BenchArgs {
     /// Monte Carlo trials per engine (0: skip).
     #[arg(long, default_value_t = 20_000)]
     mc_trials: u64,
-    /// Timed repetitions (best is reported).
+    /// Timed repetitions (best and median are reported; above 1, an untimed warm-up first).
     #[arg(long, default_value_t = 3)]
     repeats: usize,
+    /// Also check every GPU engine against the fast CPU engine on the same designs (relative
+    /// GEAF error, verdict mismatches) and each Monte Carlo against the analytic 3 sigma; exit
+    /// 1 when a check fails.
+    #[arg(long)]
+    check: bool,
+    /// --check: largest relative GEAF error accepted (f32; f64 engines are held to 1e-9).
+    #[arg(long, default_value_t = 1e-3)]
+    geaf_tolerance: f64,
+    /// --check: largest share of designs whose verdict may differ (f32; f64: none).
+    #[arg(long, default_value_t = 1e-3)]
+    verdict_tolerance: f64,
+    /// --check: largest |3 sigma MC / analytic - 1| accepted.
+    #[arg(long, default_value_t = 0.1)]
+    mc_tolerance: f64,
     /// One JSON object on stdout.
     #[arg(long)]
     json: bool,
@@ -30,28 +48,101 @@ pub struct BenchArgs {
     engine: EngineArgs,
 }
 
+/// An engine to time and how to read its device kernel time.
+struct Timed {
+    engine: Box<dyn Engine>,
+    gpu: Option<std::sync::Arc<GpuEngine>>,
+}
+
+/// `Arc<GpuEngine>` as an engine (so the bench can read its kernel time after each call).
+struct Shared(std::sync::Arc<GpuEngine>);
+
+impl Engine for Shared {
+    fn name(&self) -> &'static str {
+        self.0.name()
+    }
+    fn device(&self) -> String {
+        self.0.device()
+    }
+    fn precision(&self) -> Precision {
+        self.0.precision()
+    }
+    fn eaf_pairs(
+        &self,
+        d: &[hsm_gpu::design::Design],
+        p: &[hsm_gpu::kinematics::Pose],
+    ) -> Result<Vec<hsm_gpu::engine::EafValue>, EngineError> {
+        self.0.eaf_pairs(d, p)
+    }
+    fn eaf_grid(
+        &self,
+        d: &[hsm_gpu::design::Design],
+        p: &[hsm_gpu::kinematics::Pose],
+    ) -> Result<Vec<hsm_gpu::engine::EafValue>, EngineError> {
+        self.0.eaf_grid(d, p)
+    }
+    fn assess(
+        &self,
+        base: &Problem,
+        d: &[hsm_gpu::design::Design],
+    ) -> Result<Vec<hsm_gpu::engine::Assessment>, EngineError> {
+        self.0.assess(base, d)
+    }
+    fn montecarlo(
+        &self,
+        problem: &Problem,
+        trials: u64,
+        seed: u64,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<hsm_gpu::montecarlo::McReport, EngineError> {
+        self.0.montecarlo(problem, trials, seed, progress)
+    }
+}
+
 pub fn run(a: &BenchArgs) -> Result<()> {
     if a.designs == 0 {
         return Err(super::bad("--designs must be at least 1"));
     }
     let base = Problem::new(hsm_gpu::design::Design::paper_initial());
     let designs = random_designs(&base, a.designs, SEED);
-    let mut engines: Vec<Box<dyn Engine>> = Vec::new();
+    let mut engines: Vec<Timed> = Vec::new();
     let mut notes = Vec::new();
     let want = |b: BackendArg| a.engine.backend == BackendArg::Auto || a.engine.backend == b;
-    if want(BackendArg::Cpu) {
-        engines.push(backend::select(Backend::Cpu, Precision::F64, warn_on_fallback())?.engine);
+    // --check compares the GPU engines with the fast CPU one, so it runs too.
+    if want(BackendArg::Cpu) || a.check {
+        engines.push(Timed {
+            engine: backend::select(Backend::Cpu, Precision::F64, warn_on_fallback())?.engine,
+            gpu: None,
+        });
     }
     if want(BackendArg::Gpu) {
         for p in [Precision::F32, Precision::F64] {
-            match backend::select(Backend::Gpu, p, warn_on_fallback()) {
-                Ok(s) => engines.push(s.engine),
+            let opts = GpuOptions {
+                precision: p,
+                allow_software: true,
+                ..Default::default()
+            };
+            match GpuEngine::new(&opts) {
+                Ok(g) => {
+                    let g = std::sync::Arc::new(g);
+                    engines.push(Timed {
+                        engine: Box::new(Shared(g.clone())),
+                        gpu: Some(g),
+                    });
+                }
                 Err(e) => notes.push(format!("gpu {p:?}: {e}")),
             }
         }
     }
     for n in &notes {
         eprintln!("note: {n}");
+    }
+    if a.engine.backend == BackendArg::Gpu && !engines.iter().any(|e| e.gpu.is_some()) {
+        // `--backend gpu` asked for GPU figures: none is a failure (exit 1), not a CPU-only table.
+        return Err(anyhow::Error::new(EngineError::Device(format!(
+            "bench --backend gpu: no GPU engine ran ({})",
+            notes.join("; ")
+        ))));
     }
     let reference = ReferenceEngine;
     let nref = a.reference_designs.clamp(1, designs.len());
@@ -67,24 +158,70 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         a.mc_trials.min(2000),
     )?;
     let mut figures: Vec<EngineFigures> = vec![r];
-    for e in &engines {
+    let mut cpu_out = None;
+    let mut checks = Vec::new();
+    let mut failures = Vec::new();
+    for t in &engines {
+        let e = t.engine.as_ref();
         eprintln!(
             "bench: {} on {} ({} designs)",
             e.name(),
             e.device(),
             designs.len()
         );
-        let mut f = measure(e.as_ref(), &base, &designs, a.repeats, a.mc_trials)?;
+        let kernel = || t.gpu.as_ref().and_then(|g| g.last_kernel_seconds());
+        let (mut f, out) = measure_timed(e, &base, &designs, a.repeats, a.mc_trials, &kernel)?;
         f.speedup_vs_reference = Some(f.eaf_per_second / figures[0].eaf_per_second);
+        if a.check {
+            if let Some(m) = f.mc_vs_analytic.filter(|m| !(*m <= a.mc_tolerance)) {
+                failures.push(format!(
+                    "{} {:?}: Monte Carlo 3 sigma {:.3} % from the analytic value (tolerance {} %)",
+                    f.name,
+                    f.precision,
+                    100.0 * m,
+                    100.0 * a.mc_tolerance
+                ));
+            }
+            match (&cpu_out, t.gpu.is_some()) {
+                (None, false) => cpu_out = Some(out),
+                (Some(cpu), true) => {
+                    let g = agreement(&out, cpu);
+                    let (geaf_tol, verdict_tol) = match f.precision {
+                        Precision::F32 => (a.geaf_tolerance, a.verdict_tolerance),
+                        Precision::F64 => (1e-9, 0.0),
+                    };
+                    let allowed = (verdict_tol * g.designs as f64).floor() as usize;
+                    if !(g.max_rel_geaf_error <= geaf_tol)
+                        || g.verdict_mismatches > allowed
+                        || g.finiteness_mismatches > allowed
+                    {
+                        failures.push(format!(
+                            "{} {:?} vs cpu: GEAF error {:.3e} (tolerance {geaf_tol:e}), {} verdict and {} finiteness mismatches of {} designs (allowed {allowed})",
+                            f.name, f.precision, g.max_rel_geaf_error, g.verdict_mismatches,
+                            g.finiteness_mismatches, g.designs
+                        ));
+                    }
+                    checks.push(serde_json::json!({
+                        "engine": f.name, "precision": f.precision, "against": "cpu", "agreement": g,
+                    }));
+                }
+                _ => {}
+            }
+        }
         figures.push(f);
     }
     figures[0].speedup_vs_reference = Some(1.0);
+    for m in &failures {
+        eprintln!("check failed: {m}");
+    }
     if a.json {
         print_json(&serde_json::json!({
-            "workload": {"designs": designs.len(), "poses_per_design": base.region.pose_count(), "seed": SEED},
+            "workload": {"designs": designs.len(), "poses_per_design": base.region.pose_count(), "seed": SEED, "repeats": a.repeats, "mc_trials": a.mc_trials},
             "engines": figures,
+            "checks": checks,
+            "check_failures": failures,
             "notes": notes,
-        }))
+        }))?;
     } else {
         println!(
             "{:<10} {:<5} {:>10} {:>14} {:>10} {:>18}  device",
@@ -103,6 +240,16 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                 f.device
             );
         }
+        for c in &checks {
+            println!("check: {c}");
+        }
+    }
+    if failures.is_empty() {
         Ok(())
+    } else {
+        Err(anyhow::Error::new(EngineError::Device(format!(
+            "bench --check: {} check(s) failed",
+            failures.len()
+        ))))
     }
 }
