@@ -1,62 +1,112 @@
 #!/usr/bin/env bash
-# Throughput of the engines on a real GPU: builds release and runs
-#   hsm-gpu bench --json --backend gpu
-# Prints the bench JSON on stdout (diagnostics on stderr) and, with --tests, also runs the GPU
-# test suite with HSM_GPU_REQUIRE=1 (a missing adapter fails).
+# One short, self-contained check of the GPU engines on a real GPU machine (no Rust toolchain
+# needed there): runs a prebuilt binary, checks that the Vulkan loader and an NVIDIA adapter are
+# present, checks the GPU engines against the fast CPU engine on the same designs (relative GEAF
+# error, verdict mismatches) and each Monte Carlo against the analytic 3 sigma, then times a
+# large workload (warm-up, median of 5) and prints kernel (timestamp) and end-to-end EAF/s,
+# trial-poses/s and the host share. Exits nonzero on any failure.
 #
-# Usage: scripts/gpu-bench.sh [--tests] [--allow-software] [extra bench arguments...]
-#   --allow-software   accept a software adapter (lavapipe); by default the script fails unless
-#                      the adapter the bench used is a hardware GPU.
-# Env: CARGO_OFFLINE=1 builds with --offline (machines without network: vendor or pre-fetch
-#      the crates first, e.g. `cargo fetch` on a connected machine with the same Cargo.lock).
-#      OUT=DIR also writes DIR/gpu-bench.json and DIR/gpu-bench.log.
+# Build the binary on a development machine and strip it (the release profile keeps line
+# tables: ~75 MB; stripped ~11 MB, under the 64 MiB the script accepts):
+#   cargo build --release && strip -o hsm-gpu target/release/hsm-gpu
+# then copy that file and this script (HSM_GPU_BIN=./hsm-gpu, or as target/release/hsm-gpu).
+#
+# Usage: scripts/gpu-bench.sh [--quick] [--allow-software]
+#   --quick            small sizes (checking the script itself, e.g. on lavapipe)
+#   --allow-software   accept a software adapter (lavapipe/llvmpipe); also HSM_GPU_ALLOW_SOFTWARE=1
+# Env: HSM_GPU_BIN=PATH (default target/release/hsm-gpu), OUT=DIR (also writes the JSON there),
+#      DESIGNS, MC_TRIALS, CHECK_DESIGNS, CHECK_MC_TRIALS override the sizes.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-run_tests=0
-allow_software=0
-bench_args=()
+quick=0
+allow_software="${HSM_GPU_ALLOW_SOFTWARE:-0}"
 for a in "$@"; do
     case "$a" in
-        --tests) run_tests=1 ;;
+        --quick) quick=1 ;;
         --allow-software) allow_software=1 ;;
-        *) bench_args+=("$a") ;;
+        *) echo "gpu-bench: unknown argument $a" >&2; exit 2 ;;
     esac
 done
 
-offline=()
-if [[ "${CARGO_OFFLINE:-0}" == 1 ]]; then offline=(--offline); fi
-
 log() { echo "gpu-bench: $*" >&2; }
+fail() { log "FAIL: $*"; exit 1; }
 
-if command -v nvidia-smi >/dev/null 2>&1; then
-    nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader >&2 || true
+bin="${HSM_GPU_BIN:-target/release/hsm-gpu}"
+[[ -x "$bin" ]] || fail "no executable $bin (build it as the header of this script says)"
+size=$(stat -c %s "$bin")
+(( size < 64 * 1024 * 1024 )) || fail "$bin is $size bytes (over 64 MiB: build it stripped)"
+
+if [[ "$quick" == 1 ]]; then
+    designs="${DESIGNS:-200}" mc_trials="${MC_TRIALS:-2000}"
+    check_designs="${CHECK_DESIGNS:-100}" check_mc="${CHECK_MC_TRIALS:-2000}" repeats=2
 else
-    log "nvidia-smi not found (no NVIDIA driver on this machine?)"
+    designs="${DESIGNS:-1000000}" mc_trials="${MC_TRIALS:-10000000}"
+    check_designs="${CHECK_DESIGNS:-5000}" check_mc="${CHECK_MC_TRIALS:-100000}" repeats=5
 fi
 
-log "building release"
-cargo build --release "${offline[@]}" >&2
+log "nvidia-smi:"
+if command -v nvidia-smi >/dev/null 2>&1; then
+    nvidia-smi >&2 || log "nvidia-smi failed"
+else
+    log "nvidia-smi not found"
+fi
+
+# The Vulkan loader and the adapters wgpu sees (the binary lists them in bench's device line
+# and the notes; vulkaninfo, where installed, gives the loader's own view).
+if command -v vulkaninfo >/dev/null 2>&1; then
+    vulkaninfo --summary 2>/dev/null | grep -E "deviceName|driverName|apiVersion" >&2 || true
+fi
+ldconfig -p 2>/dev/null | grep -q libvulkan.so || [[ -e /usr/lib/x86_64-linux-gnu/libvulkan.so.1 ]] ||
+    fail "no Vulkan loader (libvulkan.so.1)"
 
 out_dir="${OUT:-}"
-json="$(mktemp)"
-trap 'rm -f "$json"' EXIT
-log "running: hsm-gpu bench --json --backend gpu ${bench_args[*]:-}"
-./target/release/hsm-gpu bench --json --backend gpu "${bench_args[@]}" >"$json"
-cat "$json"
-if [[ -n "$out_dir" ]]; then
-    mkdir -p "$out_dir"
-    cp "$json" "$out_dir/gpu-bench.json"
-fi
+[[ -n "$out_dir" ]] && mkdir -p "$out_dir"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
 
-# The bench must have run on a hardware GPU (lavapipe/llvmpipe/SwiftShader are software).
-if [[ "$allow_software" == 0 ]] && grep -qiE 'llvmpipe|lavapipe|swiftshader|"Cpu"|, Cpu' "$json"; then
-    log "the GPU engine ran on a software adapter; pass --allow-software to accept that"
-    exit 1
-fi
+# 1. Correctness: GPU vs fast CPU on the same designs, Monte Carlo vs analytic (bench --check
+#    exits 1 on a failed check, or when no GPU engine ran).
+log "check: $check_designs designs, $check_mc Monte Carlo trials"
+"$bin" bench --backend gpu --check --json --designs "$check_designs" --reference-designs 1 \
+    --mc-trials "$check_mc" --repeats 1 >"$tmp/check.json" || {
+    cat "$tmp/check.json" >&2 2>/dev/null || true
+    fail "bench --check failed"
+}
 
-if [[ "$run_tests" == 1 ]]; then
-    log "running the GPU test suite (HSM_GPU_REQUIRE=1)"
-    HSM_GPU_REQUIRE=1 cargo test --release "${offline[@]}" --test gpu --test gpu_shaders 2>&1 |
-        tee ${out_dir:+"$out_dir/gpu-bench.log"} >&2
+# The adapter the GPU engines ran on.
+devices=$(grep -E '"device": ' "$tmp/check.json" | grep -vi '"device": "CPU' || true)
+log "GPU engines ran on:"
+echo "$devices" >&2
+if ! echo "$devices" | grep -qi nvidia; then
+    if [[ "$allow_software" == 1 ]] && echo "$devices" | grep -qiE 'llvmpipe|lavapipe|swiftshader|Cpu'; then
+        log "no NVIDIA adapter: accepting the software adapter (--allow-software)"
+    else
+        fail "the GPU engines did not run on an NVIDIA adapter (--allow-software accepts lavapipe)"
+    fi
 fi
+grep -A3 '"agreement"' "$tmp/check.json" >&2 || true
+
+# 2. Throughput: a large workload, warm-up, median of the repeats.
+log "timing: $designs designs, $mc_trials trials, median of $repeats"
+"$bin" bench --backend gpu --json --designs "$designs" --reference-designs 1 \
+    --mc-trials "$mc_trials" --repeats "$repeats" >"$tmp/bench.json" || fail "bench failed"
+[[ -n "$out_dir" ]] && cp "$tmp/check.json" "$tmp/bench.json" "$out_dir/"
+
+# A summary per engine (bench's JSON keys are sorted: speedup_vs_reference closes an engine).
+awk '
+    function val() { v = $2; gsub(/[",]/, "", v); return v }
+    /"name":/ { name = val() }
+    /"precision":/ { prec = val() }
+    /"median_eaf_per_second":/ { e2e = val() }
+    /"kernel_eaf_per_second":/ { kern = val() }
+    /"host_share":/ { host = val() }
+    /"mc_trial_poses_per_second":/ { mc = val() }
+    /"mc_kernel_trial_poses_per_second":/ { mck = val() }
+    /"mc_vs_analytic":/ { mcva = val() }
+    /"speedup_vs_reference":/ {
+        printf "%-10s %-4s end-to-end %s EAF/s, kernel %s EAF/s, host share %s; MC %s trial-poses/s (kernel %s), MC vs analytic %s\n",
+            name, prec, e2e, kern, host, mc, mck, mcva
+    }
+' "$tmp/bench.json"
+log "OK"
