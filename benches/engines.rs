@@ -97,5 +97,74 @@ fn assess_gpu(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, assess, montecarlo, assess_gpu);
+/// The fast engine's parts on one thread: the census kernel alone ([`Assessor::census`]), the
+/// link rule alone ([`hsm_gpu::fast::region_links`] at the rule's limit) on 200 designs that
+/// have a region, and one block of the CPU Monte Carlo ([`montecarlo::block_sums_stacked`]).
+fn kernels(c: &mut Criterion) {
+    use hsm_gpu::fast::{region_links, region_rotations, Assessor, FlatGeometry};
+    use hsm_gpu::geometry::Geometry;
+    use hsm_gpu::montecarlo;
+    use hsm_gpu::region::{centre_height, region_points};
+    let base = Problem::new(Design::paper_initial());
+    let poses = base.region.pose_count() as u64;
+    let designs: Vec<Design> = random_designs(&base, 400, SEED)
+        .into_iter()
+        .filter(|d| Geometry::from_design(d).z_limits().is_some())
+        .take(200)
+        .collect();
+    let mut group = c.benchmark_group("kernels");
+    group
+        .sample_size(20)
+        .measurement_time(Duration::from_secs(4))
+        .throughput(Throughput::Elements(designs.len() as u64 * poses));
+    let mut a = Assessor::new(&base, Kernel::detect());
+    group.bench_function(
+        format!("census/{}/200 designs", Kernel::detect().name()),
+        |b| {
+            b.iter(|| {
+                for d in &designs {
+                    black_box(a.census(d));
+                }
+            })
+        },
+    );
+    let rotations = region_rotations(&base.region);
+    let inputs: Vec<(FlatGeometry, Vec<[f64; 3]>)> = designs
+        .iter()
+        .map(|d| {
+            let g = Geometry::from_design(d);
+            let z = g.z_limits().expect("filtered");
+            let centre = hsm_gpu::math::Vec3::new(0.0, 0.0, centre_height(z, &base.region));
+            let pts = region_points(centre, &base.region).map(|p| [p.x, p.y, p.z]);
+            (FlatGeometry::from_geometry(&g), pts.to_vec())
+        })
+        .collect();
+    let below = base.limits.link_clearance;
+    group.bench_function("region_links/200 designs", |b| {
+        b.iter(|| {
+            for (g, pts) in &inputs {
+                black_box(region_links(g, pts, &rotations, below));
+            }
+        })
+    });
+    let es = montecarlo::region_error_matrices(&base).expect("the paper's design has a region");
+    let stacked = montecarlo::stack(&es);
+    group.throughput(Throughput::Elements(
+        montecarlo::TRIAL_BLOCK * es.len() as u64,
+    ));
+    group.bench_function("block_sums/256 trials", |b| {
+        b.iter(|| {
+            black_box(montecarlo::block_sums_stacked(
+                &stacked,
+                &base.budget,
+                1,
+                0,
+                montecarlo::TRIAL_BLOCK,
+            ))
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, assess, montecarlo, assess_gpu, kernels);
 criterion_main!(benches);
