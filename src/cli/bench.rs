@@ -173,7 +173,10 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         let (mut f, out) = measure_timed(e, &base, &designs, a.repeats, a.mc_trials, &kernel)?;
         f.speedup_vs_reference = Some(f.eaf_per_second / figures[0].eaf_per_second);
         if a.check {
-            if let Some(m) = f.mc_vs_analytic.filter(|m| !(*m <= a.mc_tolerance)) {
+            if let Some(m) = f
+                .mc_vs_analytic
+                .filter(|m| m.is_nan() || *m > a.mc_tolerance)
+            {
                 failures.push(format!(
                     "{} {:?}: Monte Carlo 3 sigma {:.3} % from the analytic value (tolerance {} %)",
                     f.name,
@@ -191,7 +194,8 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                         Precision::F64 => (1e-9, 0.0),
                     };
                     let allowed = (verdict_tol * g.designs as f64).floor() as usize;
-                    if !(g.max_rel_geaf_error <= geaf_tol)
+                    if g.max_rel_geaf_error.is_nan()
+                        || g.max_rel_geaf_error > geaf_tol
                         || g.verdict_mismatches > allowed
                         || g.finiteness_mismatches > allowed
                     {
