@@ -478,10 +478,12 @@ fn available(needs: Needs) -> bool {
     }
 }
 
+/// (name, test, needs, ignored unless asked for with --ignored)
+type Case = (&'static str, fn(), Needs, bool);
+
 fn main() -> std::process::ExitCode {
     let args = Arguments::from_args();
-    // (name, test, needs, ignored unless asked for with --ignored)
-    let tests: Vec<(&str, fn(), Needs, bool)> = vec![
+    let tests: Vec<Case> = vec![
         (
             "gpu_f32::eaf_pairs_match_the_reference",
             gpu_f32::eaf_pairs_match_the_reference,

@@ -30,12 +30,8 @@ pub fn convergence_restarts_png(
         .collect();
     render(path, CONVERGENCE_SIZE, |root| {
         let xmax = pts.iter().map(|p| p.0).fold(10.0, f64::max);
-        let xmin = pts
-            .iter()
-            .map(|p| p.0)
-            .fold(xmax, f64::min)
-            .min(1.0)
-            .max(1.0);
+        // The log axis starts at the first evaluation.
+        let xmin = 1.0;
         let (mut ylo, mut yhi) = pts
             .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
