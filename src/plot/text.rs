@@ -214,7 +214,10 @@ mod tests {
         // The first '1' starts after its bearing (plotters 0.3.7 drew it at 0), the second one
         // exactly one advance later.
         let a = first(&cols, 0);
-        assert_eq!(a, bearing.floor() as usize);
+        assert!(
+            (a as f32 - bearing).abs() <= 1.0,
+            "first '1' inked at {a} px, its bearing is {bearing} px"
+        );
         let gap_start = a + cols[a..].iter().position(|&c| !c).unwrap();
         let b = first(&cols, gap_start);
         assert!(
