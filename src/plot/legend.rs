@@ -140,7 +140,7 @@ where
 }
 
 pub(super) fn reasons_present<'a>(maps: impl Iterator<Item = &'a MapResult>) -> Vec<Reason> {
-    let mut seen = [false; 4];
+    let mut seen = [false; Reason::ALL.len()];
     for m in maps {
         for c in &m.cells {
             if let Some(code) = c.first_violation() {
@@ -157,4 +157,40 @@ pub(super) fn reasons_present<'a>(maps: impl Iterator<Item = &'a MapResult>) -> 
         .filter(|(_, s)| *s)
         .map(|(r, _)| *r)
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::constraints::ConstraintKind;
+    use crate::design::Var;
+    use crate::sweep::Cell;
+
+    /// A map whose cells violate each constraint in turn (one cell per kind, the collision
+    /// rules included) lists every shading once, in legend order.
+    #[test]
+    fn every_constraint_kind_has_a_legend_entry() {
+        let mut cells: Vec<Cell> = ConstraintKind::ALL
+            .iter()
+            .map(|k| Cell {
+                geaf: f64::INFINITY,
+                violations: 1 << k.code(),
+                first: k.code() as u8,
+            })
+            .collect();
+        cells.push(Cell {
+            geaf: 1e-8,
+            violations: 0,
+            first: Cell::FEASIBLE,
+        });
+        let n = cells.len();
+        let map = MapResult {
+            x: Var::H,
+            y: Var::Beta,
+            xs: (0..n).map(|i| i as f64).collect(),
+            ys: vec![0.0],
+            cells,
+        };
+        assert_eq!(reasons_present(std::iter::once(&map)), Reason::ALL.to_vec());
+    }
 }
