@@ -218,3 +218,30 @@ fn bad_arguments_are_input_errors() {
     assert!(montecarlo::run(&p, 10, 1, -1.0, &|_| {}).is_err());
     assert!(montecarlo::run(&p, 10, 1, f64::NAN, &|_| {}).is_err());
 }
+
+/// The README's linearity table: `cargo test --test exact -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn linearity_table_of_the_paper_designs() {
+    let fast = FastEngine::new();
+    for (name, d) in [
+        ("initial", Design::paper_initial()),
+        ("optimum", Design::paper_optimum()),
+    ] {
+        let p = Problem::new(d);
+        for s in [1.0, 10.0, 100.0, 1000.0] {
+            let r = fast.montecarlo_exact(&p, 1000, 1, s, &|_| {}).unwrap();
+            eprintln!(
+                "{name} x{s}: rel. gap {:.2e} ratio {:.2e} ratios {:?} lin. err x {:.3e} um theta_x {:.3e} deg; iterations {:.2} max {} failed {}",
+                r.max_relative_gap(),
+                r.max_linearisation_ratio(),
+                r.linearisation_ratio,
+                r.linearisation_error[0],
+                r.linearisation_error[3],
+                r.convergence.iterations_mean,
+                r.convergence.iterations_max,
+                r.convergence.failed
+            );
+        }
+    }
+}
