@@ -558,3 +558,81 @@ fn optimise_for_tolerance_cost_is_never_costlier_than_the_geaf_optimum() {
     fails(&["optimise", "--target", target], 2, "--target");
     fails(&["optimise", "--max-evals", "0"], 2, "--max-evals");
 }
+
+/// `montecarlo --exact` (CLI.md): the exact-kinematics 3 sigma beside the linear one from the
+/// same draws, within the linear model's 1e-4 at Table 2's budget, every Newton run converged;
+/// `--scales` prints one row per scale, the linearisation ratio growing with the scale.
+#[test]
+fn montecarlo_exact_and_scales() {
+    let d = data("paper_initial.toml");
+    let d = d.to_str().unwrap();
+    let v = json(&[
+        "montecarlo",
+        "--design",
+        d,
+        "--trials",
+        "300",
+        "--seed",
+        "3",
+        "--exact",
+        "--json",
+        "--backend",
+        "cpu",
+    ]);
+    for k in 0..6 {
+        let exact = v["three_sigma_exact"][k].as_f64().unwrap();
+        let linear = v["three_sigma_mc"][k].as_f64().unwrap();
+        assert!(
+            rel(exact, linear) < 1e-3,
+            "component {k}: {exact} vs {linear}"
+        );
+        let gap = v["linearisation_error"][k].as_f64().unwrap();
+        assert!(gap > 0.0 && gap < 1e-3 * exact, "component {k}: gap {gap}");
+    }
+    assert_eq!(v["convergence"]["failed"], 0);
+    assert_eq!(v["convergence"]["trial_poses"], 300 * 243);
+
+    let out = hsm()
+        .args([
+            "montecarlo",
+            "--design",
+            d,
+            "--trials",
+            "200",
+            "--seed",
+            "3",
+            "--scales",
+            "1,100",
+            "--backend",
+            "cpu",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    let ratio = |scale: &str| -> f64 {
+        let row = text
+            .lines()
+            .find(|l| l.split_whitespace().next() == Some(scale))
+            .unwrap_or_else(|| panic!("no row for scale {scale}:\n{text}"));
+        row.split_whitespace().nth(2).unwrap().parse().unwrap()
+    };
+    let growth = ratio("100") / ratio("1");
+    assert!(
+        (growth / 100.0 - 1.0).abs() < 0.1,
+        "ratio grew {growth}x for 100x the errors"
+    );
+}
+
+/// `bench --backend gpu` without any adapter fails (exit 1) instead of timing the reference alone.
+#[test]
+fn bench_gpu_without_adapter_fails() {
+    let out = hsm()
+        .env("WGPU_BACKEND", "dx12")
+        .args(["bench", "--backend", "gpu", "--designs", "20"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("no GPU engine ran"), "{err}");
+}
