@@ -52,37 +52,6 @@ struct ExactPose {
 // [block][pose][EXACT_PARTIAL_STRIDE].
 @group(0) @binding(3) var<storage, read_write> partials: array<f32>;
 
-struct Stream {
-    key: vec2<u32>,
-    counter: vec4<u32>,
-    words: vec4<u32>,
-    next: u32,
-}
-
-fn next_unit(s: ptr<function, Stream>) -> f32 {
-    if ((*s).next == 4u) {
-        (*s).words = philox4x32_10((*s).counter, (*s).key);
-        (*s).counter.z += 1u;
-        (*s).next = 0u;
-    }
-    let w = (*s).words[(*s).next];
-    (*s).next += 1u;
-    return unit_f32(w);
-}
-
-const TWO_PI: f32 = 6.283185307179586;
-
-fn ball(s: ptr<function, Stream>, r: f32) -> vec3<f32> {
-    let u_r = next_unit(s);
-    let u_z = next_unit(s);
-    let u_phi = next_unit(s);
-    let rho = r * pow(u_r, 1.0 / 3.0);
-    let z = 2.0 * u_z - 1.0;
-    let sz = sqrt(max(1.0 - z * z, 0.0));
-    let phi = TWO_PI * u_phi;
-    return vec3<f32>(rho * sz * cos(phi), rho * sz * sin(phi), rho * z);
-}
-
 @compute @workgroup_size(EXACT_DRAW_WG)
 fn exact_draw(
     @builtin(workgroup_id) wid: vec3<u32>,
@@ -97,40 +66,18 @@ fn exact_draw(
     let t_hi = xp.first_hi + select(0u, 1u, t_lo < off);
     let valid = t_hi < xp.trials_hi || (t_hi == xp.trials_hi && t_lo < xp.trials_lo);
     let o = off * ERROR_SOURCES;
-    if (!valid) {
-        for (var k = 0u; k < ERROR_SOURCES; k++) {
-            eps[o + k] = 0.0;
-        }
-        return;
-    }
-    var s: Stream;
-    s.key = vec2<u32>(xp.seed_lo, xp.seed_hi);
-    s.counter = vec4<u32>(t_lo, t_hi, 0u, 0u);
-    s.next = 4u;
-    for (var i = 0u; i < CHAINS; i++) {
-        eps[o + COL_ACTUATOR + i] = xp.actuator * (2.0 * next_unit(&s) - 1.0);
-    }
-    for (var i = 0u; i < CHAINS; i++) {
-        eps[o + COL_LINK + i] = xp.link * (2.0 * next_unit(&s) - 1.0);
-    }
-    for (var i = 0u; i < CHAINS; i++) {
-        let p = ball(&s, xp.platform_joint);
-        let c = o + COL_PLATFORM_JOINT + 3u * i;
-        eps[c] = p.x;
-        eps[c + 1u] = p.y;
-        eps[c + 2u] = p.z;
-    }
-    var base: array<vec3<f32>, CHAINS>;
-    for (var i = 0u; i < CHAINS; i++) {
-        base[i] = ball(&s, xp.base_joint);
-    }
-    for (var i = 0u; i < CHAINS; i++) {
-        let p = base[i] + ball(&s, xp.rail_alignment);
-        let c = o + COL_BASE_JOINT + 3u * i;
-        eps[c] = p.x;
-        eps[c + 1u] = p.y;
-        eps[c + 2u] = p.z;
-    }
+    draw_trial(
+        o,
+        valid,
+        vec2<u32>(xp.seed_lo, xp.seed_hi),
+        t_lo,
+        t_hi,
+        xp.actuator,
+        xp.link,
+        xp.platform_joint,
+        xp.base_joint,
+        xp.rail_alignment,
+    );
 }
 
 fn eps3(o: u32) -> vec3<f32> {

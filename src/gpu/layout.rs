@@ -402,9 +402,9 @@ impl Kernel {
         let parts: &[&str] = match self {
             Kernel::Eaf => &[MODEL_WGSL, EAF_WGSL],
             Kernel::Geaf => &[MODEL_WGSL, COLLISION_WGSL, GEAF_WGSL],
-            Kernel::MonteCarlo => &[PHILOX_WGSL, MONTECARLO_WGSL],
+            Kernel::MonteCarlo => &[PHILOX_WGSL, ERROR_DRAWS_WGSL, MONTECARLO_WGSL],
             Kernel::Philox => &[PHILOX_WGSL, PHILOX_TEST_WGSL],
-            Kernel::Exact => &[PHILOX_WGSL, EXACT_WGSL],
+            Kernel::Exact => &[PHILOX_WGSL, ERROR_DRAWS_WGSL, EXACT_WGSL],
         };
         let mut s = header(p);
         for part in parts {
@@ -440,6 +440,7 @@ const COLLISION_WGSL: &str = include_str!("../../shaders/collision.wgsl");
 const GEAF_WGSL: &str = include_str!("../../shaders/geaf.wgsl");
 const PHILOX_WGSL: &str = include_str!("../../shaders/philox.wgsl");
 const PHILOX_TEST_WGSL: &str = include_str!("../../shaders/philox_test.wgsl");
+const ERROR_DRAWS_WGSL: &str = include_str!("../../shaders/error_draws.wgsl");
 const MONTECARLO_WGSL: &str = include_str!("../../shaders/montecarlo.wgsl");
 const EXACT_WGSL: &str = include_str!("../../shaders/exact.wgsl");
 
