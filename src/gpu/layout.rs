@@ -487,28 +487,9 @@ pub struct McParams {
     pub pad2: u32,
 }
 
-/// Uniform parameters of the exact Monte Carlo kernels (WGSL `ExactParams`): trials
-/// [first, first + EXACT_BLOCK n_blocks) of `trials`, and the (scaled) error budget.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
-pub struct ExactParams {
-    pub first_lo: u32,
-    pub first_hi: u32,
-    pub trials_lo: u32,
-    pub trials_hi: u32,
-    pub n_poses: u32,
-    pub n_blocks: u32,
-    pub seed_lo: u32,
-    pub seed_hi: u32,
-    pub actuator: f32,
-    pub link: f32,
-    pub platform_joint: f32,
-    pub base_joint: f32,
-    pub rail_alignment: f32,
-    pub pad0: u32,
-    pub pad1: u32,
-    pub pad2: u32,
-}
+/// Uniform parameters of the exact Monte Carlo kernels (WGSL `ExactParams`, the same layout):
+/// the same trial range, seed and (scaled) error budget as the linear Monte Carlo's.
+pub type ExactParams = McParams;
 
 /// The nominal quantities of one region pose for `exact_solve` (WGSL `ExactPose`), computed
 /// in f64 on the host ([`crate::exact::NominalPose`]) and rounded to f32: chain i at

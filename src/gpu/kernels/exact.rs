@@ -13,37 +13,11 @@ use super::super::layout::{
 };
 use super::super::options::DEFAULT_MC_TRIALS_PER_CHUNK;
 use super::super::pipelines::Pipelines;
+use super::montecarlo::params;
 use crate::design::ErrorBudget;
 use crate::error::EngineError;
 use crate::exact::{ExactSums, NominalPose};
 use crate::math::{ERROR_SOURCES, POSE_COMPONENTS};
-use bytemuck::Zeroable;
-
-fn params(
-    first: u64,
-    trials: u64,
-    n_poses: usize,
-    n_blocks: u64,
-    seed: u64,
-    b: &ErrorBudget,
-) -> ExactParams {
-    ExactParams {
-        first_lo: first as u32,
-        first_hi: (first >> 32) as u32,
-        trials_lo: trials as u32,
-        trials_hi: (trials >> 32) as u32,
-        n_poses: n_poses as u32,
-        n_blocks: n_blocks as u32,
-        seed_lo: seed as u32,
-        seed_hi: (seed >> 32) as u32,
-        actuator: b.actuator as f32,
-        link: b.link as f32,
-        platform_joint: b.platform_joint as f32,
-        base_joint: b.base_joint as f32,
-        rail_alignment: b.rail_alignment as f32,
-        ..Zeroable::zeroed()
-    }
-}
 
 /// Fold the partial of one (block, pose) into the sums (f64).
 fn fold(sums: &mut ExactSums, p: usize, part: &[f32]) {

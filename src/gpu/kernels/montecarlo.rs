@@ -22,8 +22,9 @@ use crate::math::{Mat6x48, ERROR_SOURCES, POSE_COMPONENTS};
 use crate::montecarlo::McSums;
 use bytemuck::Zeroable;
 
-/// The uniform parameters of a chunk: trials [first, first + 64 n_blocks) of `trials`.
-fn params(
+/// The uniform parameters of a chunk: trials [first, first + block n_blocks) of `trials` (the
+/// linear and the exact Monte Carlo's).
+pub(super) fn params(
     first: u64,
     trials: u64,
     n_poses: usize,
