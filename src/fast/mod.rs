@@ -36,6 +36,7 @@ use rayon::prelude::*;
 
 pub mod exact;
 pub mod kernel;
+pub mod lanes;
 pub mod workspace;
 
 pub use kernel::{Kernel, RegionTables, LANES};

@@ -9,24 +9,32 @@
 //!
 //! * the platform joints are rotated once per call (R B'_i is the same at every point), and no
 //!   pose, rotation or EAF is built per point;
-//! * along a grid row only x changes: the y and z parts of d_i = OC + R B'_i - A_i,0 are row
-//!   constants, x is a lane index;
-//! * a batch of [`LANES`] neighbouring points of a row first gets its discriminants only; when
+//! * along a grid row only x changes: d_i's x part, a_i0 times it and its square are tabled
+//!   once per task for every batch of x, the y and z terms of a.d and |d|^2 once per row, so a
+//!   discriminant costs seven operations and is still summed in the reference's order;
+//! * a batch of [`WIDTH`] neighbouring points of a row first gets its discriminants only; when
 //!   no lane is reachable (about 40 % of the paper designs' boxes) the batch is done;
-//! * otherwise every lane runs the pose kernel's arithmetic in structure-of-arrays form (each
-//!   operation a loop over the lanes, which LLVM vectorises): the same expressions in the same
-//!   order as [`super::kernel::eval_lane`] (so the statuses are bit-identical to
-//!   [`super::FastEngine`]'s `eaf_grid` at those poses), the division-free determinant of
-//!   [`super::kernel::abs_inv_det6`], the bounds of [`crate::error_model::bound_flags`] on the
-//!   length-scaled G, and the scalar [`super::eval_pose_pivoting`] (an SVD behind it) for the
-//!   rare lanes the bounds cannot decide or the division-free determinant cannot be trusted.
-//!   The numerator of EAF is never formed.
+//! * otherwise every lane gets lambda_i, the rows [n_i, (R B'_i) x n_i] of G and |det G| by the
+//!   Schur complement of the three links n_0, n_2, n_4 ([`abs_det6`], about 160 operations; the
+//!   Laplace expansion [`det6`] where those three are nearly coplanar), all in [`F8`] lane
+//!   values (one AVX-512 register per quantity), then the bounds of
+//!   [`crate::error_model::bound_flags`] on the length-scaled G, and the scalar
+//!   [`super::eval_pose_pivoting`] (an SVD behind it) for the rare lanes the bounds cannot
+//!   decide. The numerator of EAF is never formed.
+//!
+//! The statuses equal the reference's and the pose kernel's at the same poses, boundaries
+//! included (the conformance suite straddles every status change with points 1e-6 mm apart):
+//! the discriminant and lambda_i are computed with the reference's expressions in its order,
+//! and the singularity bounds are decided with a 1 % margin
+//! ([`crate::error_model::BOUND_MARGIN`]) that no determinant's rounding comes near, the
+//! undecided lanes going to the same exact path.
 //!
 //! Built three times like the pose kernel ([`Kernel`]: portable, AVX2+FMA, AVX-512 through
 //! `#[target_feature]`); Rust never contracts or reorders floating-point operations, so all
-//! builds give the same statuses.
+//! builds give bit-identical statuses.
 
-use super::kernel::{Kernel, LANES, SCALE_RANGE};
+use super::kernel::Kernel;
+use super::lanes::{F8, M8, WIDTH};
 use super::{eval_pose_pivoting, mat_vec, FlatGeometry, V3};
 use crate::accuracy::PoseStatus;
 use crate::design::Design;
@@ -51,16 +59,6 @@ fn status_of(code: u8) -> PoseStatus {
         OUT_OF_STROKE => PoseStatus::OutOfStroke,
         SINGULAR => PoseStatus::Singular,
         _ => PoseStatus::Unreachable,
-    }
-}
-
-/// `if c { a } else { b }`, a select across lanes.
-#[inline(always)]
-fn sel(c: bool, a: f64, b: f64) -> f64 {
-    if c {
-        a
-    } else {
-        b
     }
 }
 
@@ -102,10 +100,174 @@ pub fn position_statuses(
     codes.into_iter().map(status_of).collect()
 }
 
-/// The status codes of the rows `first_row ..` of `grid` (row r: iy = r % n[1], iz = r / n[1])
-/// into `out` (whole rows), in batches of `N` points.
+/// The 3x3 minors of rows (r0, r1, r2), one per column triple a < b < c in lexicographic order:
+/// the 15 2x2 minors of rows r0, r1 (pairs in lexicographic order), then each 3x3 expanded
+/// along r2. Written out so every index is a constant.
 #[inline(always)]
-fn rows_generic<const N: usize>(
+fn minors3(r0: &[F8; 6], r1: &[F8; 6], r2: &[F8; 6]) -> [F8; 20] {
+    macro_rules! m2 {
+        ($a:literal, $b:literal) => {
+            r0[$a] * r1[$b] - r0[$b] * r1[$a]
+        };
+    }
+    let m2 = [
+        m2!(0, 1),
+        m2!(0, 2),
+        m2!(0, 3),
+        m2!(0, 4),
+        m2!(0, 5),
+        m2!(1, 2),
+        m2!(1, 3),
+        m2!(1, 4),
+        m2!(1, 5),
+        m2!(2, 3),
+        m2!(2, 4),
+        m2!(2, 5),
+        m2!(3, 4),
+        m2!(3, 5),
+        m2!(4, 5),
+    ];
+    // (a, b, c, pair(b, c), pair(a, c), pair(a, b))
+    macro_rules! m3 {
+        ($a:literal, $b:literal, $c:literal, $bc:literal, $ac:literal, $ab:literal) => {
+            r2[$a] * m2[$bc] - r2[$b] * m2[$ac] + r2[$c] * m2[$ab]
+        };
+    }
+    [
+        m3!(0, 1, 2, 5, 1, 0),
+        m3!(0, 1, 3, 6, 2, 0),
+        m3!(0, 1, 4, 7, 3, 0),
+        m3!(0, 1, 5, 8, 4, 0),
+        m3!(0, 2, 3, 9, 2, 1),
+        m3!(0, 2, 4, 10, 3, 1),
+        m3!(0, 2, 5, 11, 4, 1),
+        m3!(0, 3, 4, 12, 3, 2),
+        m3!(0, 3, 5, 13, 4, 2),
+        m3!(0, 4, 5, 14, 4, 3),
+        m3!(1, 2, 3, 9, 6, 5),
+        m3!(1, 2, 4, 10, 7, 5),
+        m3!(1, 2, 5, 11, 8, 5),
+        m3!(1, 3, 4, 12, 7, 6),
+        m3!(1, 3, 5, 13, 8, 6),
+        m3!(1, 4, 5, 14, 8, 7),
+        m3!(2, 3, 4, 12, 10, 9),
+        m3!(2, 3, 5, 13, 11, 9),
+        m3!(2, 4, 5, 14, 11, 10),
+        m3!(3, 4, 5, 14, 13, 12),
+    ]
+}
+
+/// det of the 6x6 matrix with rows `m` by the Laplace expansion along rows 0-2: the sum over
+/// the 20 column triples S of (-1)^(sum S + 1) det(rows 0-2, S) det(rows 3-5, complement of S)
+/// (in lexicographic order the complement of triple k is triple 19 - k). About 330
+/// multiplications and additions, no division, no pivot, no select: every lane does the same
+/// work. The rows of G hold unit vectors n_i and moments of bounded size, so no term can
+/// overflow, and the rounding error relative to |det| is of the order of the unit roundoff
+/// times the condition number, far inside [`crate::error_model::BOUND_MARGIN`] wherever the
+/// bounds decide (the rest goes to the exact path).
+#[inline(always)]
+fn det6(m: &[[F8; 6]; 6]) -> F8 {
+    let top = minors3(&m[0], &m[1], &m[2]);
+    let bottom = minors3(&m[3], &m[4], &m[5]);
+    top[0] * bottom[19] - top[1] * bottom[18] + top[2] * bottom[17] - top[3] * bottom[16]
+        + top[4] * bottom[15]
+        - top[5] * bottom[14]
+        + top[6] * bottom[13]
+        + top[7] * bottom[12]
+        - top[8] * bottom[11]
+        + top[9] * bottom[10]
+        - top[10] * bottom[9]
+        + top[11] * bottom[8]
+        - top[12] * bottom[7]
+        - top[13] * bottom[6]
+        + top[14] * bottom[5]
+        - top[15] * bottom[4]
+        + top[16] * bottom[3]
+        - top[17] * bottom[2]
+        + top[18] * bottom[1]
+        - top[19] * bottom[0]
+}
+
+/// Smallest |det| of the three unit link vectors n_0, n_2, n_4 for which [`abs_det6`] takes the
+/// Schur complement: with |det A| at least this, A's condition number is at most a few hundred
+/// and the complement's rounding stays far inside the verdict's margin.
+const SCHUR_MIN_DET: f64 = 1e-2;
+
+/// Cross product of two lane vectors.
+#[inline(always)]
+fn cross(a: &[F8; 3], b: &[F8; 3]) -> [F8; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+/// Dot product of two lane vectors.
+#[inline(always)]
+fn dot3(a: &[F8; 3], b: &[F8; 3]) -> F8 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// |det| of the 6x6 matrix with rows `m` (rows [n_i, w_i] of G), about 160 operations instead
+/// of [`det6`]'s 330 where it is safe. The rows reordered as (0, 2, 4 | 1, 3, 5), one chain of
+/// each rail pair first, make G = [[A, B], [C, D]] with A the unit vectors n_0, n_2, n_4; with
+/// delta = det A and adj A = [n_2 x n_4 | n_4 x n_0 | n_0 x n_2] (columns),
+/// `det G = +-det(delta D - C adj(A) B) / delta^2` (the Schur complement D - C A^-1 B scaled by
+/// delta). Where some lane in `lanes` has |delta| < [`SCHUR_MIN_DET`] (three links nearly in a
+/// plane), the whole batch takes the Laplace expansion [`det6`] instead.
+#[inline(always)]
+fn abs_det6(m: &[[F8; 6]; 6], lanes: M8) -> F8 {
+    let n = |i: usize| [m[i][0], m[i][1], m[i][2]];
+    let w = |i: usize| [m[i][3], m[i][4], m[i][5]];
+    let (r0, r1, r2) = (n(0), n(2), n(4));
+    let adj = [cross(&r1, &r2), cross(&r2, &r0), cross(&r0, &r1)];
+    let delta = dot3(&r0, &adj[0]);
+    if delta.abs().lt(F8::splat(SCHUR_MIN_DET)).and(lanes).any() {
+        return det6(m).abs();
+    }
+    let b = [w(0), w(2), w(4)];
+    let mut s = [[F8::splat(0.0); 3]; 3];
+    for (si, row) in s.iter_mut().zip([1, 3, 5]) {
+        let (c, d) = (n(row), w(row));
+        // row of C adj(A), then times B
+        let ca = [dot3(&c, &adj[0]), dot3(&c, &adj[1]), dot3(&c, &adj[2])];
+        for k in 0..3 {
+            si[k] = delta * d[k] - (ca[0] * b[0][k] + ca[1] * b[1][k] + ca[2] * b[2][k]);
+        }
+    }
+    let det_s = s[0][0] * (s[1][1] * s[2][2] - s[1][2] * s[2][1])
+        - s[0][1] * (s[1][0] * s[2][2] - s[1][2] * s[2][0])
+        + s[0][2] * (s[1][0] * s[2][1] - s[1][1] * s[2][0]);
+    det_s.abs() * (delta * delta).recip()
+}
+
+/// What a row of the grid shares per chain: d_i's y and z parts and their products in a.d
+/// and |d|^2.
+#[derive(Clone, Copy)]
+struct RowChain {
+    d1: F8,
+    d2: F8,
+    /// a1 d1 and a2 d2
+    ad1: F8,
+    ad2: F8,
+    /// d1^2 and d2^2
+    d1d1: F8,
+    d2d2: F8,
+}
+
+/// What every row shares per batch of x and chain: d_i's x part, a0 times it and its square.
+#[derive(Clone, Copy)]
+struct ColumnChain {
+    d0: F8,
+    ad0: F8,
+    d0d0: F8,
+}
+
+/// The status codes of the rows `first_row ..` of `grid` (row r: iy = r % n[1], iz = r / n[1])
+/// into `out` (whole rows), in batches of [`WIDTH`] points.
+#[inline(always)]
+fn rows_generic(
     g: &FlatGeometry,
     rb: &[V3; CHAINS],
     grid: &PositionGrid,
@@ -116,184 +278,144 @@ fn rows_generic<const N: usize>(
     let ny = grid.n[1];
     // The row's x coordinates, the same in every row; lanes past the row's end repeat its
     // last point.
-    let batches = nx.div_ceil(N);
-    let xs: Vec<f64> = (0..batches * N)
-        .map(|ix| grid.coordinate(0, ix.min(nx - 1)))
+    let batches = nx.div_ceil(WIDTH);
+    let xs: Vec<F8> = (0..batches)
+        .map(|b| {
+            F8(std::array::from_fn(|j| {
+                grid.coordinate(0, (b * WIDTH + j).min(nx - 1))
+            }))
+        })
+        .collect();
+    let columns: Vec<[ColumnChain; CHAINS]> = xs
+        .iter()
+        .map(|&x| {
+            std::array::from_fn(|i| {
+                let d0 = x + F8::splat(rb[i][0] - g.a0[i][0]);
+                ColumnChain {
+                    d0,
+                    ad0: F8::splat(g.a[i][0]) * d0,
+                    d0d0: d0 * d0,
+                }
+            })
+        })
         .collect();
     for (r, row) in out.chunks_exact_mut(nx).enumerate() {
         let r = first_row + r;
         let y = grid.coordinate(1, r % ny);
         let z = grid.coordinate(2, r / ny);
-        // d_i's y and z parts, row constants (the expressions of `kernel::chain`).
-        let d12: [[f64; 2]; CHAINS] =
-            std::array::from_fn(|i| [y + rb[i][1] - g.a0[i][1], z + rb[i][2] - g.a0[i][2]]);
-        for (o, x) in row.chunks_mut(N).zip(xs.chunks_exact(N)) {
-            let x: &[f64; N] = x.try_into().expect("a whole batch");
-            let codes = batch::<N>(g, rb, &d12, x, y, z);
-            for (o, c) in o.iter_mut().zip(codes) {
-                *o = c as u8;
+        let chains: [RowChain; CHAINS] = std::array::from_fn(|i| {
+            let d1 = y + rb[i][1] - g.a0[i][1];
+            let d2 = z + rb[i][2] - g.a0[i][2];
+            RowChain {
+                d1: F8::splat(d1),
+                d2: F8::splat(d2),
+                ad1: F8::splat(g.a[i][1] * d1),
+                ad2: F8::splat(g.a[i][2] * d2),
+                d1d1: F8::splat(d1 * d1),
+                d2d2: F8::splat(d2 * d2),
             }
+        });
+        for ((o, col), x) in row.chunks_mut(WIDTH).zip(&columns).zip(&xs) {
+            let codes = batch(g, rb, &chains, col, x, y, z);
+            o.copy_from_slice(&codes[..o.len()]);
         }
     }
 }
 
-/// `if c { a } else { b }` on integer lanes.
+/// The status codes of [`WIDTH`] points (x[j], y, z) of one row: the six discriminants, and,
+/// if some lane is reachable, every lane's inverse kinematics, rows [n_i, (R B'_i) x n_i] of G,
+/// its determinant ([`det6`]) and the verdicts, with the scalar [`eval_pose_pivoting`] (an SVD
+/// behind it) for the rare lanes the bounds cannot decide.
+///
+/// a.d and |d|^2 are summed in the reference's order from the tabled x terms and the row's y
+/// and z terms, so the discriminant and lambda_i are the reference's own (reachability and
+/// stroke verdicts identical to it even at a boundary). With |a_i| = 1, a.n = (a.d - lambda) /
+/// l, and |n_i| = 1 (the loop closes), so the Frobenius norm of the length-scaled G is 6 + sum
+/// |w_i|^2 / len^2.
 #[inline(always)]
-fn sel_u(c: bool, a: u64, b: u64) -> u64 {
-    if c {
-        a
-    } else {
-        b
-    }
-}
-
-/// The status codes of N points (x[j], y, z) of one row (`d12`: the y and z parts of d_i):
-/// the reachability pass, then, if some lane is reachable, the pose kernel's arithmetic on
-/// every lane. Masks are kept as f64 or u64 lanes, so every loop vectorises.
-#[inline(always)]
-#[allow(clippy::needless_range_loop)] // lanes indexed side by side, as in the pose kernel
-fn batch<const N: usize>(
+#[allow(clippy::needless_range_loop)] // lanes of several values side by side
+fn batch(
     g: &FlatGeometry,
     rb: &[V3; CHAINS],
-    d12: &[[f64; 2]; CHAINS],
-    x: &[f64; N],
+    chains: &[RowChain; CHAINS],
+    col: &[ColumnChain; CHAINS],
+    x: &F8,
     y: f64,
     z: f64,
-) -> [u64; N] {
-    let l2 = g.l * g.l;
-    // 1 where some chain has no real root.
-    let mut unreachable = [0.0f64; N];
+) -> [u8; WIDTH] {
+    let zero = F8::splat(0.0);
+    let l2 = F8::splat(g.l * g.l);
+    let mut ad = [zero; CHAINS];
+    let mut disc = [zero; CHAINS];
+    let mut reach = M8::splat(true);
     for i in 0..CHAINS {
-        let a = &g.a[i];
-        let [d1, d2] = d12[i];
-        for j in 0..N {
-            let d0 = x[j] + rb[i][0] - g.a0[i][0];
-            let ad = a[0] * d0 + a[1] * d1 + a[2] * d2;
-            let disc = ad * ad - (d0 * d0 + d1 * d1 + d2 * d2) + l2;
-            unreachable[j] = sel(disc >= 0.0, unreachable[j], 1.0);
-        }
+        let (c, r) = (&col[i], &chains[i]);
+        ad[i] = c.ad0 + r.ad1 + r.ad2;
+        disc[i] = ad[i] * ad[i] - (c.d0d0 + r.d1d1 + r.d2d2) + l2;
+        reach = reach.and(disc[i].ge(zero));
     }
-    if unreachable.iter().all(|&u| u != 0.0) {
-        return [UNREACHABLE as u64; N];
+    if !reach.any() {
+        return [UNREACHABLE; WIDTH];
     }
 
-    // Every lane: inverse kinematics and the rows [n_i, (R B'_i) x n_i] of G.
-    let inv_l = 1.0 / g.l;
-    let mut m = [[[0.0f64; N]; 6]; 6];
-    let mut excess = [0.0f64; N];
-    let mut min_c = [f64::INFINITY; N];
-    let mut nn = [0.0f64; N];
-    let mut ww = [0.0f64; N];
+    let inv_l = F8::splat(1.0 / g.l);
+    let lambda_max = F8::splat(g.lambda_max);
+    let mut m = [[zero; 6]; 6];
+    let mut excess = zero;
+    let mut min_c = F8::splat(f64::INFINITY);
+    let mut ww = zero;
     for i in 0..CHAINS {
-        let a = &g.a[i];
-        let b = &rb[i];
-        let [d1, d2] = d12[i];
-        let row = &mut m[i];
-        for j in 0..N {
-            let d0 = x[j] + b[0] - g.a0[i][0];
-            let ad = a[0] * d0 + a[1] * d1 + a[2] * d2;
-            let disc = ad * ad - (d0 * d0 + d1 * d1 + d2 * d2) + l2;
-            let lambda = ad - sel(disc >= 0.0, disc, 0.0).sqrt();
-            let e = sel(-lambda > excess[j], -lambda, excess[j]);
-            let over = lambda - g.lambda_max;
-            excess[j] = sel(over > e, over, e);
-            let n = [
-                (d0 - lambda * a[0]) * inv_l,
-                (d1 - lambda * a[1]) * inv_l,
-                (d2 - lambda * a[2]) * inv_l,
-            ];
-            let c = (a[0] * n[0] + a[1] * n[1] + a[2] * n[2]).abs();
-            min_c[j] = sel(c < min_c[j], c, min_c[j]);
-            let w = [
-                b[1] * n[2] - b[2] * n[1],
-                b[2] * n[0] - b[0] * n[2],
-                b[0] * n[1] - b[1] * n[0],
-            ];
-            nn[j] += n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
-            ww[j] += w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
-            row[0][j] = n[0];
-            row[1][j] = n[1];
-            row[2][j] = n[2];
-            row[3][j] = w[0];
-            row[4][j] = w[1];
-            row[5][j] = w[2];
-        }
+        let a = g.a[i].map(F8::splat);
+        let b = rb[i].map(F8::splat);
+        let lambda = ad[i] - disc[i].max(zero).sqrt();
+        excess = excess.max(-lambda).max(lambda - lambda_max);
+        let n = [
+            (col[i].d0 - lambda * a[0]) * inv_l,
+            (chains[i].d1 - lambda * a[1]) * inv_l,
+            (chains[i].d2 - lambda * a[2]) * inv_l,
+        ];
+        min_c = min_c.min(((ad[i] - lambda) * inv_l).abs());
+        let w = [
+            b[1] * n[2] - b[2] * n[1],
+            b[2] * n[0] - b[0] * n[2],
+            b[0] * n[1] - b[1] * n[0],
+        ];
+        ww = ww + (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+        m[i] = [n[0], n[1], n[2], w[0], w[1], w[2]];
     }
-
-    // 1/|det G| by the pose kernel's division-free elimination, lane by lane.
-    let p0 = elim_step::<N, 0>(&mut m);
-    let p1 = elim_step::<N, 1>(&mut m);
-    let p2 = elim_step::<N, 2>(&mut m);
-    let p3 = elim_step::<N, 3>(&mut m);
-    elim_step::<N, 4>(&mut m);
+    let inv_det = abs_det6(&m, reach).recip();
 
     let len = g.platform_length;
-    let mut codes = [0u64; N];
-    let mut recompute = [0u64; N];
-    for j in 0..N {
-        let s2 = p0[j] * p1[j];
-        let s3 = s2 * p2[j];
-        let scale = (p0[j] * s2 * s3 * (s3 * p3[j])).abs();
-        let trusted = scale >= SCALE_RANGE.0 && scale <= SCALE_RANGE.1;
-        let inv_det = (scale / m[5][5][j]).abs();
-        let (bound_regular, bound_singular) =
-            bound_flags(nn[j] + ww[j] / (len * len), inv_det * (len * len * len));
-        let type1 = !(min_c[j] >= SINGULAR_COS);
-        let singular = type1 || bound_singular;
-        let undecided = !type1 && !bound_regular && !bound_singular;
-        let in_stroke = excess[j] <= 0.0;
-        let reach = unreachable[j] == 0.0;
-        let status = sel_u(
-            singular,
-            SINGULAR as u64,
-            sel_u(in_stroke, OK as u64, OUT_OF_STROKE as u64),
-        );
-        codes[j] = sel_u(reach, status, UNREACHABLE as u64);
-        recompute[j] = (reach && (!trusted || undecided)) as u64;
+    let frob2 = F8::splat(CHAINS as f64) + ww * F8::splat(1.0 / (len * len));
+    let scaled = inv_det * F8::splat(len * len * len);
+    let type1 = !min_c.ge(F8::splat(SINGULAR_COS));
+    let in_stroke = excess.le(zero);
+    let mut codes = [0u8; WIDTH];
+    let mut recompute = false;
+    for j in 0..WIDTH {
+        let (regular, bound_singular) = bound_flags(frob2.0[j], scaled.0[j]);
+        let singular = type1.test(j) || bound_singular;
+        let status = if singular {
+            SINGULAR
+        } else if in_stroke.test(j) {
+            OK
+        } else {
+            OUT_OF_STROKE
+        };
+        let reachable = reach.test(j);
+        codes[j] = if reachable { status } else { UNREACHABLE };
+        recompute |= reachable && !type1.test(j) && !regular && !bound_singular;
     }
-    // The rare lanes the bounds or the division-free determinant leave open.
-    if recompute.iter().any(|&r| r != 0) {
-        for j in 0..N {
-            if recompute[j] != 0 {
-                codes[j] = eval_pose_pivoting(g, &[x[j], y, z], rb).status.code() as u64;
+    // The rare lanes the bounds leave open.
+    if recompute {
+        for j in 0..WIDTH {
+            let (regular, bound_singular) = bound_flags(frob2.0[j], scaled.0[j]);
+            if reach.test(j) && !type1.test(j) && !regular && !bound_singular {
+                codes[j] = eval_pose_pivoting(g, &[x.0[j], y, z], rb).status.code() as u8;
             }
         }
     }
     codes
-}
-
-/// One step of [`super::kernel::abs_inv_det6`]'s division-free elimination at column `K`, on
-/// every lane: the same tournament of conditional swaps (each row below against the current
-/// row K, decided on column K) and the same row update `p row_r - m[r][K] row_K`. Returns the
-/// pivots.
-#[inline(always)]
-#[allow(clippy::needless_range_loop)] // m[r][c] and m[K][c] side by side, as in the maths
-fn elim_step<const N: usize, const K: usize>(m: &mut [[[f64; N]; 6]; 6]) -> [f64; N] {
-    for r in K + 1..6 {
-        // 1 where row r takes the pivot position (an f64 mask: bool lanes do not vectorise).
-        let mut swap = [0.0f64; N];
-        for j in 0..N {
-            swap[j] = sel(m[r][K][j].abs() > m[K][K][j].abs(), 1.0, 0.0);
-        }
-        for c in K..6 {
-            for j in 0..N {
-                let s = swap[j] != 0.0;
-                let (top, row) = (m[K][c][j], m[r][c][j]);
-                m[K][c][j] = sel(s, row, top);
-                m[r][c][j] = sel(s, top, row);
-            }
-        }
-    }
-    let p = m[K][K];
-    for r in K + 1..6 {
-        let f = m[r][K];
-        for c in K + 1..6 {
-            for j in 0..N {
-                m[r][c][j] = p[j] * m[r][c][j] - f[j] * m[K][c][j];
-            }
-        }
-    }
-    p
 }
 
 /// [`rows_generic`] with the given build (the portable one where the CPU cannot run it).
@@ -316,7 +438,7 @@ fn grid_rows(
             first_row: usize,
             out: &mut [u8],
         ) {
-            rows_generic::<LANES>(g, rb, grid, first_row, out)
+            rows_generic(g, rb, grid, first_row, out)
         }
         #[target_feature(enable = "avx512f")]
         pub fn avx512(
@@ -326,7 +448,7 @@ fn grid_rows(
             first_row: usize,
             out: &mut [u8],
         ) {
-            rows_generic::<LANES>(g, rb, grid, first_row, out)
+            rows_generic(g, rb, grid, first_row, out)
         }
     }
     match kernel {
@@ -342,7 +464,7 @@ fn grid_rows(
             // a `#[target_feature(enable = "avx512f")]` function.
             unsafe { builds::avx512(g, rb, grid, first_row, out) }
         }
-        _ => rows_generic::<LANES>(g, rb, grid, first_row, out),
+        _ => rows_generic(g, rb, grid, first_row, out),
     }
 }
 
@@ -350,6 +472,115 @@ fn grid_rows(
 mod tests {
     use super::*;
     use crate::engine::Engine;
+
+    /// [`det6`] against nalgebra's LU determinant on pseudo-random matrices (every lane a
+    /// different one, some near singular): the signs and complements of the Laplace terms.
+    #[test]
+    fn laplace_determinant_equals_lu() {
+        let mut s = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for trial in 0..50 {
+            let mats: Vec<crate::math::Mat6> = (0..WIDTH)
+                .map(|j| {
+                    let mut a = crate::math::Mat6::from_fn(|_, _| next());
+                    if (trial + j) % 5 == 0 {
+                        // rank deficient up to 1e-9
+                        let r = a.row(0) * 0.5 + a.row(1) * 2.0;
+                        a.set_row(
+                            5,
+                            &(r + crate::math::Mat6::from_fn(|_, _| next() * 1e-9).row(0)),
+                        );
+                    }
+                    a
+                })
+                .collect();
+            let m: [[F8; 6]; 6] = std::array::from_fn(|r| {
+                std::array::from_fn(|c| F8(std::array::from_fn(|j| mats[j][(r, c)])))
+            });
+            let got = det6(&m);
+            for (j, a) in mats.iter().enumerate() {
+                let want = a.determinant();
+                let scale: f64 = (0..6).map(|r| a.row(r).norm()).product();
+                assert!(
+                    (got.0[j] - want).abs() <= 1e-13 * scale,
+                    "lane {j}: {} vs {want}",
+                    got.0[j]
+                );
+            }
+        }
+    }
+
+    /// [`abs_det6`] against nalgebra's LU determinant on matrices shaped like G (unit rows n_i,
+    /// moments b_i x n_i), with lanes near singular and lanes where n_0, n_2, n_4 are nearly
+    /// coplanar (the Laplace fallback).
+    #[test]
+    fn schur_determinant_equals_lu() {
+        let mut s = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let unit = |v: [f64; 3]| {
+            let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            v.map(|x| x / l)
+        };
+        let mut fallbacks = 0;
+        for trial in 0..200 {
+            let mats: Vec<crate::math::Mat6> = (0..WIDTH)
+                .map(|j| {
+                    let mut rows = [[0.0; 6]; 6];
+                    for i in 0..6 {
+                        let mut nv = unit([next(), next(), next() + 1.5]);
+                        if trial % 7 == 0 && i == 4 {
+                            // n_4 nearly in the plane of n_0 and n_2: the fallback
+                            let (a, b) = (rows[0], rows[2]);
+                            nv = unit(std::array::from_fn(|k| a[k] + b[k] + 1e-4 * next()));
+                        }
+                        let bv = [165.0 * next(), 165.0 * next(), 10.0 * next()];
+                        let w = [
+                            bv[1] * nv[2] - bv[2] * nv[1],
+                            bv[2] * nv[0] - bv[0] * nv[2],
+                            bv[0] * nv[1] - bv[1] * nv[0],
+                        ];
+                        rows[i] = [nv[0], nv[1], nv[2], w[0], w[1], w[2]];
+                    }
+                    if (trial + j) % 5 == 0 {
+                        // row 5 nearly a combination of rows 1 and 3
+                        rows[5] = std::array::from_fn(|k| {
+                            0.3 * rows[1][k] + 0.7 * rows[3][k] + 1e-7 * next()
+                        });
+                    }
+                    crate::math::Mat6::from_fn(|r, c| rows[r][c])
+                })
+                .collect();
+            let m: [[F8; 6]; 6] = std::array::from_fn(|r| {
+                std::array::from_fn(|c| F8(std::array::from_fn(|j| mats[j][(r, c)])))
+            });
+            let delta_small = (0..WIDTH).any(|j| {
+                let a = crate::math::Mat3::from_fn(|r, c| mats[j][(2 * r, c)]);
+                a.determinant().abs() < SCHUR_MIN_DET
+            });
+            fallbacks += delta_small as usize;
+            let got = abs_det6(&m, M8::splat(true));
+            for (j, a) in mats.iter().enumerate() {
+                let want = a.determinant().abs();
+                let scale: f64 = (0..6).map(|r| a.row(r).norm()).product();
+                assert!(
+                    (got.0[j] - want).abs() <= 1e-12 * scale,
+                    "trial {trial} lane {j}: {} vs {want} (scale {scale})",
+                    got.0[j]
+                );
+            }
+        }
+        assert!(fallbacks > 0 && fallbacks < 100, "{fallbacks} fallbacks");
+    }
 
     /// The kernel against the fast engine's `eaf_grid` at the same poses, every build, on a
     /// grid over the paper designs' boxes (odd sizes: partial batches at the row ends).

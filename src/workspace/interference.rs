@@ -13,7 +13,8 @@
 //! `dist_q(link i, rail j) >= dist_p(link i, rail j) - r_i` and
 //! `dist_q(link i, link j) >= dist_p(link i, link j) - r_i - r_j`,
 //!
-//! r_i the largest such move over the block, and the same with `+` as upper bounds. A pair
+//! r_i a bound on the largest such move over the block (from its bounding box and the range of
+//! each lambda_i), and the same with `+` as upper bounds. A pair
 //! whose lower bound clears the limit by [`MARGIN`] cannot make any point of the block
 //! interfere and is dropped; a pair whose upper bound is below the limit by [`MARGIN`] makes
 //! every point interfere. The pairs left are tried again on the two halves of the block, down
@@ -30,12 +31,13 @@
 use super::interferes;
 use crate::collision::{segment_distance_flat, P3};
 use crate::engine::PositionGrid;
+use crate::fast::lanes::{F8, M8, WIDTH};
 use crate::geometry::Geometry;
 use crate::kinematics::Frame;
 use crate::math::{Mat3, Real, Vec3, CHAINS};
 
-/// Points per side (x and y) of a first block.
-pub const TILE: usize = 8;
+/// Points per side (x and y) of a first block: one lane per x.
+pub const TILE: usize = WIDTH;
 
 /// How far (mm) a bound must clear the limit before it decides without the exact rule.
 pub const MARGIN: Real = 1e-6;
@@ -126,20 +128,24 @@ impl LinkRule {
         interferes(&self.geometry, &frame, self.clearance)
     }
 
-    /// The slider positions at `p` (None where the loop has no real root here).
-    fn lambdas(&self, p: &P3) -> Option<[Real; CHAINS]> {
+    /// The slider positions of chain `i` at the [`WIDTH`] points (x[j], y, z), and where the
+    /// loop has a real root.
+    fn lambdas(&self, x: &F8, y: Real, z: Real) -> ([F8; CHAINS], M8) {
         let g = &self.geometry;
-        let mut out = [0.0; CHAINS];
+        let mut out = [F8::splat(0.0); CHAINS];
+        let mut real = M8::splat(true);
         for (i, o) in out.iter_mut().enumerate() {
-            let d: P3 = std::array::from_fn(|k| p[k] + self.rb[i][k] - self.a0[i][k]);
-            let ad = self.a[i][0] * d[0] + self.a[i][1] * d[1] + self.a[i][2] * d[2];
-            let disc = ad * ad - (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) + g.l[i] * g.l[i];
-            if !(disc >= 0.0) {
-                return None;
-            }
-            *o = ad - disc.sqrt();
+            let d0 = *x + F8::splat(self.rb[i][0] - self.a0[i][0]);
+            let d1 = y + self.rb[i][1] - self.a0[i][1];
+            let d2 = z + self.rb[i][2] - self.a0[i][2];
+            let ad =
+                F8::splat(self.a[i][0]) * d0 + F8::splat(self.a[i][1] * d1 + self.a[i][2] * d2);
+            let disc = ad * ad - d0 * d0 + F8::splat(g.l[i] * g.l[i] - d1 * d1 - d2 * d2);
+            let root = disc.ge(F8::splat(0.0));
+            real = real.and(root);
+            *o = ad - root.select(disc, F8::splat(0.0)).sqrt();
         }
-        Some(out)
+        (out, real)
     }
 
     /// The grid indices of the points of `grid` that interfere, among those `inside` says are
@@ -152,24 +158,32 @@ impl LinkRule {
             for tx in (0..nx).step_by(TILE) {
                 points.clear();
                 for iz in 0..nz {
+                    let z = grid.coordinate(2, iz);
                     for iy in ty..(ty + TILE).min(ny) {
-                        for ix in tx..(tx + TILE).min(nx) {
-                            let at = (iz * ny + iy) * nx + ix;
+                        let row = (iz * ny + iy) * nx;
+                        let run = tx..(tx + TILE).min(nx);
+                        if !run.clone().any(|ix| inside(row + ix)) {
+                            continue;
+                        }
+                        let y = grid.coordinate(1, iy);
+                        let x = F8(std::array::from_fn(|j| {
+                            grid.coordinate(0, (tx + j).min(nx - 1))
+                        }));
+                        let (lambda, real) = self.lambdas(&x, y, z);
+                        for (j, ix) in run.enumerate() {
+                            let at = row + ix;
                             if !inside(at) {
                                 continue;
                             }
-                            let p = [
-                                grid.coordinate(0, ix),
-                                grid.coordinate(1, iy),
-                                grid.coordinate(2, iz),
-                            ];
-                            match self.lambdas(&p) {
-                                Some(lambda) => points.push(Point { at, p, lambda }),
-                                None => {
-                                    if self.exact(&p) {
-                                        out.push(at);
-                                    }
-                                }
+                            let p = [x.0[j], y, z];
+                            if real.test(j) {
+                                points.push(Point {
+                                    at,
+                                    p,
+                                    lambda: std::array::from_fn(|i| lambda[i].0[j]),
+                                });
+                            } else if self.exact(&p) {
+                                out.push(at);
                             }
                         }
                     }
@@ -187,15 +201,36 @@ impl LinkRule {
             return;
         }
         let rep = pts[pts.len() / 2];
-        // The largest move of each link's points over the block.
-        let mut r = [0.0f64; CHAINS];
+        // The block's bounding box and the range of each slider position, in one pass (plain
+        // comparisons: every value is finite).
+        let (mut lo, mut hi) = (rep.p, rep.p);
+        let (mut lam_lo, mut lam_hi) = (rep.lambda, rep.lambda);
         for q in pts.iter() {
-            let dp = q.p.iter().zip(&rep.p).map(|(a, b)| (a - b) * (a - b));
-            let moved = dp.sum::<Real>().sqrt();
-            for (ri, (a, b)) in r.iter_mut().zip(q.lambda.iter().zip(&rep.lambda)) {
-                *ri = ri.max(moved.max((a - b).abs()));
+            for k in 0..3 {
+                lo[k] = if q.p[k] < lo[k] { q.p[k] } else { lo[k] };
+                hi[k] = if q.p[k] > hi[k] { q.p[k] } else { hi[k] };
+            }
+            for i in 0..CHAINS {
+                let l = q.lambda[i];
+                lam_lo[i] = if l < lam_lo[i] { l } else { lam_lo[i] };
+                lam_hi[i] = if l > lam_hi[i] { l } else { lam_hi[i] };
             }
         }
+        // The largest move of each link's points over the block, bounded through the box: no
+        // point is farther from the representative than the box's farthest corner, and no
+        // slider moves more than its range allows.
+        let moved = (0..3)
+            .map(|k| {
+                let e = (hi[k] - rep.p[k]).max(rep.p[k] - lo[k]);
+                e * e
+            })
+            .sum::<Real>()
+            .sqrt();
+        let r: [Real; CHAINS] = std::array::from_fn(|i| {
+            moved
+                .max(lam_hi[i] - rep.lambda[i])
+                .max(rep.lambda[i] - lam_lo[i])
+        });
         let slider: [P3; CHAINS] = std::array::from_fn(|i| {
             std::array::from_fn(|k| self.a0[i][k] + rep.lambda[i] * self.a[i][k])
         });
@@ -238,13 +273,6 @@ impl LinkRule {
             return;
         }
         // Halve the block across its longest side and try the open pairs on each half.
-        let (mut lo, mut hi) = ([Real::INFINITY; 3], [Real::NEG_INFINITY; 3]);
-        for q in pts.iter() {
-            for k in 0..3 {
-                lo[k] = lo[k].min(q.p[k]);
-                hi[k] = hi[k].max(q.p[k]);
-            }
-        }
         let k = (0..3)
             .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
             .unwrap_or(0);
