@@ -403,6 +403,34 @@ fn bench_json() {
     assert_eq!(e[1]["name"], "cpu");
 }
 
+/// `--mc-trials 0` skips the Monte Carlo (as its help says); 1 is refused.
+#[test]
+fn bench_without_monte_carlo() {
+    let v = json(&[
+        "bench",
+        "--json",
+        "--designs",
+        "16",
+        "--reference-designs",
+        "2",
+        "--mc-trials",
+        "0",
+        "--repeats",
+        "1",
+        "--backend",
+        "cpu",
+    ]);
+    for x in v["engines"].as_array().unwrap() {
+        assert!(x["eaf_per_second"].as_f64().unwrap() > 0.0);
+        assert!(x["mc_trial_poses_per_second"].is_null(), "{x}");
+    }
+    fails(
+        &["bench", "--mc-trials", "1", "--backend", "cpu"],
+        2,
+        "--mc-trials",
+    );
+}
+
 #[test]
 fn bad_input_exits_with_code_two() {
     let dir = tempfile::tempdir().unwrap();

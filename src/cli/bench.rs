@@ -103,11 +103,10 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     if a.designs == 0 {
         return Err(super::bad("--designs must be at least 1"));
     }
-    if a.mc_trials < 2 {
-        return Err(super::bad(format!(
-            "--mc-trials must be at least 2, got {}",
-            a.mc_trials
-        )));
+    if a.mc_trials == 1 {
+        return Err(super::bad(
+            "--mc-trials must be 0 (skip the Monte Carlo) or at least 2, got 1",
+        ));
     }
     let base = Problem::new(hsm_gpu::design::Design::paper_initial());
     let designs = random_designs(&base, a.designs, SEED);
@@ -239,12 +238,13 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         );
         for f in &figures {
             println!(
-                "{:<10} {:<5} {:>10} {:>14.4e} {:>9.1}x {:>18}  {}",
+                "{:<10} {:<5} {:>10} {:>14.4e} {:>10} {:>18}  {}",
                 f.name,
                 format!("{:?}", f.precision).to_lowercase(),
                 f.designs,
                 f.eaf_per_second,
-                f.speedup_vs_reference.unwrap_or(f64::NAN),
+                f.speedup_vs_reference
+                    .map_or("-".into(), |x| format!("{x:.1}x")),
                 f.mc_trial_poses_per_second
                     .map_or("-".into(), |m| format!("{m:.4e}")),
                 f.device

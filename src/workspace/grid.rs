@@ -310,29 +310,81 @@ pub fn centre(b: &Aabb, h: &[Real; 3], idx: [usize; 3]) -> Vec3 {
 /// grid, is among them: their count times the cell volume bounds the discretisation error.
 pub fn boundary_cells(flags: &[u8], n: usize, pred: impl Fn(u8) -> bool + Sync) -> u64 {
     let layer = n * n;
-    let at = |ix: usize, iy: usize, iz: usize| pred(flags[iz * layer + iy * n + ix]);
+    let inside: Vec<bool> = flags.par_iter().map(|&f| pred(f)).collect();
+    let row = |iz: usize, iy: usize| &inside[iz * layer + iy * n..][..n];
     (0..n)
         .into_par_iter()
         .map(|iz| {
             let mut count = 0u64;
             for iy in 0..n {
-                for ix in 0..n {
-                    let me = at(ix, iy, iz);
-                    let edge =
-                        ix == 0 || iy == 0 || iz == 0 || ix == n - 1 || iy == n - 1 || iz == n - 1;
+                let me_row = row(iz, iy);
+                // The face neighbours' rows (None beyond the grid).
+                let others = [
+                    (iy > 0).then(|| row(iz, iy - 1)),
+                    (iy + 1 < n).then(|| row(iz, iy + 1)),
+                    (iz > 0).then(|| row(iz - 1, iy)),
+                    (iz + 1 < n).then(|| row(iz + 1, iy)),
+                ];
+                let edge_row = iy == 0 || iz == 0 || iy == n - 1 || iz == n - 1;
+                for (ix, &me) in me_row.iter().enumerate() {
+                    let edge = edge_row || ix == 0 || ix == n - 1;
                     let differs = (edge && me)
-                        || (ix > 0 && at(ix - 1, iy, iz) != me)
-                        || (ix + 1 < n && at(ix + 1, iy, iz) != me)
-                        || (iy > 0 && at(ix, iy - 1, iz) != me)
-                        || (iy + 1 < n && at(ix, iy + 1, iz) != me)
-                        || (iz > 0 && at(ix, iy, iz - 1) != me)
-                        || (iz + 1 < n && at(ix, iy, iz + 1) != me);
-                    if differs {
-                        count += 1;
-                    }
+                        || (ix > 0 && me_row[ix - 1] != me)
+                        || (ix + 1 < n && me_row[ix + 1] != me)
+                        || others.iter().flatten().any(|r| r[ix] != me);
+                    count += differs as u64;
                 }
             }
             count
         })
         .sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// [`boundary_cells`] against the definition cell by cell (a neighbour beyond the grid is
+    /// outside) on pseudo-random flag grids of a few sizes, and on a solid cube.
+    #[test]
+    fn boundary_cells_by_definition() {
+        let mut s = 0x1234_5678_9abc_def1u64;
+        for n in [2usize, 3, 7, 12] {
+            let flags: Vec<u8> = (0..n * n * n)
+                .map(|_| {
+                    s ^= s << 13;
+                    s ^= s >> 7;
+                    s ^= s << 17;
+                    s.is_multiple_of(3) as u8
+                })
+                .collect();
+            let inside = |x: i64, y: i64, z: i64| {
+                let m = n as i64;
+                (0..m).contains(&x)
+                    && (0..m).contains(&y)
+                    && (0..m).contains(&z)
+                    && flags[((z * m + y) * m + x) as usize] == 1
+            };
+            let mut want = 0;
+            for z in 0..n as i64 {
+                for y in 0..n as i64 {
+                    for x in 0..n as i64 {
+                        let me = inside(x, y, z);
+                        let nb = [
+                            (x - 1, y, z),
+                            (x + 1, y, z),
+                            (x, y - 1, z),
+                            (x, y + 1, z),
+                            (x, y, z - 1),
+                            (x, y, z + 1),
+                        ];
+                        want += nb.iter().any(|&(a, b, c)| inside(a, b, c) != me) as u64;
+                    }
+                }
+            }
+            assert_eq!(boundary_cells(&flags, n, |f| f == 1), want, "n = {n}");
+        }
+        // A solid 4^3 cube: every cell but the 2^3 core touches the outside.
+        assert_eq!(boundary_cells(&[1; 64], 4, |f| f == 1), 56);
+    }
 }
