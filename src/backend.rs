@@ -181,6 +181,14 @@ impl Engine for Fallback {
     fn assess(&self, base: &Problem, designs: &[Design]) -> Result<Vec<Assessment>, EngineError> {
         self.call(|e| e.assess(base, designs))
     }
+    fn assess_levels(
+        &self,
+        base: &Problem,
+        table: &crate::engine::LevelTable,
+        range: std::ops::Range<u64>,
+    ) -> Result<Vec<Assessment>, EngineError> {
+        self.call(|e| e.assess_levels(base, table, range.clone()))
+    }
     fn montecarlo(
         &self,
         problem: &Problem,

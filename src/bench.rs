@@ -2,7 +2,7 @@
 //! designs drawn across the bounds, each over its own 243 region poses, on every engine.
 
 use crate::design::{Design, Problem, Var};
-use crate::engine::Engine;
+use crate::engine::{Engine, LevelTable};
 use crate::error::EngineError;
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -128,7 +128,9 @@ pub fn measure(
 
 /// [`measure`] with `kernel_seconds` read after each call (the device time of the engine's
 /// last call, e.g. [`crate::gpu::GpuEngine::last_kernel_seconds`]), one untimed warm-up call
-/// first when `repeats` > 1; also returns the assessments of the last repetition.
+/// first when `repeats` > 1; also returns the assessments of the last repetition. The designs
+/// are assessed through [`Engine::assess_levels`] as a list of their free variables on
+/// `base.design` (the same designs up to the rounding of degrees and back).
 pub fn measure_timed(
     engine: &dyn Engine,
     base: &Problem,
@@ -138,15 +140,20 @@ pub fn measure_timed(
     kernel_seconds: &dyn Fn() -> Option<f64>,
 ) -> Result<(EngineFigures, Vec<crate::engine::Assessment>), EngineError> {
     let poses = base.region.pose_count();
+    // The workload as a level table (six values per design): an engine that builds the
+    // designs itself (the GPU, on the device) does, so the figures include that work.
+    let values: Vec<[f64; 6]> = designs.iter().map(Design::free_vector).collect();
+    let table = LevelTable::list(base.design, &values);
+    let range = 0..designs.len() as u64;
     if repeats > 1 {
-        std::hint::black_box(engine.assess(base, designs)?);
+        std::hint::black_box(engine.assess_levels(base, &table, range.clone())?);
     }
     let mut times = Vec::new();
     let mut kernels = Vec::new();
     let mut last = Vec::new();
     for _ in 0..repeats.max(1) {
         let t = Instant::now();
-        let out = engine.assess(base, designs)?;
+        let out = engine.assess_levels(base, &table, range.clone())?;
         times.push(t.elapsed().as_secs_f64());
         kernels.extend(kernel_seconds());
         last = std::hint::black_box(out);

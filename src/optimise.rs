@@ -21,7 +21,7 @@ use crate::cmaes::{minimize, CmaesError, CmaesOptions, Evaluation};
 use crate::constraints::Violation;
 pub use crate::constraints::{active, margins, Margin};
 use crate::design::{Design, Problem, Var};
-use crate::engine::{Assessment, Engine, Precision};
+use crate::engine::{Assessment, Engine, LevelTable, Precision};
 use crate::error::EngineError;
 use crate::tolerance::{allocation_cost, Mode, Target};
 use rayon::prelude::*;
@@ -137,13 +137,16 @@ fn to_unit(p: &Problem, d: &Design) -> Vec<f64> {
         .collect()
 }
 
+/// The free variables (file units, [`Var::ALL`] order) of bound-scaled point `u`.
+fn unit_values(p: &Problem, u: &[f64]) -> [f64; 6] {
+    std::array::from_fn(|k| {
+        let [lo, hi] = p.bounds.of(Var::ALL[k]);
+        lo + u[k].clamp(0.0, 1.0) * (hi - lo)
+    })
+}
+
 fn from_unit(p: &Problem, u: &[f64]) -> Design {
-    let mut d = p.design;
-    for (k, &v) in Var::ALL.iter().enumerate() {
-        let [lo, hi] = p.bounds.of(v);
-        d.set(v, lo + u[k].clamp(0.0, 1.0) * (hi - lo));
-    }
-    d
+    p.design.with_free_vector(&unit_values(p, u))
 }
 
 /// log10 of the allocation cost of a design that satisfies every constraint.
@@ -178,8 +181,12 @@ fn search(
     let mut failure: Option<EngineError> = None;
     let result = minimize(
         |xs: &[Vec<f64>]| {
-            let designs: Vec<Design> = xs.iter().map(|u| from_unit(start, u)).collect();
-            match engine.assess(start, &designs) {
+            // The population as a level table (six values per design): an engine may build
+            // the designs itself; these are the same designs, built here for the archive.
+            let values: Vec<[f64; 6]> = xs.iter().map(|u| unit_values(start, u)).collect();
+            let table = LevelTable::list(start.design, &values);
+            let designs: Vec<Design> = (0..xs.len() as u64).map(|k| table.design(k)).collect();
+            match engine.assess_levels(start, &table, 0..xs.len() as u64) {
                 Ok(a) => {
                     let mut evals: Vec<Evaluation> = a.iter().map(evaluation).collect();
                     if let Objective::ToleranceCost { target, mode } = objective {

@@ -82,7 +82,7 @@ fn trials(
     sizes: Sizes,
 ) -> Vec<Trial> {
     type Check = fn(&'static dyn Engine, &Tol, Sizes);
-    let checks: [(&str, Check); 7] = [
+    let checks: [(&str, Check); 8] = [
         ("eaf_pairs_match_the_reference", |e, t, s| {
             check_pairs(e, s.pairs, t)
         }),
@@ -91,6 +91,9 @@ fn trials(
         }),
         ("geaf_and_feasibility_match_the_reference", |e, t, s| {
             check_assess(e, s.designs, t)
+        }),
+        ("level_tables_match_the_reference", |e, t, s| {
+            check_assess_levels(e, s.designs, t)
         }),
         ("sweep_map_cells_match_the_reference", |e, t, _| {
             check_sweep_map(e, t)

@@ -88,6 +88,14 @@ impl Engine for Shared {
     ) -> Result<Vec<hsm_gpu::engine::Assessment>, EngineError> {
         self.0.assess(base, d)
     }
+    fn assess_levels(
+        &self,
+        base: &Problem,
+        table: &hsm_gpu::engine::LevelTable,
+        range: std::ops::Range<u64>,
+    ) -> Result<Vec<hsm_gpu::engine::Assessment>, EngineError> {
+        self.0.assess_levels(base, table, range)
+    }
     fn montecarlo(
         &self,
         problem: &Problem,

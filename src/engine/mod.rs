@@ -1,12 +1,15 @@
 //! The engine interface: the [`Engine`] trait and the values it returns ([`EafValue`],
-//! [`Assessment`], [`Precision`]), with the f64 [`ReferenceEngine`] beside it (`reference.rs`).
+//! [`Assessment`], [`Precision`]), the compact description of a batch of designs
+//! ([`LevelTable`], `levels.rs`), with the f64 [`ReferenceEngine`] beside it (`reference.rs`).
 //!
 //! The throughput engines ([`crate::fast`], [`crate::gpu`]) implement the trait from their own
 //! modules; choosing between them, and falling back at run time, is [`crate::backend`]'s job,
 //! one layer up. This module imports neither.
 
+mod levels;
 mod reference;
 
+pub use levels::{Indexing, LevelTable};
 pub use reference::{assess_reference, ReferenceEngine};
 
 use crate::accuracy::{GeafResult, PoseStatus};
@@ -152,6 +155,20 @@ pub trait Engine: Send + Sync {
     /// GEAF over each design's own region, and its constraints; region, bounds and limits are
     /// those of `base`.
     fn assess(&self, base: &Problem, designs: &[Design]) -> Result<Vec<Assessment>, EngineError>;
+    /// [`Engine::assess`] of the designs `range` of `table` (flat indices, [`LevelTable::design`]):
+    /// a batch described by the base design and per-variable level tables, so that an engine
+    /// that builds the designs itself (the GPU, on the device) needs O(levels) data, not
+    /// O(designs). The default builds the designs on the host and calls [`Engine::assess`]:
+    /// the same assessments, in index order.
+    fn assess_levels(
+        &self,
+        base: &Problem,
+        table: &LevelTable,
+        range: std::ops::Range<u64>,
+    ) -> Result<Vec<Assessment>, EngineError> {
+        let designs = table.designs(range)?;
+        self.assess(base, &designs)
+    }
     /// Monte Carlo of one problem; `progress` receives the trials done so far.
     fn montecarlo(
         &self,

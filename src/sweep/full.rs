@@ -9,7 +9,7 @@ use super::error::{input, io_err, SweepError};
 use super::files::{write_file, write_json};
 use super::fingerprint::{fingerprint, EngineTag};
 use super::full_state::{FullState, TopKey};
-use super::grid::{decode_index, full_design, full_levels};
+use super::grid::{decode_index, full_design, full_levels, full_table};
 use super::shard::Shard;
 use super::tables::{marginals_csv, top_csv};
 use crate::constraints::ConstraintKind;
@@ -325,7 +325,7 @@ pub fn run_full(
     let resumed = done;
     let lv = &header.levels;
     let shard_chunks = shard.chunks(header.chunks_total);
-    let mut designs = Vec::with_capacity(opts.chunk.min(designs_total) as usize);
+    let table = full_table(&base.design, lv);
     let mut last_ckpt = Instant::now();
     let mut this_run = 0u64;
     let mut evaluated = 0u64;
@@ -336,15 +336,13 @@ pub fn run_full(
         let c = shard.chunk(done);
         let start = c * opts.chunk;
         let end = (start + opts.chunk).min(designs_total);
-        designs.clear();
-        designs.extend((start..end).map(|k| full_design(&base.design, lv, k)));
-        let results = engine.assess(base, &designs)?;
-        if results.len() != designs.len() {
+        let results = engine.assess_levels(base, &table, start..end)?;
+        if results.len() as u64 != end - start {
             return Err(SweepError::Engine(EngineError::Device(format!(
                 "the {} engine returned {} assessments for {} designs",
                 engine.name(),
                 results.len(),
-                designs.len()
+                end - start
             ))));
         }
         for (k, a) in (start..end).zip(&results) {

@@ -1,7 +1,8 @@
 //! The grid: the levels of an axis across a variable's bounds, and the designs of the full N^6
-//! grid by index (h most significant, alpha least).
+//! grid by index (h most significant, alpha least), one by one or as a [`LevelTable`].
 
 use crate::design::{Design, Problem, Var};
+use crate::engine::LevelTable;
 
 /// The levels of an axis: `n` values evenly spaced over [lo, hi], both ends included.
 pub fn levels(lo: f64, hi: f64, n: usize) -> Vec<f64> {
@@ -44,6 +45,17 @@ pub fn full_design(base: &Design, lv: &[Vec<f64>; 6], k: u64) -> Design {
     d
 }
 
+/// The full grid as a level table: design k of it is [`full_design`] k.
+pub fn full_table(base: &Design, lv: &[Vec<f64>; 6]) -> LevelTable {
+    LevelTable::grid(
+        *base,
+        Var::ALL
+            .iter()
+            .map(|v| (*v, lv[v.index()].clone()))
+            .collect(),
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -51,5 +63,16 @@ mod tests {
     #[test]
     fn decode_grid_indices() {
         assert_eq!(decode_index(2 * 27 + 9 + 2, 3), [0, 0, 2, 1, 0, 2]);
+    }
+
+    #[test]
+    fn the_full_table_gives_the_full_designs() {
+        let base = Problem::new(Design::paper_initial());
+        let lv = full_levels(&base, 3);
+        let t = full_table(&base.design, &lv);
+        assert_eq!(t.len(), 729);
+        for k in [0, 1, 2, 3, 100, 728] {
+            assert_eq!(t.design(k), full_design(&base.design, &lv, k));
+        }
     }
 }

@@ -8,7 +8,7 @@ use super::fingerprint::{fingerprint, EngineTag};
 use super::grid::levels;
 use crate::constraints::ConstraintKind;
 use crate::design::{Design, Problem, Var};
-use crate::engine::Engine;
+use crate::engine::{Engine, LevelTable};
 use crate::error::EngineError;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -202,25 +202,19 @@ pub fn compute_map(
     let ys = levels(ylo, yhi, n);
     let total = n * n;
     let chunk = chunk.max(1);
+    // Cell (i, j) is design j * n + i: y the more significant axis, x the faster.
+    let table = LevelTable::grid(base.design, vec![(y, ys.clone()), (x, xs.clone())]);
     let mut cells = Vec::with_capacity(total);
-    let mut designs = Vec::with_capacity(chunk.min(total));
     let mut start = 0;
     while start < total {
         let end = (start + chunk).min(total);
-        designs.clear();
-        designs.extend((start..end).map(|k| {
-            let mut d = base.design;
-            d.set(x, xs[k % n]);
-            d.set(y, ys[k / n]);
-            d
-        }));
-        let results = engine.assess(base, &designs)?;
-        if results.len() != designs.len() {
+        let results = engine.assess_levels(base, &table, start as u64..end as u64)?;
+        if results.len() != end - start {
             return Err(SweepError::Engine(EngineError::Device(format!(
                 "the {} engine returned {} assessments for {} designs",
                 engine.name(),
                 results.len(),
-                designs.len()
+                end - start
             ))));
         }
         cells.extend(results.iter().map(Cell::from_assessment));

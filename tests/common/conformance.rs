@@ -389,6 +389,55 @@ pub fn check_assess(e: &dyn Engine, n: usize, t: &Tol) {
     );
 }
 
+/// GEAF and feasibility of designs given as level tables ([`Engine::assess_levels`]: a list of
+/// random designs' free variables, and a grid over three variables) against the reference,
+/// and a sub-range of each table the same as that part of the whole.
+pub fn check_assess_levels(e: &dyn Engine, n: usize, t: &Tol) {
+    use hsm_gpu::design::{Bounds, Var};
+    use hsm_gpu::engine::LevelTable;
+    let mut r = rng(5);
+    let base = Problem::new(Design::paper_initial());
+    let mut values: Vec<[f64; 6]> = (0..n)
+        .map(|_| random_design(&mut r).free_vector())
+        .collect();
+    values.push(Design::paper_optimum().free_vector());
+    let b = Bounds::default();
+    let axis = |v: Var, k: usize| {
+        let [lo, hi] = b.of(v);
+        (v, hsm_gpu::sweep::levels(lo, hi, k))
+    };
+    let tables = [
+        ("list", LevelTable::list(base.design, &values)),
+        (
+            "grid",
+            LevelTable::grid(
+                base.design,
+                vec![axis(Var::L, 7), axis(Var::Beta, 6), axis(Var::Alpha, 5)],
+            ),
+        ),
+    ];
+    for (what, table) in &tables {
+        let all = 0..table.len();
+        let designs = table.designs(all.clone()).unwrap();
+        let got = e.assess_levels(&base, table, all).unwrap();
+        let want: Vec<Assessment> = designs
+            .par_iter()
+            .map(|d| assess_reference(&base.with_design(*d), EafMethod::Determinant))
+            .collect();
+        let excused = compare_assessments(
+            &format!("{} {:?} assess_levels {what}", e.name(), e.precision()),
+            &designs,
+            &got,
+            &want,
+            base.limits.link_clearance,
+            t,
+        );
+        assert!(excused * 100 <= designs.len(), "{what}: {excused} excused");
+        let part = e.assess_levels(&base, table, 7..20).unwrap();
+        assert_eq!(part, got[7..20], "{what}: designs 7..20 alone");
+    }
+}
+
 /// A design-space map computed on the engine, cell by cell against the reference
 /// (the assessment of each cell's design): same verdict and GEAF within the tolerance, except
 /// for designs with a region pose within the stated epsilon of a boundary.
