@@ -71,6 +71,8 @@ fn geaf_census(
         return;
     }
     let d = designs[di];
+    // A design the census does not measure (no region) gets an empty census.
+    let n_poses = select(0u, gp.n_poses, d.region != 0.0);
     var sum: real = 0.0;
     var excess: real = 0.0;
     var counts = vec4<u32>(0u);
@@ -78,7 +80,7 @@ fn geaf_census(
     var rail_at = vec3<u32>(NO_POSE, 0u, 0u);
     var link: real = CLEARANCE_NONE;
     var link_at = vec3<u32>(NO_POSE, 0u, 0u);
-    for (var p = lid; p < gp.n_poses; p += GEAF_WG) {
+    for (var p = lid; p < n_poses; p += GEAF_WG) {
         let rp = region[p];
         let pos = vec3<real>(rp.p[0], rp.p[1], d.centre_z + rp.p[2]);
         let e = eval_pose(d, pos, rp.r);

@@ -19,7 +19,9 @@ struct Design {
     centre_z: real,
     // The platform length L of the singularity verdict (R_B for a nominal design).
     platform_length: real,
-    pad1: real,
+    // 1 when the census measures the design (0: a generated design without a region, or one
+    // whose region the host decides).
+    region: real,
 }
 
 // A pose: position of OC and the row-major rotation matrix R.

@@ -462,6 +462,189 @@ fn undecided_poses_are_resolved_on_the_host() {
     }
 }
 
+/// The designs the device generates from a level table (a grid over all six variables,
+/// corners included, and a list of random designs) against the host's: the geometry of
+/// `Geometry::from_design`, the region centre of `z_limits` / `centre_height`, the platform
+/// length, and the static verdicts of `static_violations` (with their values) wherever the
+/// device decides them; the few designs it leaves to the host are counted.
+fn check_generated_designs(e: &hsm_gpu::gpu::GpuEngine, tol: f64) {
+    use hsm_gpu::constraints::static_violations;
+    use hsm_gpu::design::{Bounds, Var};
+    use hsm_gpu::engine::LevelTable;
+    use hsm_gpu::geometry::Geometry;
+    use hsm_gpu::gpu::layout::{self, GEN_HAS_REGION, GEN_REGION_UNSURE, GEN_STATIC_HOST};
+    let base = Problem::new(Design::paper_initial());
+    let b = Bounds::default();
+    let grid = LevelTable::grid(
+        base.design,
+        Var::ALL
+            .iter()
+            .map(|&v| {
+                let [lo, hi] = b.of(v);
+                (v, hsm_gpu::sweep::levels(lo, hi, 4))
+            })
+            .collect(),
+    );
+    let mut r = rng(8);
+    let values: Vec<[f64; 6]> = (0..2000)
+        .map(|_| random_design(&mut r).free_vector())
+        .collect();
+    let list = LevelTable::list(base.design, &values);
+    for (what, table) in [("grid", grid), ("list", list)] {
+        let n = table.len();
+        let got = e.generated_designs(&base, &table, 0..n).unwrap();
+        assert_eq!(got.len() as u64, n);
+        let (mut host_statics, mut host_region, mut with_region, mut violated) = (0, 0, 0, 0);
+        for (k, (dd, st)) in got.iter().enumerate() {
+            let d = table.design(k as u64);
+            let g = Geometry::from_design(&d);
+            let scale = d.r_a + d.lambda_max;
+            let close = |x: f64, y: f64, name: &str| {
+                assert!(
+                    (x - y).abs() <= tol * scale,
+                    "{what} design {k} {d:?}: {name} {x} vs host {y}"
+                );
+            };
+            for i in 0..6 {
+                for c in 0..3 {
+                    close(dd.geometry.a0[i][c], g.a0[i][c], "a0");
+                    close(dd.geometry.a[i][c] * scale, g.a[i][c] * scale, "a");
+                    close(dd.geometry.bp[i][c], g.bp[i][c], "bp");
+                }
+                close(dd.geometry.l[i], g.l[i], "l");
+            }
+            close(dd.geometry.lambda_max, g.lambda_max, "lambda_max");
+            close(
+                dd.platform_length,
+                layout::platform_length(&g),
+                "platform length",
+            );
+            if st.flags & GEN_REGION_UNSURE != 0 {
+                host_region += 1;
+                assert!(
+                    !dd.region,
+                    "{what} design {k}: an open region is not measured"
+                );
+                continue;
+            }
+            let z = g.z_limits();
+            assert_eq!(
+                st.flags & GEN_HAS_REGION != 0,
+                z.is_some(),
+                "{what} design {k} {d:?}: region"
+            );
+            assert_eq!(dd.region, z.is_some());
+            if let Some(z) = z {
+                with_region += 1;
+                // The centre height carries the rounding of a square root of l^2 - |q_xy|^2.
+                let want = hsm_gpu::region::centre_height(z, &base.region);
+                assert!(
+                    (dd.centre_z - want).abs() <= 100.0 * tol * scale,
+                    "{what} design {k}: centre {} vs host {want}",
+                    dd.centre_z
+                );
+            }
+            if st.flags & GEN_STATIC_HOST != 0 {
+                host_statics += 1;
+                continue;
+            }
+            let host = static_violations(&base.with_design(d), &g);
+            violated += usize::from(!host.is_empty());
+            let names: Vec<String> = host.iter().map(|v| v.name()).collect();
+            let mut dev = Vec::new();
+            if st.flags & layout::GEN_ARCH != 0 {
+                dev.push("architecture_singularity".to_string());
+            }
+            for bit in [layout::GEN_PAIR, layout::GEN_BETWEEN] {
+                if st.flags & bit != 0 {
+                    dev.push("joint_spacing".to_string());
+                }
+            }
+            if st.flags & layout::GEN_GAP != 0 {
+                dev.push("actuator_spacing".to_string());
+            }
+            assert_eq!(dev, names, "{what} design {k} {d:?}: static verdicts");
+            close(st.r0, g.r0(), "R_0");
+            let (pair, between) = hsm_gpu::constraints::joint_chords(&d);
+            close(st.pair, pair, "pair chord");
+            close(st.between, between, "between-pairs chord");
+            let gap = hsm_gpu::collision::actuator_spacing(&g);
+            close(st.gap, gap.distance, "rail gap");
+        }
+        eprintln!(
+            "{what}: {n} designs, {with_region} with a region, {violated} violating a static \
+             constraint, left to the host: {host_statics} static, {host_region} region"
+        );
+        assert!(
+            with_region > 0 && violated > 0,
+            "{what}: both kinds of design"
+        );
+        assert!(
+            (host_statics + host_region) * 100 <= n as usize,
+            "{what}: the device decides all but a few"
+        );
+    }
+}
+
+fn generated_designs_equal_host_built_ones() {
+    if let Some(e) = gpu_f32() {
+        check_generated_designs(e, 1e-5);
+    }
+    if let Some(e) = gpu_f64() {
+        check_generated_designs(e, 1e-12);
+    }
+}
+
+/// A level table assessed in small chunks (the grid digits carried across chunk boundaries)
+/// gives what one chunk gives, and what `assess` gives on the same designs up to the f32
+/// rounding of the device-built geometry.
+fn level_tables_in_small_chunks_match_one_chunk() {
+    let (Some(a), Some(b)) = (gpu_f32(), gpu_small_chunks()) else {
+        return;
+    };
+    use hsm_gpu::design::{Bounds, Var};
+    use hsm_gpu::engine::LevelTable;
+    let base = Problem::new(Design::paper_initial());
+    let bounds = Bounds::default();
+    let axis = |v: Var, k: usize| {
+        let [lo, hi] = bounds.of(v);
+        (v, hsm_gpu::sweep::levels(lo, hi, k))
+    };
+    let table = LevelTable::grid(
+        base.design,
+        vec![
+            axis(Var::RB, 3),
+            axis(Var::L, 9),
+            axis(Var::Psi, 5),
+            axis(Var::H, 7),
+        ],
+    );
+    let n = table.len();
+    let whole = a.assess_levels(&base, &table, 0..n).unwrap();
+    let small = b.assess_levels(&base, &table, 0..n).unwrap();
+    let designs = table.designs(0..n).unwrap();
+    let host = a.assess(&base, &designs).unwrap();
+    let mut differ = 0;
+    for k in 0..n as usize {
+        let (x, y) = (&whole[k], &small[k]);
+        let names = |a: &hsm_gpu::engine::Assessment| -> Vec<String> {
+            a.violations.iter().map(|v| v.name()).collect()
+        };
+        assert_eq!(names(x), names(y), "design {k}");
+        assert_eq!(
+            (x.geaf.unreachable, x.geaf.out_of_stroke, x.geaf.singular),
+            (y.geaf.unreachable, y.geaf.out_of_stroke, y.geaf.singular),
+            "design {k}"
+        );
+        assert!(x.geaf.geaf == y.geaf.geaf || rel_err(x.geaf.geaf, y.geaf.geaf) <= 1e-5);
+        differ += usize::from(names(x) != names(&host[k]));
+    }
+    assert!(
+        differ * 100 <= n as usize,
+        "{differ} verdicts differ from assess"
+    );
+}
+
 /// Which engine a test needs: it is ignored when that engine is missing.
 #[derive(Clone, Copy)]
 enum Needs {
@@ -530,6 +713,18 @@ fn main() -> std::process::ExitCode {
             "gpu_f64::sweep_map_cells_match_the_reference",
             gpu_f64::sweep_map_cells_match_the_reference,
             Needs::F64,
+            false,
+        ),
+        (
+            "generated_designs_equal_host_built_ones",
+            generated_designs_equal_host_built_ones,
+            Needs::F32,
+            false,
+        ),
+        (
+            "level_tables_in_small_chunks_match_one_chunk",
+            level_tables_in_small_chunks_match_one_chunk,
+            Needs::F32,
             false,
         ),
         (

@@ -102,13 +102,13 @@ fn host_structs_match_the_wgsl_layouts() {
         Kernel::Eaf,
         F32,
         "Design",
-        host!(f32_layout::GpuDesign; a0, a, bp, l, lambda_max, centre_z, platform_length, pad1),
+        host!(f32_layout::GpuDesign; a0, a, bp, l, lambda_max, centre_z, platform_length, region),
     );
     check(
         Kernel::Eaf,
         F64,
         "Design",
-        host!(f64_layout::GpuDesign; a0, a, bp, l, lambda_max, centre_z, platform_length, pad1),
+        host!(f64_layout::GpuDesign; a0, a, bp, l, lambda_max, centre_z, platform_length, region),
     );
     check(Kernel::Eaf, F32, "Pose", host!(f32_layout::GpuPose; p, r));
     check(Kernel::Eaf, F64, "Pose", host!(f64_layout::GpuPose; p, r));
@@ -161,6 +161,58 @@ fn host_structs_match_the_wgsl_layouts() {
         F32,
         "ExactPose",
         host!(layout::ExactPose; n, b, a, c, half_inv_l, r, platform_length, g_inv),
+    );
+    for p in [F32, F64] {
+        check(
+            Kernel::DesignGen,
+            p,
+            "GenParams",
+            host!(layout::GenParams; n, list, n_axes, first, offset, count, start, axis),
+        );
+    }
+    check(
+        Kernel::DesignGen,
+        F32,
+        "Design",
+        host!(f32_layout::GpuDesign; a0, a, bp, l, lambda_max, centre_z, platform_length, region),
+    );
+    check(
+        Kernel::DesignGen,
+        F32,
+        "GenLevel",
+        host!(f32_layout::GenLevel; value, c, s, extra, bound_fail, pad0, phi_c, phi_s),
+    );
+    check(
+        Kernel::DesignGen,
+        F64,
+        "GenLevel",
+        host!(f64_layout::GenLevel; value, c, s, extra, bound_fail, pad0, phi_c, phi_s),
+    );
+    check(
+        Kernel::DesignGen,
+        F32,
+        "GenConsts",
+        host!(f32_layout::GenConsts; r_a, lambda_max, joint_spacing, actuator_width,
+              height_fraction, pad0, theta_c, theta_s),
+    );
+    check(
+        Kernel::DesignGen,
+        F64,
+        "GenConsts",
+        host!(f64_layout::GenConsts; r_a, lambda_max, joint_spacing, actuator_width,
+              height_fraction, pad0, theta_c, theta_s),
+    );
+    check(
+        Kernel::DesignGen,
+        F32,
+        "GenStatics",
+        host!(f32_layout::GenStatics; r0, pair, between, gap, gap_first, gap_second, flags, pad0),
+    );
+    check(
+        Kernel::DesignGen,
+        F64,
+        "GenStatics",
+        host!(f64_layout::GenStatics; r0, pair, between, gap, gap_first, gap_second, flags, pad0),
     );
     check(
         Kernel::Philox,
@@ -425,6 +477,10 @@ fn every_buffer_struct_has_a_checked_host_mirror() {
         "PhiloxParams",
         "ExactParams",
         "ExactPose",
+        "GenParams",
+        "GenConsts",
+        "GenLevel",
+        "GenStatics",
     ];
     for k in Kernel::ALL {
         let m = parse(k, Precision::F32);

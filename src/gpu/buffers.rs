@@ -1,10 +1,22 @@
 //! Buffers of the GPU engine: a pool of buffers by role that grow on demand and are reused
-//! across calls, uploads (storage and uniform), the read-back of results through one staging
-//! buffer (with the kernel timestamps), and the chunk arithmetic under the adapter's limits.
+//! across calls, uploads (storage and uniform), the read-back of results through a staging
+//! buffer (with the kernel timestamps; blocking, or submitted now and finished later so that
+//! the next chunk can be submitted first), and the chunk arithmetic under the adapter's limits.
 
 use super::context::{device_err, GpuContext, TIMESTAMP_BYTES};
 use crate::error::EngineError;
 use std::mem::size_of;
+
+/// A submitted read-back being mapped ([`GpuContext::submit_read`]).
+pub(super) struct PendingRead {
+    buffer: wgpu::Buffer,
+    end: u64,
+    sizes: Vec<u64>,
+    offsets: Vec<u64>,
+    ts_offset: u64,
+    index: wgpu::SubmissionIndex,
+    mapped: std::sync::mpsc::Receiver<Result<(), wgpu::BufferAsyncError>>,
+}
 
 /// Pooled buffers by role, grown on demand.
 #[derive(Default)]
@@ -114,9 +126,23 @@ impl GpuContext {
     /// return their bytes. Adds the kernel time to the last-call total.
     pub fn read_back(
         &self,
-        mut enc: wgpu::CommandEncoder,
+        enc: wgpu::CommandEncoder,
         reads: &[(&wgpu::Buffer, u64)],
     ) -> Result<Vec<Vec<u8>>, EngineError> {
+        let pending = self.submit_read(enc, reads, "staging")?;
+        self.finish_read(pending)
+    }
+
+    /// Submit `enc` with copies of `reads` (buffer, bytes) into the staging buffer of
+    /// `staging` (a role: two reads in flight need two) and start mapping it, without waiting:
+    /// the device works on while the host does something else, e.g. submits the next chunk
+    /// (double buffering). [`GpuContext::finish_read`] waits and returns the bytes.
+    pub fn submit_read(
+        &self,
+        mut enc: wgpu::CommandEncoder,
+        reads: &[(&wgpu::Buffer, u64)],
+        staging: &'static str,
+    ) -> Result<PendingRead, EngineError> {
         let mut offsets = Vec::with_capacity(reads.len() + 1);
         let mut total = 0u64;
         for (_, size) in reads {
@@ -127,28 +153,50 @@ impl GpuContext {
         if self.timer.is_some() {
             total += READBACK_ALIGN;
         }
-        let staging = self.buffer(
-            "staging",
+        let buffer = self.buffer(
+            staging,
             total,
             wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
         )?;
         for ((buf, size), off) in reads.iter().zip(&offsets) {
             if *size > 0 {
-                enc.copy_buffer_to_buffer(buf, 0, &staging, *off, *size);
+                enc.copy_buffer_to_buffer(buf, 0, &buffer, *off, *size);
             }
         }
         if let Some(t) = &self.timer {
             enc.resolve_query_set(&t.set, 0..2, &t.resolve, 0);
-            enc.copy_buffer_to_buffer(&t.resolve, 0, &staging, ts_offset, TIMESTAMP_BYTES);
+            enc.copy_buffer_to_buffer(&t.resolve, 0, &buffer, ts_offset, TIMESTAMP_BYTES);
         }
-        self.queue.submit([enc.finish()]);
+        let index = self.queue.submit([enc.finish()]);
         let (tx, rx) = std::sync::mpsc::channel();
-        let slice = staging.slice(0..total.max(BUFFER_GRAIN));
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        self.wait()?;
-        match rx.try_recv() {
+        let end = total.max(BUFFER_GRAIN);
+        buffer
+            .slice(0..end)
+            .map_async(wgpu::MapMode::Read, move |r| {
+                let _ = tx.send(r);
+            });
+        Ok(PendingRead {
+            buffer,
+            end,
+            sizes: reads.iter().map(|(_, n)| *n).collect(),
+            offsets,
+            ts_offset,
+            index,
+            mapped: rx,
+        })
+    }
+
+    /// Wait for a [`GpuContext::submit_read`] and return its bytes. Adds the kernel time to
+    /// the last-call total.
+    pub fn finish_read(&self, p: PendingRead) -> Result<Vec<Vec<u8>>, EngineError> {
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(p.index.clone()),
+                timeout: None,
+            })
+            .map_err(|e| device_err("waiting for the GPU", e))?;
+        self.check_health()?;
+        match p.mapped.try_recv() {
             Ok(Ok(())) => {}
             Ok(Err(e)) => return Err(device_err("cannot read results back", e)),
             Err(_) => {
@@ -157,15 +205,18 @@ impl GpuContext {
                 ))
             }
         }
+        let slice = p.buffer.slice(0..p.end);
         let (out, ts) = {
             let view = slice
                 .get_mapped_range()
                 .map_err(|e| device_err("cannot read results back", e))?;
-            let out: Vec<Vec<u8>> = reads
+            let out: Vec<Vec<u8>> = p
+                .sizes
                 .iter()
-                .zip(&offsets)
-                .map(|((_, size), off)| view[*off as usize..(*off + *size) as usize].to_vec())
+                .zip(&p.offsets)
+                .map(|(size, off)| view[*off as usize..(*off + *size) as usize].to_vec())
                 .collect();
+            let ts_offset = p.ts_offset;
             let ts: Option<Vec<u64>> = self.timer.as_ref().map(|_| {
                 bytemuck::pod_collect_to_vec(
                     &view[ts_offset as usize..(ts_offset + TIMESTAMP_BYTES) as usize],
@@ -173,7 +224,7 @@ impl GpuContext {
             });
             (out, ts)
         };
-        staging.unmap();
+        p.buffer.unmap();
         if let (Some(t), Some(ts)) = (&self.timer, ts) {
             if ts.len() == 2 && ts[1] >= ts[0] {
                 self.add_kernel_ns((ts[1] - ts[0]) as f64 * t.period_ns);
@@ -182,8 +233,12 @@ impl GpuContext {
         Ok(out)
     }
 
-    /// Submit `enc` and wait for it (no read-back).
-    pub fn submit_and_wait(&self, enc: wgpu::CommandEncoder) -> Result<(), EngineError> {
-        self.read_back(enc, &[]).map(|_| ())
+    /// Submit `enc` without waiting (its kernel time counted when finished).
+    pub fn submit_only(
+        &self,
+        enc: wgpu::CommandEncoder,
+        staging: &'static str,
+    ) -> Result<PendingRead, EngineError> {
+        self.submit_read(enc, &[], staging)
     }
 }

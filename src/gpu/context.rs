@@ -194,7 +194,8 @@ impl GpuContext {
         r
     }
 
-    fn check_health(&self) -> Result<(), EngineError> {
+    /// Device loss and uncaptured errors so far, as an error.
+    pub fn check_health(&self) -> Result<(), EngineError> {
         if let Some(l) = self.lost.lock().ok().and_then(|l| l.clone()) {
             return Err(EngineError::Device(format!("device lost: {l}")));
         }
@@ -206,14 +207,6 @@ impl GpuContext {
             }
         }
         Ok(())
-    }
-
-    /// Block until the queue is idle.
-    pub fn wait(&self) -> Result<(), EngineError> {
-        self.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| device_err("waiting for the GPU", e))?;
-        self.check_health()
     }
 
     pub fn encoder(&self) -> wgpu::CommandEncoder {

@@ -29,6 +29,24 @@ pub const MC_ROWS_WG: u32 = 256;
 pub const MC_MERGE_WG: u32 = 64;
 /// Invocations per workgroup of the Philox test kernel.
 pub const PHILOX_WG: u32 = 64;
+/// Invocations per workgroup of the design generator (one design each).
+pub const GEN_WG: u32 = 64;
+/// Flags of a generated design ([`f32_layout::GenStatics`] `flags`): the links reach the
+/// centred level pose at both stroke ends (it has a region).
+pub const GEN_HAS_REGION: u32 = 1;
+/// Whether it has a region is within the device's rounding: the host assesses the design.
+pub const GEN_REGION_UNSURE: u32 = 2;
+/// A static verdict is within the device's rounding, or a level is outside its bounds: the
+/// host computes the static constraints of the design in f64.
+pub const GEN_STATIC_HOST: u32 = 4;
+/// R_0 < R_B (architecture singularity).
+pub const GEN_ARCH: u32 = 8;
+/// The pair chord is below the joint spacing.
+pub const GEN_PAIR: u32 = 16;
+/// The between-pairs chord is below the joint spacing.
+pub const GEN_BETWEEN: u32 = 32;
+/// Two neighbouring rails are closer than the actuator width.
+pub const GEN_GAP: u32 = 64;
 /// Offset of `sum[6]` (sum of dX per component) in a Monte Carlo (block, pose) partial.
 pub const MC_SUM: u32 = 0;
 /// Offset of `sum_sq[6]` (sum of dX^2) in a partial.
@@ -189,7 +207,7 @@ const _: () = {
 
 /// The `u32` constants of the generated shader header, by WGSL name (the one list the header
 /// is written from and the shader tests check).
-pub fn header_u32_constants() -> [(&'static str, u32); 46] {
+pub fn header_u32_constants() -> [(&'static str, u32); 54] {
     [
         ("EAF_WG", EAF_WG),
         ("GEAF_WG", GEAF_WG),
@@ -237,6 +255,14 @@ pub fn header_u32_constants() -> [(&'static str, u32); 46] {
         ("EX_FAILED", EX_FAILED),
         ("EX_HIST", EX_HIST),
         ("EXACT_PARTIAL_STRIDE", EXACT_PARTIAL_STRIDE),
+        ("GEN_WG", GEN_WG),
+        ("GEN_HAS_REGION", GEN_HAS_REGION),
+        ("GEN_REGION_UNSURE", GEN_REGION_UNSURE),
+        ("GEN_STATIC_HOST", GEN_STATIC_HOST),
+        ("GEN_ARCH", GEN_ARCH),
+        ("GEN_PAIR", GEN_PAIR),
+        ("GEN_BETWEEN", GEN_BETWEEN),
+        ("GEN_GAP", GEN_GAP),
     ]
 }
 
@@ -253,16 +279,33 @@ pub fn header_f32_constants() -> [(&'static str, f64); 4] {
 }
 
 /// The `real` constants of the header at `precision` (the precision of the kernel): the
-/// thresholds of [`DeviceVerdict::of`] and [`CLEARANCE_NONE`].
-pub fn header_real_constants(precision: Precision) -> [(&'static str, f64); 5] {
+/// thresholds of [`DeviceVerdict::of`], [`CLEARANCE_NONE`] and the generator's bands
+/// ([`gen_bands`]).
+pub fn header_real_constants(precision: Precision) -> [(&'static str, f64); 7] {
     let v = DeviceVerdict::of(precision);
+    let (region, statics) = gen_bands(precision);
     [
         ("COS_SINGULAR", v.cos_singular),
         ("COS_REGULAR", v.cos_regular),
         ("Q_REGULAR", v.q_regular),
         ("Q_SINGULAR", v.q_singular),
         ("CLEARANCE_NONE", CLEARANCE_NONE),
+        ("GEN_BAND_REGION", region),
+        ("GEN_BAND_STATIC", statics),
     ]
+}
+
+/// The design generator's bands at `precision`: (region, static). A link's reach
+/// r^2 = l^2 - |q_xy|^2 at a stroke end within `region` (l^2 + |q_xy|^2) of 0 leaves the
+/// region to the host ([`GEN_REGION_UNSURE`]); a static measure within `static` (r_a +
+/// lambda_max + r_b) of its limit leaves the static constraints to the host
+/// ([`GEN_STATIC_HOST`]). f32: 1e-4, about a thousand times the rounding of geometry built in
+/// f32 from f64 sines and lengths (relative ~1e-7 of the design's size); f64: 1e-10.
+pub fn gen_bands(precision: Precision) -> (f64, f64) {
+    match precision {
+        Precision::F32 => (1e-4, 1e-4),
+        Precision::F64 => (1e-10, 1e-10),
+    }
 }
 
 /// The `bool` constants of the header at `precision`.
@@ -309,21 +352,24 @@ pub enum Kernel {
     Philox,
     /// `exact_draw` and `exact_solve`: the exact-kinematics Monte Carlo (always f32).
     Exact,
+    /// `design_gen`: designs of a level table built on the device.
+    DesignGen,
 }
 
 impl Kernel {
     /// Every kernel.
-    pub const ALL: [Kernel; 5] = [
+    pub const ALL: [Kernel; 6] = [
         Kernel::Eaf,
         Kernel::Geaf,
         Kernel::MonteCarlo,
         Kernel::Philox,
         Kernel::Exact,
+        Kernel::DesignGen,
     ];
 
     /// Whether the kernel has an f64 variant.
     pub fn has_f64(self) -> bool {
-        matches!(self, Kernel::Eaf | Kernel::Geaf)
+        matches!(self, Kernel::Eaf | Kernel::Geaf | Kernel::DesignGen)
     }
 
     /// Entry points.
@@ -334,6 +380,7 @@ impl Kernel {
             Kernel::MonteCarlo => &["mc_draw", "mc_rows", "mc_merge"],
             Kernel::Philox => &["philox_blocks"],
             Kernel::Exact => &["exact_draw", "exact_solve"],
+            Kernel::DesignGen => &["design_gen"],
         }
     }
 
@@ -382,12 +429,20 @@ impl Kernel {
             b(2, "eps", ReadWrite),
             b(3, "partials", ReadWrite),
         ];
+        const DESIGN_GEN: [Binding; 5] = [
+            b(0, "gp", Uniform(size_of::<GenParams>() as u64)),
+            b(1, "consts", ReadOnly),
+            b(2, "levels", ReadOnly),
+            b(3, "gen_designs", ReadWrite),
+            b(4, "gen_statics", ReadWrite),
+        ];
         match self {
             Kernel::Eaf => &EAF,
             Kernel::Geaf => &GEAF,
             Kernel::MonteCarlo => &MONTECARLO,
             Kernel::Philox => &PHILOX,
             Kernel::Exact => &EXACT,
+            Kernel::DesignGen => &DESIGN_GEN,
         }
     }
 
@@ -405,6 +460,7 @@ impl Kernel {
             Kernel::MonteCarlo => &[PHILOX_WGSL, ERROR_DRAWS_WGSL, MONTECARLO_WGSL],
             Kernel::Philox => &[PHILOX_WGSL, PHILOX_TEST_WGSL],
             Kernel::Exact => &[PHILOX_WGSL, ERROR_DRAWS_WGSL, EXACT_WGSL],
+            Kernel::DesignGen => &[MODEL_WGSL, DESIGN_GEN_WGSL],
         };
         let mut s = header(p);
         for part in parts {
@@ -443,6 +499,7 @@ const PHILOX_TEST_WGSL: &str = include_str!("../../shaders/philox_test.wgsl");
 const ERROR_DRAWS_WGSL: &str = include_str!("../../shaders/error_draws.wgsl");
 const MONTECARLO_WGSL: &str = include_str!("../../shaders/montecarlo.wgsl");
 const EXACT_WGSL: &str = include_str!("../../shaders/exact.wgsl");
+const DESIGN_GEN_WGSL: &str = include_str!("../../shaders/design_gen.wgsl");
 
 /// Uniform parameters of `eaf_grid` / `eaf_pairs` (WGSL `EafParams`).
 #[repr(C)]
@@ -463,6 +520,26 @@ pub struct GeafParams {
     /// Entries of the undecided-pose list.
     pub undecided_capacity: u32,
     pub pad1: u32,
+}
+
+/// Uniform parameters of `design_gen` (WGSL `GenParams`): per free variable ([`crate::design::Var::ALL`]
+/// order, entry v at `[v / 4][v % 4]`) its first entry in the level buffer, its level count and
+/// (grid) the level of the chunk's first design; the grid's variables fastest first.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
+pub struct GenParams {
+    /// Designs in this chunk.
+    pub n: u32,
+    /// 1: list indexing; 0: grid.
+    pub list: u32,
+    /// Grid axes.
+    pub n_axes: u32,
+    /// List: index of the chunk's first design.
+    pub first: u32,
+    pub offset: [[u32; 4]; 2],
+    pub count: [[u32; 4]; 2],
+    pub start: [[u32; 4]; 2],
+    pub axis: [[u32; 4]; 2],
 }
 
 /// Uniform parameters of the Monte Carlo kernels (WGSL `McParams`).
@@ -579,7 +656,9 @@ macro_rules! real_structs {
                 /// platform joints B'_i from their centroid (R_B for a nominal design;
                 /// [`crate::error_model::platform_length`]).
                 pub platform_length: Real,
-                pub pad1: Real,
+                /// 1 when the census measures the design (0: a generated design without a
+                /// region, or one whose region the host decides).
+                pub region: Real,
             }
 
             impl GpuDesign {
@@ -597,8 +676,60 @@ macro_rules! real_structs {
                     d.lambda_max = g.lambda_max as Real;
                     d.centre_z = centre_z as Real;
                     d.platform_length = super::platform_length(g) as Real;
+                    d.region = 1.0;
                     d
                 }
+            }
+
+            /// One level of one free variable for `design_gen` (WGSL `GenLevel`), prepared in
+            /// f64 on the host.
+            #[repr(C)]
+            #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
+            pub struct GenLevel {
+                /// The value in model units (mm, rad).
+                pub value: Real,
+                /// cos and sin of the angle (beta, alpha), of psi / 2 for psi.
+                pub c: Real,
+                pub s: Real,
+                /// h: sqrt(r_a^2 - h^2 / 4); psi: sin((120 deg - psi) / 2).
+                pub extra: Real,
+                /// 1 when the level is outside its variable's bounds.
+                pub bound_fail: Real,
+                pub pad0: Real,
+                /// psi: cos and sin of each chain's platform joint angle theta_k + s psi / 2.
+                pub phi_c: [Real; 6],
+                pub phi_s: [Real; 6],
+            }
+
+            /// What every design of a level table shares (WGSL `GenConsts`).
+            #[repr(C)]
+            #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
+            pub struct GenConsts {
+                pub r_a: Real,
+                pub lambda_max: Real,
+                pub joint_spacing: Real,
+                pub actuator_width: Real,
+                pub height_fraction: Real,
+                pub pad0: Real,
+                /// cos and sin of theta_k = 120 deg k.
+                pub theta_c: [Real; 3],
+                pub theta_s: [Real; 3],
+            }
+
+            /// The static constraints of one generated design (WGSL `GenStatics`): R_0, the
+            /// pair and between-pairs chords, the smallest neighbouring-rail gap and its rails,
+            /// and the `GEN_*` flags.
+            #[repr(C)]
+            #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
+            pub struct GenStatics {
+                pub r0: Real,
+                pub pair: Real,
+                pub between: Real,
+                pub gap: Real,
+                pub gap_first: u32,
+                pub gap_second: u32,
+                pub flags: u32,
+                pub pad0: u32,
             }
 
             /// A pose: position and row-major rotation matrix (WGSL `Pose`).

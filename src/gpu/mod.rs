@@ -12,6 +12,12 @@
 //!   and link-to-link clearances with where they occur (link interference); the static
 //!   constraints are evaluated on the host with [`static_violations`] and combined by
 //!   [`Assessment::from_parts`], exactly as the reference does.
+//! * Designs generated on the device ([`Engine::assess_levels`]: sweeps' maps and full grids,
+//!   optimiser populations, `bench`): the host sends the base design and per-variable level
+//!   tables (values, sines and cosines prepared in f64); `design_gen` builds each design's
+//!   geometry, region centre and static constraints on the device and the census runs on
+//!   them in the same submission. Verdicts within the device's rounding of a limit are the
+//!   host's f64 ones (`kernels/generate.rs`).
 //! * Singularity: the unit-free verdict on G with its moment columns divided by the platform
 //!   length, by the bounds of [`crate::error_model::bound_flags`] on q = F^6 / |det| with the
 //!   thresholds of [`layout::DeviceVerdict`]. In f64 the device calls a pose regular or
@@ -46,13 +52,14 @@ mod options;
 mod pipelines;
 
 pub use adapter::{list_adapters, AdapterDescription};
+pub use kernels::generate::{DeviceDesign, DeviceStatics};
 pub use options::{GpuOptions, DEFAULT_MC_TRIALS_PER_CHUNK};
 
 use crate::accuracy::GeafResult;
 use crate::collision::RegionLinkClearance;
 use crate::constraints::static_violations;
 use crate::design::{Design, ErrorBudget, Problem};
-use crate::engine::{check_pairs, Assessment, EafValue, Engine, Precision};
+use crate::engine::{check_pairs, Assessment, EafValue, Engine, LevelTable, Precision};
 use crate::error::{AnalysisError, EngineError};
 use crate::geometry::Geometry;
 use crate::kinematics::Pose;
@@ -215,6 +222,27 @@ impl GpuEngine {
             .collect())
     }
 
+    /// The designs `range` of `table` as the device generates them (geometry, centre height,
+    /// platform length) with their static verdicts: the test of the generator against the
+    /// host's [`Geometry::from_design`] and [`static_violations`].
+    #[doc(hidden)]
+    pub fn generated_designs(
+        &self,
+        base: &Problem,
+        table: &LevelTable,
+        range: std::ops::Range<u64>,
+    ) -> Result<Vec<(DeviceDesign, DeviceStatics)>, EngineError> {
+        table.check_range(&range)?;
+        match self.options.precision {
+            Precision::F32 => {
+                kernels::generate::generate::<V32>(&self.ctx, &self.pipes, base, table, range)
+            }
+            Precision::F64 => {
+                kernels::generate::generate::<V64>(&self.ctx, &self.pipes, base, table, range)
+            }
+        }
+    }
+
     fn eaf(
         &self,
         designs: &[Design],
@@ -323,6 +351,40 @@ impl Engine for GpuEngine {
                 )
             })
             .collect())
+    }
+
+    /// The designs are generated on the device ([`kernels::generate`]): geometry, region
+    /// centre and static constraints, then the census on them, in one submission per chunk.
+    fn assess_levels(
+        &self,
+        base: &Problem,
+        table: &LevelTable,
+        range: std::ops::Range<u64>,
+    ) -> Result<Vec<Assessment>, EngineError> {
+        table.check_range(&range)?;
+        if !kernels::generate::supported(table, &range) {
+            let designs = table.designs(range)?;
+            return self.assess(base, &designs);
+        }
+        let host_built = |ds: &[Design]| self.assess(base, ds);
+        match self.options.precision {
+            Precision::F32 => kernels::generate::assess::<V32>(
+                &self.ctx,
+                &self.pipes,
+                base,
+                table,
+                range,
+                &host_built,
+            ),
+            Precision::F64 => kernels::generate::assess::<V64>(
+                &self.ctx,
+                &self.pipes,
+                base,
+                table,
+                range,
+                &host_built,
+            ),
+        }
     }
 
     fn montecarlo(

@@ -10,7 +10,7 @@
 //! determinant path and recorded into their design's census; a design whose entries did not
 //! fit the list is recomputed entirely on the host.
 
-use super::super::buffers::bytes_of_n;
+use super::super::buffers::{bytes_of_n, PendingRead};
 use super::super::context::GpuContext;
 use super::super::layout::{
     GeafParams, MAX_WORKGROUPS_PER_DIM, UNDECIDED_MIN_CAPACITY, UNDECIDED_PER_POSE,
@@ -98,6 +98,65 @@ fn keep(
     }
 }
 
+/// Where the census's designs come from: uploaded from the host ([`run`]) or generated on the
+/// device (`super::generate`).
+pub(in crate::gpu) trait CensusDesigns: Sync {
+    /// Designs.
+    fn len(&self) -> usize;
+    /// Most designs per dispatch the source allows (beyond the census's own limits).
+    fn max_chunk(&self) -> usize;
+    /// Encode into `enc` what puts designs [d0, d0 + n) into a buffer of [`Variant::Design`]
+    /// and return it (bound as the census's `designs`), whether a pass was encoded, and the
+    /// buffers to read back with the census (`first`: the first pose chunk).
+    #[allow(clippy::type_complexity)]
+    fn encode(
+        &mut self,
+        enc: &mut wgpu::CommandEncoder,
+        d0: usize,
+        n: usize,
+        first: bool,
+    ) -> Result<(wgpu::Buffer, bool, Vec<(wgpu::Buffer, u64)>), EngineError>;
+    /// The bytes of the extra reads of the chunk at `d0`.
+    fn take(&mut self, d0: usize, bytes: &[Vec<u8>]) -> Result<(), EngineError>;
+    /// The f64 geometry and centre height of design `i` (the host's evaluation of undecided
+    /// poses); only asked for designs the census measured.
+    fn host(&self, i: usize) -> (Geometry, f64);
+}
+
+/// Designs built on the host: (geometry, centre height) uploaded per chunk.
+struct HostDesigns<'a, V: Variant> {
+    ctx: &'a GpuContext,
+    items: &'a [(Geometry, f64)],
+    gd: Vec<V::Design>,
+}
+
+impl<V: Variant> CensusDesigns for HostDesigns<'_, V> {
+    fn len(&self) -> usize {
+        self.items.len()
+    }
+    fn max_chunk(&self) -> usize {
+        usize::MAX
+    }
+    fn encode(
+        &mut self,
+        _enc: &mut wgpu::CommandEncoder,
+        d0: usize,
+        n: usize,
+        _first: bool,
+    ) -> Result<(wgpu::Buffer, bool, Vec<(wgpu::Buffer, u64)>), EngineError> {
+        let b = self
+            .ctx
+            .upload("designs", bytemuck::cast_slice(&self.gd[d0..d0 + n]))?;
+        Ok((b, false, Vec::new()))
+    }
+    fn take(&mut self, _d0: usize, _bytes: &[Vec<u8>]) -> Result<(), EngineError> {
+        Ok(())
+    }
+    fn host(&self, i: usize) -> (Geometry, f64) {
+        self.items[i]
+    }
+}
+
 /// The region census and link clearances of each (geometry, centre height) on the device.
 pub(in crate::gpu) fn run<V: Variant>(
     ctx: &GpuContext,
@@ -105,9 +164,109 @@ pub(in crate::gpu) fn run<V: Variant>(
     items: &[(Geometry, f64)],
     spec: &RegionSpec,
 ) -> Result<Vec<(GeafResult, RegionLinkClearance)>, EngineError> {
+    let gd: Vec<V::Design> = items.par_iter().map(|(g, z)| V::design(g, *z)).collect();
+    let mut src = HostDesigns::<V> { ctx, items, gd };
+    census::<V>(ctx, pipes, &mut src, spec)
+}
+
+/// Staging roles of the two read-backs in flight.
+const STAGING: [&str; 2] = ["staging a", "staging b"];
+
+/// The census being merged, per design.
+struct Merged {
+    acc: Vec<GeafResult>,
+    links: Vec<RegionLinkClearance>,
+    /// Designs that lost undecided entries to the list's capacity.
+    overflowed: Vec<bool>,
+}
+
+/// Absorb the read-back of one chunk (designs [d0, d0 + ndc), poses [p0, p0 + npc)): the
+/// source's extra reads, the census, and the undecided poses evaluated on the host.
+#[allow(clippy::too_many_arguments)]
+fn absorb<V: Variant>(
+    src: &mut dyn CensusDesigns,
+    rel: &[Pose],
+    p0: usize,
+    npc: usize,
+    d0: usize,
+    ndc: usize,
+    capacity: u64,
+    bytes: &[Vec<u8>],
+    state: &mut Merged,
+) -> Result<(), EngineError> {
+    let entry = bytes_of_n::<[u32; 2]>(1);
+    src.take(d0, &bytes[3..])?;
+    let src = &*src;
+    let cs: Vec<V::Census> = bytemuck::pod_collect_to_vec(&bytes[0]);
+    let count: u32 = bytemuck::pod_read_unaligned(&bytes[1][..4]);
+    let listed = (count as usize).min(capacity as usize);
+    let list: Vec<[u32; 2]> = bytemuck::pod_collect_to_vec(&bytes[2][..listed * entry as usize]);
+    let dcs: Vec<DeviceCensus> = cs.iter().map(V::census).collect();
+    // Listed entries per design: a design with fewer than it left undecided lost some to the
+    // capacity and is recomputed on the host.
+    let mut per_design = vec![0usize; ndc];
+    for [di, _] in &list {
+        per_design[*di as usize] += 1;
+    }
+    let resolved: Vec<(usize, crate::accuracy::EafSample)> = list
+        .par_iter()
+        .filter(|[di, _]| per_design[*di as usize] == dcs[*di as usize].undecided)
+        .map(|&[di, p]| {
+            let (g, z) = src.host(d0 + di as usize);
+            let pose = absolute(&rel[p0 + p as usize], z);
+            (di as usize, eaf(&g, &pose, EafMethod::Determinant))
+        })
+        .collect();
+    HOST_RESOLVED.fetch_add(resolved.len(), Ordering::Relaxed);
+    for (k, dc) in dcs.iter().enumerate() {
+        let at = d0 + k;
+        if per_design[k] != dc.undecided {
+            state.overflowed[at] = true;
+        }
+        let part = GeafResult::from_counts(
+            npc - dc.undecided,
+            dc.sum,
+            dc.unreachable,
+            dc.out_of_stroke,
+            dc.singular,
+            dc.stroke_excess,
+        );
+        state.acc[at].merge(&part);
+        let l = &mut state.links[at];
+        keep(
+            &mut l.link_rail,
+            &mut l.link_rail_pose,
+            dc.link_rail,
+            dc.link_rail_at,
+            p0,
+        );
+        keep(
+            &mut l.link_link,
+            &mut l.link_link_pose,
+            dc.link_link,
+            dc.link_link_at,
+            p0,
+        );
+    }
+    // In list order per design (the census of a design does not depend on it up to the
+    // rounding of the EAF sum).
+    for (k, s) in &resolved {
+        state.acc[d0 + k].add(s, src.host(d0 + k).0.lambda_max);
+    }
+    Ok(())
+}
+
+/// The region census and link clearances of each design of `src` (a design the census does
+/// not measure gets an empty census).
+pub(in crate::gpu) fn census<V: Variant>(
+    ctx: &GpuContext,
+    pipes: &Pipelines,
+    src: &mut dyn CensusDesigns,
+    spec: &RegionSpec,
+) -> Result<Vec<(GeafResult, RegionLinkClearance)>, EngineError> {
     let rel = relative_region(spec);
     let gp: Vec<V::Pose> = rel.iter().map(V::pose).collect();
-    let gd: Vec<V::Design> = items.par_iter().map(|(g, z)| V::design(g, *z)).collect();
+    let n_items = src.len();
     let lim = ctx.limits.binding;
     let dsize = size_of::<V::Design>() as u64;
     let psize = size_of::<V::Pose>() as u64;
@@ -116,10 +275,13 @@ pub(in crate::gpu) fn run<V: Variant>(
     let np = ((lim / psize) as usize).min(rel.len()).max(1);
     let nd = ((lim / dsize).min(lim / csize) as usize)
         .min((MAX_WORKGROUPS_PER_DIM as usize) * (MAX_WORKGROUPS_PER_DIM as usize))
+        .min(src.max_chunk())
         .max(1);
-    let mut acc: Vec<GeafResult> = vec![GeafResult::empty(); items.len()];
-    let mut links: Vec<RegionLinkClearance> = vec![RegionLinkClearance::NONE; items.len()];
-    let mut overflowed = vec![false; items.len()];
+    let mut state = Merged {
+        acc: vec![GeafResult::empty(); n_items],
+        links: vec![RegionLinkClearance::NONE; n_items],
+        overflowed: vec![false; n_items],
+    };
     let finish = |acc: Vec<GeafResult>, links: Vec<RegionLinkClearance>| {
         acc.into_iter()
             .zip(links)
@@ -129,16 +291,32 @@ pub(in crate::gpu) fn run<V: Variant>(
             })
             .collect()
     };
-    if items.is_empty() || rel.is_empty() {
-        return Ok(finish(acc, links));
+    if n_items == 0 || rel.is_empty() {
+        // Nothing to measure, but a generating source still needs its designs made.
+        if n_items > 0 {
+            for d0 in (0..n_items).step_by(nd) {
+                let ndc = nd.min(n_items - d0);
+                let mut enc = ctx.encoder();
+                let (_, _, reads) = src.encode(&mut enc, d0, ndc, true)?;
+                let r: Vec<(&wgpu::Buffer, u64)> = reads.iter().map(|(b, n)| (b, *n)).collect();
+                let bytes = ctx.read_back(enc, &r)?;
+                src.take(d0, &bytes)?;
+            }
+        }
+        return Ok(finish(state.acc, state.links));
     }
     let pipe = &pipes.geaf;
     ctx.op(|| {
         for p0 in (0..rel.len()).step_by(np) {
             let npc = np.min(rel.len() - p0);
             let posebuf = ctx.upload("region", bytemuck::cast_slice(&gp[p0..p0 + npc]))?;
-            for d0 in (0..items.len()).step_by(nd) {
-                let ndc = nd.min(items.len() - d0);
+            // Double-buffered: chunk k is submitted before chunk k - 1 is read back and
+            // absorbed, so the device works while the host resolves and merges.
+            let mut pending: Option<(PendingRead, usize, usize, u64)> = None;
+            for (ci, d0) in (0..n_items).step_by(nd).enumerate() {
+                let ndc = nd.min(n_items - d0);
+                let mut enc = ctx.encoder();
+                let (dbuf, generated, extra) = src.encode(&mut enc, d0, ndc, p0 == 0)?;
                 let capacity = ((ndc * npc) as u64 / UNDECIDED_PER_POSE)
                     .max(UNDECIDED_MIN_CAPACITY)
                     .min(lim / entry)
@@ -150,7 +328,6 @@ pub(in crate::gpu) fn run<V: Variant>(
                     ..Zeroable::zeroed()
                 };
                 let pbuf = ctx.uniform("geaf params", &params)?;
-                let dbuf = ctx.upload("designs", bytemuck::cast_slice(&gd[d0..d0 + ndc]))?;
                 let census_bytes = ndc as u64 * csize;
                 let cbuf = ctx.storage("census", census_bytes)?;
                 let count_bytes = bytes_of_n::<u32>(1);
@@ -168,88 +345,42 @@ pub(in crate::gpu) fn run<V: Variant>(
                         (&lbuf, list_bytes),
                     ],
                 );
-                let mut enc = ctx.encoder();
-                ctx.pass(&mut enc, &pipe.pipeline, &bg, ndc as u64, true, true)?;
-                let bytes = ctx.read_back(
-                    enc,
-                    &[
-                        (&cbuf, census_bytes),
-                        (&nbuf, count_bytes),
-                        (&lbuf, list_bytes),
-                    ],
-                )?;
-                let cs: Vec<V::Census> = bytemuck::pod_collect_to_vec(&bytes[0]);
-                let count: u32 = bytemuck::pod_read_unaligned(&bytes[1][..4]);
-                let listed = (count as usize).min(capacity as usize);
-                let list: Vec<[u32; 2]> =
-                    bytemuck::pod_collect_to_vec(&bytes[2][..listed * entry as usize]);
-                let dcs: Vec<DeviceCensus> = cs.iter().map(V::census).collect();
-                // Listed entries per design: a design with fewer than it left undecided lost
-                // some to the capacity and is recomputed on the host below.
-                let mut per_design = vec![0usize; ndc];
-                for [di, _] in &list {
-                    per_design[*di as usize] += 1;
+                ctx.pass(&mut enc, &pipe.pipeline, &bg, ndc as u64, !generated, true)?;
+                let mut reads = vec![
+                    (&cbuf, census_bytes),
+                    (&nbuf, count_bytes),
+                    (&lbuf, list_bytes),
+                ];
+                reads.extend(extra.iter().map(|(b, n)| (b, *n)));
+                let read = ctx.submit_read(enc, &reads, STAGING[ci % 2])?;
+                if let Some((r, d0, ndc, capacity)) = pending.replace((read, d0, ndc, capacity)) {
+                    let bytes = ctx.finish_read(r)?;
+                    absorb::<V>(src, &rel, p0, npc, d0, ndc, capacity, &bytes, &mut state)?;
                 }
-                let resolved: Vec<(usize, crate::accuracy::EafSample)> = list
-                    .par_iter()
-                    .filter(|[di, _]| per_design[*di as usize] == dcs[*di as usize].undecided)
-                    .map(|&[di, p]| {
-                        let (g, z) = &items[d0 + di as usize];
-                        let pose = absolute(&rel[p0 + p as usize], *z);
-                        (di as usize, eaf(g, &pose, EafMethod::Determinant))
-                    })
-                    .collect();
-                HOST_RESOLVED.fetch_add(resolved.len(), Ordering::Relaxed);
-                for (k, dc) in dcs.iter().enumerate() {
-                    let at = d0 + k;
-                    if per_design[k] != dc.undecided {
-                        overflowed[at] = true;
-                    }
-                    let part = GeafResult::from_counts(
-                        npc - dc.undecided,
-                        dc.sum,
-                        dc.unreachable,
-                        dc.out_of_stroke,
-                        dc.singular,
-                        dc.stroke_excess,
-                    );
-                    acc[at].merge(&part);
-                    let l = &mut links[at];
-                    keep(
-                        &mut l.link_rail,
-                        &mut l.link_rail_pose,
-                        dc.link_rail,
-                        dc.link_rail_at,
-                        p0,
-                    );
-                    keep(
-                        &mut l.link_link,
-                        &mut l.link_link_pose,
-                        dc.link_link,
-                        dc.link_link_at,
-                        p0,
-                    );
-                }
-                // In list order per design (the census of a design does not depend on it up to
-                // the rounding of the EAF sum).
-                for (k, s) in &resolved {
-                    acc[d0 + k].add(s, items[d0 + k].0.lambda_max);
-                }
+            }
+            if let Some((r, d0, ndc, capacity)) = pending.take() {
+                let bytes = ctx.finish_read(r)?;
+                absorb::<V>(src, &rel, p0, npc, d0, ndc, capacity, &bytes, &mut state)?;
             }
         }
         Ok(())
     })?;
     // Designs that lost undecided entries: the whole census on the host, in f64.
-    let redo: Vec<usize> = (0..items.len()).filter(|&i| overflowed[i]).collect();
+    let Merged {
+        mut acc,
+        links,
+        overflowed,
+    } = state;
+    let redo: Vec<usize> = (0..n_items).filter(|&i| overflowed[i]).collect();
     HOST_RECOMPUTED.fetch_add(redo.len(), Ordering::Relaxed);
     let redone: Vec<(usize, GeafResult)> = redo
         .par_iter()
         .map(|&i| {
-            let (g, z) = &items[i];
+            let (g, z) = src.host(i);
             let mut c = GeafResult::empty();
             for r in &rel {
                 c.add(
-                    &eaf(g, &absolute(r, *z), EafMethod::Determinant),
+                    &eaf(&g, &absolute(r, z), EafMethod::Determinant),
                     g.lambda_max,
                 );
             }

@@ -7,10 +7,12 @@
 //! * [`montecarlo`]: the Monte Carlo draw, propagation and fixed-order merge.
 //! * [`philox`]: the Philox test kernel (bit-identity with [`crate::philox`]).
 //! * [`exact`]: the exact-kinematics Monte Carlo (draw, f32 Newton, block partials).
+//! * [`generate`]: the designs of a level table built on the device, and their census.
 
 pub(super) mod eaf;
 pub(super) mod exact;
 pub(super) mod geaf;
+pub(super) mod generate;
 pub(super) mod montecarlo;
 pub(super) mod philox;
 
@@ -25,7 +27,15 @@ pub(super) trait Variant {
     type Pose: Pod + Send + Sync;
     type Census: Pod;
     type Real: Pod;
+    type Level: Pod;
+    type Consts: Pod;
+    type Statics: Pod;
     fn design(g: &Geometry, centre_z: f64) -> Self::Design;
+    /// A device design in f64 host terms.
+    fn design_back(d: &Self::Design) -> generate::DeviceDesign;
+    fn level(l: &generate::LevelValues) -> Self::Level;
+    fn consts(c: &generate::ConstValues) -> Self::Consts;
+    fn statics(s: &Self::Statics) -> generate::DeviceStatics;
     fn pose(p: &Pose) -> Self::Pose;
     /// The census in f64 host terms.
     fn census(c: &Self::Census) -> geaf::DeviceCensus;
@@ -44,8 +54,66 @@ macro_rules! variant {
             type Pose = $m::GpuPose;
             type Census = $m::GpuCensus;
             type Real = $m::Real;
+            type Level = $m::GenLevel;
+            type Consts = $m::GenConsts;
+            type Statics = $m::GenStatics;
             fn design(g: &Geometry, centre_z: f64) -> Self::Design {
                 $m::GpuDesign::new(g, centre_z)
+            }
+            fn design_back(d: &Self::Design) -> generate::DeviceDesign {
+                let v = |x: &[$m::Real], i: usize| {
+                    crate::math::Vec3::new(
+                        x[3 * i] as f64,
+                        x[3 * i + 1] as f64,
+                        x[3 * i + 2] as f64,
+                    )
+                };
+                generate::DeviceDesign {
+                    geometry: Geometry {
+                        a0: std::array::from_fn(|i| v(&d.a0, i)),
+                        a: std::array::from_fn(|i| v(&d.a, i)),
+                        bp: std::array::from_fn(|i| v(&d.bp, i)),
+                        l: d.l.map(|x| x as f64),
+                        lambda_max: d.lambda_max as f64,
+                    },
+                    centre_z: d.centre_z as f64,
+                    platform_length: d.platform_length as f64,
+                    region: d.region != 0.0,
+                }
+            }
+            fn level(l: &generate::LevelValues) -> Self::Level {
+                $m::GenLevel {
+                    value: l.value as $m::Real,
+                    c: l.c as $m::Real,
+                    s: l.s as $m::Real,
+                    extra: l.extra as $m::Real,
+                    bound_fail: if l.bound_fail { 1.0 } else { 0.0 },
+                    pad0: 0.0,
+                    phi_c: l.phi_c.map(|x| x as $m::Real),
+                    phi_s: l.phi_s.map(|x| x as $m::Real),
+                }
+            }
+            fn consts(c: &generate::ConstValues) -> Self::Consts {
+                $m::GenConsts {
+                    r_a: c.r_a as $m::Real,
+                    lambda_max: c.lambda_max as $m::Real,
+                    joint_spacing: c.joint_spacing as $m::Real,
+                    actuator_width: c.actuator_width as $m::Real,
+                    height_fraction: c.height_fraction as $m::Real,
+                    pad0: 0.0,
+                    theta_c: c.theta_c.map(|x| x as $m::Real),
+                    theta_s: c.theta_s.map(|x| x as $m::Real),
+                }
+            }
+            fn statics(s: &Self::Statics) -> generate::DeviceStatics {
+                generate::DeviceStatics {
+                    r0: s.r0 as f64,
+                    pair: s.pair as f64,
+                    between: s.between as f64,
+                    gap: s.gap as f64,
+                    gap_rails: [s.gap_first as usize, s.gap_second as usize],
+                    flags: s.flags,
+                }
             }
             fn pose(p: &Pose) -> Self::Pose {
                 $m::GpuPose::new(p)

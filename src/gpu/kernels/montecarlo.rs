@@ -6,9 +6,10 @@
 //! group (one layout for the kernel).
 //!
 //! The merge is a serial walk over the blocks of a chunk per (pose, quantity) invocation: it
-//! keeps the result independent of the chunk size (a tree merge is issue 14's).
+//! keeps the result independent of the chunk size (a tree merge is issue 14's). Chunks are
+//! double-buffered: chunk k is submitted before chunk k - 1 is waited for.
 
-use super::super::buffers::bytes_of_n;
+use super::super::buffers::{bytes_of_n, PendingRead};
 use super::super::context::GpuContext;
 use super::super::layout::{
     McParams, E_ENTRIES, MAX_WORKGROUPS_PER_DIM, MC_ACC_STRIDE, MC_BLOCK, MC_DRAW_WG,
@@ -21,6 +22,9 @@ use crate::error::EngineError;
 use crate::math::{Mat6x48, ERROR_SOURCES, POSE_COMPONENTS};
 use crate::montecarlo::McSums;
 use bytemuck::Zeroable;
+
+/// Staging roles of the two submissions in flight.
+const STAGING: [&str; 2] = ["mc staging a", "mc staging b"];
 
 /// The uniform parameters of a chunk: trials [first, first + block n_blocks) of `trials` (the
 /// linear and the exact Monte Carlo's).
@@ -115,6 +119,10 @@ pub(in crate::gpu) fn run(
         ctx.queue.submit([enc.finish()]);
         let groups_y = (POSE_COMPONENTS as u64 * pcn as u64).div_ceil(MC_ROWS_WG as u64) as u32;
         let mut b0 = 0u64;
+        // Double-buffered: chunk k is submitted before chunk k - 1 is waited for, so the device
+        // always has the next chunk queued (the buffers are reused in queue order).
+        let mut pending: Option<(PendingRead, u64)> = None;
+        let mut chunk = 0usize;
         while b0 < blocks_total {
             let nb = nb_max.min(blocks_total - b0);
             let first = b0 * MC_BLOCK as u64;
@@ -161,9 +169,18 @@ pub(in crate::gpu) fn run(
                 false,
                 true,
             )?;
-            ctx.submit_and_wait(enc)?;
+            let run = ctx.submit_only(enc, STAGING[chunk % 2])?;
+            chunk += 1;
             b0 += nb;
-            let done = (b0 * MC_BLOCK as u64).min(trials);
+            if let Some((r, done)) = pending.replace((run, b0)) {
+                ctx.finish_read(r)?;
+                let done = (done * MC_BLOCK as u64).min(trials);
+                progress((ci as u64 * trials + done) / pose_chunks);
+            }
+        }
+        if let Some((r, done)) = pending.take() {
+            ctx.finish_read(r)?;
+            let done = (done * MC_BLOCK as u64).min(trials);
             progress((ci as u64 * trials + done) / pose_chunks);
         }
         let bytes = ctx.read_back(ctx.encoder(), &[(&abuf, acc_total)])?;
