@@ -208,4 +208,14 @@ impl Engine for Fallback {
     ) -> Result<Vec<crate::accuracy::PoseStatus>, EngineError> {
         self.call(|e| e.position_statuses(design, angles, grid))
     }
+    fn accurate_positions(
+        &self,
+        design: &Design,
+        angles: &crate::math::Vec3,
+        grid: &crate::engine::PositionGrid,
+        accuracy: &crate::position_error::PositionAccuracy,
+        max_error_um: f64,
+    ) -> Result<Vec<(crate::accuracy::PoseStatus, bool)>, EngineError> {
+        self.call(|e| e.accurate_positions(design, angles, grid, accuracy, max_error_um))
+    }
 }

@@ -32,6 +32,7 @@ pub mod optimise;
 pub mod paper;
 pub mod philox;
 pub mod plot;
+pub mod position_error;
 pub mod region;
 pub mod sweep;
 pub mod table;

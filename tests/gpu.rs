@@ -463,6 +463,125 @@ fn undecided_poses_are_resolved_on_the_host() {
 }
 
 /// Which engine a test needs: it is ignored when that engine is missing.
+/// The workspace kernel (`position_statuses`, `accurate_positions`): the statuses of both paper
+/// designs at two orientations on odd grids over their workspace boxes equal the fast CPU's
+/// (its status kernel) point by point, on the f32 and f64 engines and on an f32 engine forced
+/// to several chunks; on a smaller grid they equal the reference engine's too. At a limit that
+/// cuts the workspace (the median 3 sigma of its points) the accurate bits equal the f64 host
+/// verdict point by point, and the host decided some points and some accuracy verdicts (the open bands ran).
+fn workspace_census_equals_the_f64_engines() {
+    use hsm_gpu::accuracy::PoseStatus;
+    use hsm_gpu::design::ErrorBudget;
+    use hsm_gpu::engine::PositionGrid;
+    use hsm_gpu::fast::FastEngine;
+    use hsm_gpu::geometry::Geometry;
+    use hsm_gpu::math::{rotation_xyz, Vec3};
+    use hsm_gpu::position_error::PositionAccuracy;
+    use hsm_gpu::workspace::bounds::workspace_box;
+    let engines: Vec<(&str, &hsm_gpu::gpu::GpuEngine)> = [
+        ("f32", gpu_f32()),
+        ("f64", gpu_f64()),
+        ("f32 small chunks", gpu_small_chunks()),
+    ]
+    .into_iter()
+    .filter_map(|(n, e)| e.map(|e| (n, e)))
+    .collect();
+    let fast = FastEngine::new();
+    let model = PositionAccuracy::new(&ErrorBudget::default());
+    let h0 = hsm_gpu::gpu::host_resolved();
+    for d in [Design::paper_initial(), Design::paper_optimum()] {
+        let g = Geometry::from_design(&d);
+        for deg in [[0.0, 0.0, 0.0], [-15.0f64, 10.0, 30.0]] {
+            let angles = Vec3::from_fn(|k, _| deg[k].to_radians());
+            let b = workspace_box(&g, &rotation_xyz(angles.x, angles.y, angles.z));
+            let grid_of = |n: [usize; 3], first: [usize; 3]| PositionGrid {
+                lo: b.lo,
+                step: std::array::from_fn(|k| (b.hi[k] - b.lo[k]) / (n[k] + first[k]) as f64),
+                first,
+                n,
+            };
+            // 100 793 points: four chunks of the small-chunk engine.
+            let grid = grid_of([53, 47, 41], [1, 2, 3]);
+            // The limit: the median 3 sigma over the inside points (f64), which cuts the
+            // workspace in half and puts a point exactly at the limit.
+            let r = rotation_xyz(angles.x, angles.y, angles.z);
+            let statuses = fast.position_statuses(&d, &angles, &grid).unwrap();
+            let mut errors: Vec<f64> = (0..grid.len())
+                .filter(|&k| statuses[k] == PoseStatus::Ok)
+                .filter_map(|k| {
+                    let frame = hsm_gpu::kinematics::Frame {
+                        position: grid.point(k),
+                        rotation: r,
+                    };
+                    model.max_three_sigma(&g, &frame)
+                })
+                .collect();
+            errors.sort_by(f64::total_cmp);
+            let limit = errors[errors.len() / 2];
+            let want = fast
+                .accurate_positions(&d, &angles, &grid, &model, limit)
+                .unwrap();
+            assert!(want.iter().map(|w| w.0).eq(statuses.iter().copied()));
+            for s in [
+                PoseStatus::Ok,
+                PoseStatus::OutOfStroke,
+                PoseStatus::Unreachable,
+            ] {
+                assert!(statuses.contains(&s), "{deg:?}: no {s:?} point");
+            }
+            let inside = statuses.iter().filter(|s| **s == PoseStatus::Ok).count();
+            let accurate = want.iter().filter(|w| w.1).count();
+            assert!(
+                accurate > 0 && accurate < inside,
+                "{deg:?}: {accurate} of {inside} inside points accurate: the limit must cut"
+            );
+            let small = grid_of([15, 13, 11], [0, 0, 0]);
+            let reference = ReferenceEngine
+                .position_statuses(&d, &angles, &small)
+                .unwrap();
+            for (name, e) in &engines {
+                let t = Instant::now();
+                let c0 = hsm_gpu::gpu::host_resolved();
+                let got = e.position_statuses(&d, &angles, &grid).unwrap();
+                let secs = t.elapsed().as_secs_f64();
+                let open = hsm_gpu::gpu::host_resolved().workspace_points - c0.workspace_points;
+                for (k, (a, w)) in got.iter().zip(&statuses).enumerate() {
+                    assert_eq!(a, w, "{name} {deg:?} point {k} at {:?}", grid.point(k));
+                }
+                assert_eq!(got.len(), statuses.len());
+                let c0 = hsm_gpu::gpu::host_resolved();
+                let got = e
+                    .accurate_positions(&d, &angles, &grid, &model, limit)
+                    .unwrap();
+                let c1 = hsm_gpu::gpu::host_resolved();
+                let open_acc = c1.workspace_accuracy - c0.workspace_accuracy;
+                assert_eq!(got.len(), want.len());
+                for (k, (a, w)) in got.iter().zip(&want).enumerate() {
+                    assert_eq!(a, w, "{name} {deg:?} point {k} at {:?}", grid.point(k));
+                }
+                assert_eq!(
+                    e.position_statuses(&d, &angles, &small).unwrap(),
+                    reference,
+                    "{name} {deg:?}: the reference engine's statuses"
+                );
+                eprintln!(
+                    "{name} {deg:?}: {} points ({inside} inside, {accurate} within {limit:.2} um) equal, \
+                     statuses in {secs:.3} s ({open} decided on the host, {open_acc} accuracy \
+                     verdicts)",
+                    grid.len()
+                );
+            }
+        }
+    }
+    let h1 = hsm_gpu::gpu::host_resolved();
+    let (points, verdicts) = (
+        h1.workspace_points - h0.workspace_points,
+        h1.workspace_accuracy - h0.workspace_accuracy,
+    );
+    eprintln!("host decided {points} statuses and {verdicts} accuracy verdicts");
+    assert!(points > 0 && verdicts > 0, "{points} {verdicts}");
+}
+
 #[derive(Clone, Copy)]
 enum Needs {
     F32,
@@ -590,6 +709,12 @@ fn main() -> std::process::ExitCode {
         (
             "device_link_clearances_match_the_reference",
             device_link_clearances_match_the_reference,
+            Needs::F32,
+            false,
+        ),
+        (
+            "workspace_census_equals_the_f64_engines",
+            workspace_census_equals_the_f64_engines,
             Needs::F32,
             false,
         ),

@@ -162,6 +162,28 @@ fn host_structs_match_the_wgsl_layouts() {
         "ExactPose",
         host!(layout::ExactPose; n, b, a, c, half_inv_l, r, platform_length, g_inv),
     );
+    for p in [F32, F64] {
+        check(
+            Kernel::Workspace,
+            p,
+            "WsParams",
+            host!(layout::WsParams; first, count, nx, ny, accuracy, pad0, pad1, pad2),
+        );
+    }
+    check(
+        Kernel::Workspace,
+        F32,
+        "WsDesign",
+        host!(f32_layout::GpuWorkspaceDesign; offset, a, rb, rt, variances, l, step, lambda_max,
+              platform_length, max_error_um, pad0),
+    );
+    check(
+        Kernel::Workspace,
+        F64,
+        "WsDesign",
+        host!(f64_layout::GpuWorkspaceDesign; offset, a, rb, rt, variances, l, step, lambda_max,
+              platform_length, max_error_um, pad0),
+    );
     check(
         Kernel::Philox,
         F32,
@@ -289,6 +311,37 @@ fn header_constants_are_the_rust_values() {
                 assert_eq!(constant(&m, name), want, "{k:?} {p:?} {name}");
             }
         }
+    }
+}
+
+/// The workspace kernel's constants reach its shader with their values at both precisions and
+/// every status code fits its status bits (the other relations are compile-time checks in
+/// layout.rs).
+#[test]
+fn workspace_constants_reach_the_shader() {
+    for p in [Precision::F32, Precision::F64] {
+        let m = parse(Kernel::Workspace, p);
+        for (name, v) in layout::workspace_u32_constants() {
+            assert_eq!(constant(&m, name), naga::Literal::U32(v), "{p:?} {name}");
+        }
+        for (name, v) in layout::workspace_real_constants(p) {
+            let want = match p {
+                Precision::F32 => naga::Literal::F32(v as f32),
+                Precision::F64 => naga::Literal::F64(v),
+            };
+            assert_eq!(constant(&m, name), want, "{p:?} {name}");
+        }
+        let w = layout::WorkspaceMargins::of(p);
+        assert!(w.ik_tol > 0.0 && w.accuracy_band == 1e-3 && w.det_change == 0.5);
+    }
+    for s in [
+        PoseStatus::Ok,
+        PoseStatus::OutOfStroke,
+        PoseStatus::Unreachable,
+        PoseStatus::Singular,
+    ] {
+        assert_eq!(s.code() & !layout::WS_STATUS_MASK, 0, "{s:?}");
+        assert_ne!(s.code(), layout::WS_OPEN);
     }
 }
 
@@ -425,6 +478,8 @@ fn every_buffer_struct_has_a_checked_host_mirror() {
         "PhiloxParams",
         "ExactParams",
         "ExactPose",
+        "WsParams",
+        "WsDesign",
     ];
     for k in Kernel::ALL {
         let m = parse(k, Precision::F32);

@@ -30,6 +30,7 @@ const LAYERS: &[(&str, &[&str])] = &[
             "cmaes",
             "error_groups",
             "tolerance",
+            "position_error",
         ],
     ),
     ("engines", &["engine", "fast", "gpu"]),

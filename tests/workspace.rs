@@ -528,6 +528,66 @@ fn the_command_reports_the_keys_of_cli_md_and_writes_its_pictures() {
     assert!(csv.contains(",ok,"));
 }
 
+/// `hsm-gpu workspace --backend gpu` (the device's census) against `--backend cpu`: the same
+/// counts, volumes, boundary cells and accuracy-constrained volume at a limit that cuts the
+/// workspace; the z range (found by the EAF kernels' f32 statuses on the axis) within 0.01 mm.
+#[test]
+fn the_command_on_the_gpu_reports_the_cpu_counts() {
+    if common::gpu_f32().is_none() {
+        return;
+    }
+    let design = data("paper_optimum.toml");
+    let run = |backend: &str| -> Value {
+        let out = hsm()
+            .args(["workspace", "--design", design.to_str().unwrap()])
+            .args([
+                "--grid",
+                "33",
+                "--orientation",
+                "5,-5,10",
+                "--max-error",
+                "30",
+            ])
+            .args(["--json", "--backend", backend])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{backend}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let (gpu, cpu) = (run("gpu"), run("cpu"));
+    for key in [
+        "counts",
+        "inside",
+        "volume_mm3",
+        "volume_collision_free_mm3",
+        "boundary_cells",
+        "volume_half_grid_mm3",
+    ] {
+        assert_eq!(gpu[key], cpu[key], "{key}");
+    }
+    assert_eq!(gpu["accuracy"], cpu["accuracy"]);
+    let inside = cpu["accuracy"]["inside"].as_u64().unwrap();
+    assert!(
+        inside > 0 && inside < cpu["inside"].as_u64().unwrap(),
+        "{inside}"
+    );
+    for k in 0..2 {
+        let (a, b) = (
+            gpu["z_range"][k].as_f64().unwrap(),
+            cpu["z_range"][k].as_f64().unwrap(),
+        );
+        assert!((a - b).abs() < 0.01, "z_range[{k}]: {a} vs {b}");
+    }
+    eprintln!(
+        "gpu {} points/s, cpu {} points/s (debug build)",
+        gpu["points_per_second"], cpu["points_per_second"]
+    );
+}
+
 #[test]
 fn bad_input_exits_with_2_naming_the_flag() {
     let design = data("paper_initial.toml");

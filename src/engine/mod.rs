@@ -20,6 +20,7 @@ use crate::exact::ExactReport;
 use crate::kinematics::Pose;
 use crate::math::{Real, Vec3};
 use crate::montecarlo::McReport;
+use crate::position_error::PositionAccuracy;
 use serde::Serialize;
 
 /// EAF and status of one (design, pose) sample.
@@ -181,6 +182,38 @@ pub trait Engine: Send + Sync {
             .eaf_grid(std::slice::from_ref(design), &poses)?
             .iter()
             .map(|v| v.status)
+            .collect())
+    }
+    /// [`Engine::position_statuses`] with, at every inside (ok) point, whether the largest 3
+    /// sigma position error of `accuracy` is at most `max_error_um` (um): the census of the
+    /// accuracy-constrained workspace, in the grid's order (false at every point not ok). The
+    /// default decides in f64 on the host ([`PositionAccuracy::within`] at R = Rx Ry Rz of
+    /// `angles`); the GPU engine forms the covariance on the device and re-decides in f64 the
+    /// points its f32 error cannot tell from the limit, so the verdicts are the same.
+    fn accurate_positions(
+        &self,
+        design: &Design,
+        angles: &Vec3,
+        grid: &PositionGrid,
+        accuracy: &PositionAccuracy,
+        max_error_um: Real,
+    ) -> Result<Vec<(PoseStatus, bool)>, EngineError> {
+        use rayon::prelude::*;
+        let statuses = self.position_statuses(design, angles, grid)?;
+        let geometry = crate::geometry::Geometry::from_design(design);
+        let rotation = crate::math::rotation_xyz(angles.x, angles.y, angles.z);
+        Ok(statuses
+            .par_iter()
+            .enumerate()
+            .with_min_len(1024)
+            .map(|(k, &s)| {
+                let frame = crate::kinematics::Frame {
+                    position: grid.point(k),
+                    rotation,
+                };
+                let ok = s == PoseStatus::Ok;
+                (s, ok && accuracy.within(&geometry, &frame, max_error_um))
+            })
             .collect())
     }
     /// Exact-kinematics Monte Carlo (MODEL.md) of one problem with every error multiplied by

@@ -96,6 +96,22 @@ pub const UNDECIDED_PER_POSE: u64 = 32;
 /// The smallest capacity of the undecided-pose list of one census dispatch.
 pub const UNDECIDED_MIN_CAPACITY: u64 = 1024;
 
+/// Invocations per workgroup of the workspace kernel (each packs [`WS_PER_WORD`] points).
+pub const WS_WG: u32 = 64;
+/// Bits of one point's code in the workspace kernel's output.
+pub const WS_BITS: u32 = 4;
+/// Points per output word of the workspace kernel (point j of word w is grid point
+/// `first + w * WS_PER_WORD + j`, at bits `WS_BITS * j ..`).
+pub const WS_PER_WORD: u32 = 32 / WS_BITS;
+/// The low bits of a point's code: [`PoseStatus::code`].
+pub const WS_STATUS_MASK: u32 = 0b0011;
+/// Set (with status ok): the largest 3 sigma position error is within the limit.
+pub const WS_ACCURATE: u32 = 0b0100;
+/// Set (with status ok): the device leaves the accuracy verdict to the host.
+pub const WS_ACCURACY_OPEN: u32 = 0b1000;
+/// The code of a point whose status the device leaves to the host.
+pub const WS_OPEN: u32 = 0b1111;
+
 /// 5^(5/2) = 25 sqrt 5: the AM-GM constant of the upper bound on the condition number in
 /// [`crate::error_model::bound_flags`], kappa <= F^6 / (5^(5/2) |det|).
 const AM_GM: f64 = 55.901_699_437_494_74;
@@ -157,6 +173,89 @@ pub const F32_MARGIN: f64 = 2.0;
 /// The smallest min |c_i| the f32 device calls regular (see [`DeviceVerdict`]).
 pub const F32_COS_REGULAR: f64 = 1e-5;
 
+/// The margins of the workspace kernel (`shaders/workspace.wgsl`), per precision, on top of
+/// [`DeviceVerdict`]: the device decides only what these make certain and leaves every other
+/// point to the host's f64 (status by the reference determinant path, accuracy by
+/// [`crate::position_error::PositionAccuracy`]), so its census equals the f64 one.
+///
+/// * Reachability and stroke: with S = (a.d)^2 + |d|^2 + l^2 per chain, the device's
+///   discriminant is within `ik_tol` S of the exact one at the f64 grid point (f32: the point's
+///   coordinates and d_i rounded to f32, about 16 ulp of S, plus the arithmetic, about 5 ulp;
+///   `ik_tol` = 1e-5 is some 160 ulp). A chain is unreachable for certain below -`ik_tol` S,
+///   reachable above +`ik_tol` S, else open; then lambda = a.d - s (s = sqrt disc) is within
+///   `ik_tol` (|a.d| + s + S / s) of the exact one, and a lambda that close to 0 or lambda_max
+///   leaves the stroke test open.
+/// * The rows of G: to first order the rounding of the inputs (|dd| <= ~M u, M the larger of
+///   the summands of d_i) moves n_i by |dd| (1 + l / s) / l, the discriminant's arithmetic by
+///   ~S u / (s l) and n's own by ~u, so G's entries carry a relative error below `delta` =
+///   `rounding` max_i (1 + (M / l) (1 + l / s) + S / (s l)), `rounding` = 8 u. A perturbation
+///   of relative size `delta` changes |det| by a factor within 1 +- 6 kappa `delta` and the
+///   rows of G^-1 by a relative kappa `delta`, with kappa <= q / 5^(5/2) (the upper bound of
+///   [`crate::error_model::bound_flags`]): a regular verdict also needs 6 kappa_ub `delta` <=
+///   `det_change` (0.5: with the factor 2 of [`F32_MARGIN`] the exact q is still below the f64
+///   bound), min |c_i| must clear its thresholds by 2 `delta`, and the f64 device's singular
+///   verdict by q needs `delta` <= `singular_delta`.
+/// * Accuracy: 3 sigma is compared with the limit within the relative band `accuracy_band` +
+///   6 kappa_ub `delta` (`accuracy_band` = 1e-3 covers the f32 rounding of the covariance
+///   itself); points in the band are left to the host.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WorkspaceMargins {
+    pub ik_tol: f64,
+    pub rounding: f64,
+    pub det_change: f64,
+    pub singular_delta: f64,
+    pub accuracy_band: f64,
+}
+
+impl WorkspaceMargins {
+    /// The margins of a precision.
+    pub fn of(precision: Precision) -> WorkspaceMargins {
+        match precision {
+            Precision::F32 => WorkspaceMargins {
+                ik_tol: 1e-5,
+                rounding: 8.0 * f32::EPSILON as f64 / 2.0,
+                det_change: 0.5,
+                singular_delta: 0.0,
+                accuracy_band: 1e-3,
+            },
+            Precision::F64 => WorkspaceMargins {
+                ik_tol: 1e-13,
+                rounding: 8.0 * f64::EPSILON / 2.0,
+                det_change: 0.5,
+                singular_delta: 1e-9,
+                accuracy_band: 1e-3,
+            },
+        }
+    }
+}
+
+/// The `u32` constants of the workspace kernel in the header.
+pub fn workspace_u32_constants() -> [(&'static str, u32); 7] {
+    [
+        ("WS_WG", WS_WG),
+        ("WS_BITS", WS_BITS),
+        ("WS_PER_WORD", WS_PER_WORD),
+        ("WS_STATUS_MASK", WS_STATUS_MASK),
+        ("WS_ACCURATE", WS_ACCURATE),
+        ("WS_ACCURACY_OPEN", WS_ACCURACY_OPEN),
+        ("WS_OPEN", WS_OPEN),
+    ]
+}
+
+/// The `real` constants of the workspace kernel in the header at `precision`: the margins of
+/// [`WorkspaceMargins::of`] and the AM-GM constant of the condition number's upper bound.
+pub fn workspace_real_constants(precision: Precision) -> [(&'static str, f64); 6] {
+    let m = WorkspaceMargins::of(precision);
+    [
+        ("WS_IK_TOL", m.ik_tol),
+        ("WS_ROUNDING", m.rounding),
+        ("WS_DET_CHANGE", m.det_change),
+        ("WS_SINGULAR_DELTA", m.singular_delta),
+        ("WS_ACCURACY_BAND", m.accuracy_band),
+        ("WS_AM_GM", AM_GM),
+    ]
+}
+
 /// Bytes of one Monte Carlo block of f32 error vectors (the largest unit that cannot be split,
 /// and the workgroup-memory tile of `mc_rows`).
 pub const MC_EPS_BLOCK_BYTES: u64 =
@@ -167,6 +266,12 @@ const _: () = {
     assert!(GEAF_WG.is_power_of_two());
     // The undecided code is none of PoseStatus's.
     assert!(STATUS_UNDECIDED > 3);
+    // The workspace kernel's codes: whole points per word, the bits apart, the open code
+    // within a point's bits and none of the codes with status bits alone.
+    assert!(WS_BITS * WS_PER_WORD == 32);
+    assert!(WS_ACCURATE & WS_STATUS_MASK == 0);
+    assert!(WS_ACCURACY_OPEN & (WS_STATUS_MASK | WS_ACCURATE) == 0);
+    assert!(WS_OPEN < 1 << WS_BITS && WS_OPEN > WS_STATUS_MASK);
     assert!(MC_ACC_STRIDE == 2 * MC_PARTIAL_STRIDE);
     assert!(E_ENTRIES == CHAINS * ERROR_SOURCES);
     assert!(DRAW_BLOCKS as usize * 4 >= DRAWS_PER_TRIAL);
@@ -293,6 +398,12 @@ pub fn header(precision: Precision) -> String {
     for (name, v) in header_bool_constants(precision) {
         let _ = writeln!(s, "const {name}: bool = {v};");
     }
+    for (name, v) in workspace_u32_constants() {
+        let _ = writeln!(s, "const {name}: u32 = {v}u;");
+    }
+    for (name, v) in workspace_real_constants(precision) {
+        let _ = writeln!(s, "const {name}: real = {v:e};");
+    }
     s
 }
 
@@ -309,21 +420,24 @@ pub enum Kernel {
     Philox,
     /// `exact_draw` and `exact_solve`: the exact-kinematics Monte Carlo (always f32).
     Exact,
+    /// `workspace_points`: the constant-orientation workspace's status and accuracy census.
+    Workspace,
 }
 
 impl Kernel {
     /// Every kernel.
-    pub const ALL: [Kernel; 5] = [
+    pub const ALL: [Kernel; 6] = [
         Kernel::Eaf,
         Kernel::Geaf,
         Kernel::MonteCarlo,
         Kernel::Philox,
         Kernel::Exact,
+        Kernel::Workspace,
     ];
 
     /// Whether the kernel has an f64 variant.
     pub fn has_f64(self) -> bool {
-        matches!(self, Kernel::Eaf | Kernel::Geaf)
+        matches!(self, Kernel::Eaf | Kernel::Geaf | Kernel::Workspace)
     }
 
     /// Entry points.
@@ -334,6 +448,7 @@ impl Kernel {
             Kernel::MonteCarlo => &["mc_draw", "mc_rows", "mc_merge"],
             Kernel::Philox => &["philox_blocks"],
             Kernel::Exact => &["exact_draw", "exact_solve"],
+            Kernel::Workspace => &["workspace_points"],
         }
     }
 
@@ -382,12 +497,18 @@ impl Kernel {
             b(2, "eps", ReadWrite),
             b(3, "partials", ReadWrite),
         ];
+        const WORKSPACE: [Binding; 3] = [
+            b(0, "wp", Uniform(size_of::<WsParams>() as u64)),
+            b(1, "wd", ReadOnly),
+            b(2, "codes", ReadWrite),
+        ];
         match self {
             Kernel::Eaf => &EAF,
             Kernel::Geaf => &GEAF,
             Kernel::MonteCarlo => &MONTECARLO,
             Kernel::Philox => &PHILOX,
             Kernel::Exact => &EXACT,
+            Kernel::Workspace => &WORKSPACE,
         }
     }
 
@@ -405,6 +526,7 @@ impl Kernel {
             Kernel::MonteCarlo => &[PHILOX_WGSL, ERROR_DRAWS_WGSL, MONTECARLO_WGSL],
             Kernel::Philox => &[PHILOX_WGSL, PHILOX_TEST_WGSL],
             Kernel::Exact => &[PHILOX_WGSL, ERROR_DRAWS_WGSL, EXACT_WGSL],
+            Kernel::Workspace => &[WORKSPACE_WGSL],
         };
         let mut s = header(p);
         for part in parts {
@@ -443,6 +565,7 @@ const PHILOX_TEST_WGSL: &str = include_str!("../../shaders/philox_test.wgsl");
 const ERROR_DRAWS_WGSL: &str = include_str!("../../shaders/error_draws.wgsl");
 const MONTECARLO_WGSL: &str = include_str!("../../shaders/montecarlo.wgsl");
 const EXACT_WGSL: &str = include_str!("../../shaders/exact.wgsl");
+const WORKSPACE_WGSL: &str = include_str!("../../shaders/workspace.wgsl");
 
 /// Uniform parameters of `eaf_grid` / `eaf_pairs` (WGSL `EafParams`).
 #[repr(C)]
@@ -530,6 +653,22 @@ impl ExactPose {
         e.platform_length = nom.platform_length as f32;
         e
     }
+}
+
+/// Uniform parameters of `workspace_points` (WGSL `WsParams`): the chunk's first point (index in
+/// the whole grid, a multiple of [`WS_PER_WORD`]) and point count, the grid's points per x row
+/// and per y column, and whether to decide the accuracy bit.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
+pub struct WsParams {
+    pub first: u32,
+    pub count: u32,
+    pub nx: u32,
+    pub ny: u32,
+    pub accuracy: u32,
+    pub pad0: u32,
+    pub pad1: u32,
+    pub pad2: u32,
 }
 
 /// Uniform parameters of `philox_blocks` (WGSL `PhiloxParams`).
@@ -625,6 +764,32 @@ macro_rules! real_structs {
                     p.p[2] = (pose.position[2] - centre_z) as Real;
                     p
                 }
+            }
+
+            /// One design at one orientation for the workspace kernel (WGSL `WsDesign`), built
+            /// in f64 on the host: chain i at [3i, 3i + 3).
+            #[repr(C)]
+            #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
+            pub struct GpuWorkspaceDesign {
+                /// d_i = OC + R B'_i - A_i,0 at grid index (0, 0, 0).
+                pub offset: [Real; 18],
+                /// Rail directions a_i.
+                pub a: [Real; 18],
+                /// R B'_i.
+                pub rb: [Real; 18],
+                /// R^T, row-major.
+                pub rt: [Real; 9],
+                /// The variances S_k of the 48 error sources (um^2, column order of E).
+                pub variances: [Real; crate::math::ERROR_SOURCES],
+                pub l: [Real; 6],
+                /// Cell size per axis (mm).
+                pub step: [Real; 3],
+                pub lambda_max: Real,
+                /// The platform length L of the singularity verdict.
+                pub platform_length: Real,
+                /// The accuracy limit (um; 0 without one).
+                pub max_error_um: Real,
+                pub pad0: Real,
             }
 
             /// Workspace census of one design (WGSL `Census`).

@@ -18,6 +18,12 @@
 //!   singular where the bounds are certain; in f32 it only ever calls a pose regular. Every
 //!   other pose (rare) is handed to the host and evaluated in f64 by the reference determinant
 //!   path, in the EAF kernels and in the census alike.
+//! * Workspace ([`Engine::position_statuses`], [`Engine::accurate_positions`]): the points of a
+//!   grid generated on the device from a compact design at one orientation (R B'_i rotated once
+//!   on the host), the status and, with a limit, the analytic 3 sigma position error against it
+//!   (the covariance J D J^T formed in the shader), packed 8 points to a word; the same
+//!   verdict rules, with margins on reachability, stroke and the limit
+//!   ([`layout::WorkspaceMargins`]), every open point decided in f64 on the host.
 //! * Monte Carlo: the 48 errors of each trial are drawn with Philox4x32-10 in the shader (the
 //!   stream of [`crate::philox`]), propagated through E (f64 on the host, f32 on the device) at
 //!   every region pose and reduced on the device per block of [`layout::MC_BLOCK`] trials, then
@@ -48,16 +54,17 @@ mod pipelines;
 pub use adapter::{list_adapters, AdapterDescription};
 pub use options::{GpuOptions, DEFAULT_MC_TRIALS_PER_CHUNK};
 
-use crate::accuracy::GeafResult;
+use crate::accuracy::{GeafResult, PoseStatus};
 use crate::collision::RegionLinkClearance;
 use crate::constraints::static_violations;
 use crate::design::{Design, ErrorBudget, Problem};
-use crate::engine::{check_pairs, Assessment, EafValue, Engine, Precision};
+use crate::engine::{check_pairs, Assessment, EafValue, Engine, PositionGrid, Precision};
 use crate::error::{AnalysisError, EngineError};
 use crate::geometry::Geometry;
 use crate::kinematics::Pose;
-use crate::math::{Mat6x48, ERROR_SOURCES};
+use crate::math::{Mat6x48, Vec3, ERROR_SOURCES};
 use crate::montecarlo::{region_error_matrices, report_from_sums, McReport, McSums};
+use crate::position_error::PositionAccuracy;
 use crate::region::centre_height;
 use context::{panic_message, GpuContext};
 use kernels::{V32, V64};
@@ -231,6 +238,21 @@ impl GpuEngine {
         }
     }
 
+    fn workspace(
+        &self,
+        design: &Design,
+        angles: &Vec3,
+        grid: &PositionGrid,
+        accuracy: Option<(&PositionAccuracy, f64)>,
+    ) -> Result<Vec<(PoseStatus, bool)>, EngineError> {
+        use kernels::workspace::run;
+        let (ctx, pipes) = (&self.ctx, &self.pipes);
+        match self.options.precision {
+            Precision::F32 => run::<V32>(ctx, pipes, design, angles, grid, accuracy),
+            Precision::F64 => run::<V64>(ctx, pipes, design, angles, grid, accuracy),
+        }
+    }
+
     fn census(
         &self,
         items: &[(Geometry, f64)],
@@ -254,16 +276,23 @@ pub struct HostResolved {
     pub census_poses: usize,
     /// Designs whose census was recomputed on the host (the undecided list overflowed).
     pub census_designs: usize,
+    /// Workspace grid points whose status was decided on the host.
+    pub workspace_points: usize,
+    /// Inside workspace points whose accuracy verdict was decided on the host.
+    pub workspace_accuracy: usize,
 }
 
 /// The [`HostResolved`] counts so far.
 #[doc(hidden)]
 pub fn host_resolved() -> HostResolved {
     let (census_poses, census_designs) = kernels::geaf::host_counts();
+    let (workspace_points, workspace_accuracy) = kernels::workspace::host_counts();
     HostResolved {
         eaf_samples: kernels::eaf::host_resolved(),
         census_poses,
         census_designs,
+        workspace_points,
+        workspace_accuracy,
     }
 }
 
@@ -291,6 +320,30 @@ impl Engine for GpuEngine {
 
     fn eaf_grid(&self, designs: &[Design], poses: &[Pose]) -> Result<Vec<EafValue>, EngineError> {
         self.eaf(designs, poses, true)
+    }
+
+    fn position_statuses(
+        &self,
+        design: &Design,
+        angles: &Vec3,
+        grid: &PositionGrid,
+    ) -> Result<Vec<PoseStatus>, EngineError> {
+        Ok(self
+            .workspace(design, angles, grid, None)?
+            .into_iter()
+            .map(|(s, _)| s)
+            .collect())
+    }
+
+    fn accurate_positions(
+        &self,
+        design: &Design,
+        angles: &Vec3,
+        grid: &PositionGrid,
+        accuracy: &PositionAccuracy,
+        max_error_um: f64,
+    ) -> Result<Vec<(PoseStatus, bool)>, EngineError> {
+        self.workspace(design, angles, grid, Some((accuracy, max_error_um)))
     }
 
     fn assess(&self, base: &Problem, designs: &[Design]) -> Result<Vec<Assessment>, EngineError> {

@@ -27,6 +27,7 @@ pub(super) struct Pipelines {
     pub philox: Pipeline,
     pub exact_draw: Pipeline,
     pub exact_solve: Pipeline,
+    pub workspace: Pipeline,
 }
 
 fn layout_entry(b: &Binding) -> wgpu::BindGroupLayoutEntry {
@@ -99,6 +100,7 @@ impl Pipelines {
         let mc = program(Kernel::MonteCarlo);
         let philox = program(Kernel::Philox);
         let exact = program(Kernel::Exact);
+        let workspace = program(Kernel::Workspace);
         let pipes = Pipelines {
             eaf_grid: pipe(&eaf, "eaf_grid"),
             eaf_pairs: pipe(&eaf, "eaf_pairs"),
@@ -109,6 +111,7 @@ impl Pipelines {
             philox: pipe(&philox, "philox_blocks"),
             exact_draw: pipe(&exact, "exact_draw"),
             exact_solve: pipe(&exact, "exact_solve"),
+            workspace: pipe(&workspace, "workspace_points"),
         };
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(device_err("cannot build the compute pipelines", e));

@@ -1,61 +1,10 @@
-//! The accuracy-constrained part of the workspace: the largest 3 sigma position error of the
-//! analytic covariance E S E^T at a point (MODEL.md, Monte Carlo; S from the design's Table 2
-//! budget), compared with a limit in micrometres.
+//! The accuracy-constrained part of the workspace: the points inside where the largest 3 sigma
+//! position error of the analytic covariance (MODEL.md; the design's Table 2 budget) is at
+//! most a limit in micrometres (`--max-error`).
 //!
-//! ## The covariance without E
-//! E = J K with K = [I6 M N1 N2] (see [`crate::error_model`]). Every row of K touches the
-//! columns of its own chain only and S is diagonal, so K S K^T is diagonal:
-//! `D_ii = sum_k K_ik^2 S_k` (for the default budget `s_act + (s_link + s_pj |R^T n_i|^2 +
-//! s_bj |n_i|^2) / c_i^2`). Hence `E S E^T = J D J^T` and the variance of position component j
-//! is `sum_i J_ji^2 D_ii`: one 6x6 inverse per point instead of the 6x48 product. Positions
-//! come out in um (the errors are in um and the position rows of E are dimensionless). The
-//! tests compare it with [`crate::montecarlo::analytic_three_sigma`] on the full E.
+//! The model is [`crate::position_error::PositionAccuracy`] (the covariance without E, derived
+//! there), re-exported here for the job; the grid's verdict per point comes from the engine
+//! ([`crate::engine::Engine::accurate_positions`]: f64 on the host by default, formed on the
+//! device by the GPU engine), the sections' error values from [`PositionAccuracy`] in f64.
 
-use crate::design::ErrorBudget;
-use crate::error_model::{inverse_jacobian, is_singular, plucker_matrix, source_matrix};
-use crate::geometry::Geometry;
-use crate::kinematics::{inverse_frame, Frame, IkSolution};
-use crate::math::{Real, CHAINS, ERROR_SOURCES};
-
-/// The analytic 3 sigma position error of one design's error budget.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PositionAccuracy {
-    variances: [Real; ERROR_SOURCES],
-}
-
-impl PositionAccuracy {
-    /// For the error budget of a design file (Table 2 by default).
-    pub fn new(budget: &ErrorBudget) -> PositionAccuracy {
-        PositionAccuracy {
-            variances: budget.variances(),
-        }
-    }
-
-    /// 3 sigma of x, y and z (um) at a solved pose; `None` when singular.
-    pub fn three_sigma_of(&self, sol: &IkSolution, frame: &Frame) -> Option<[Real; 3]> {
-        let g = plucker_matrix(sol, &frame.position);
-        if is_singular(sol, &g) {
-            return None;
-        }
-        let j = inverse_jacobian(sol, &frame.position).try_inverse()?;
-        let k = source_matrix(sol, &frame.rotation);
-        let d: [Real; CHAINS] = std::array::from_fn(|i| {
-            (0..ERROR_SOURCES)
-                .map(|c| k[(i, c)] * k[(i, c)] * self.variances[c])
-                .sum()
-        });
-        let out: [Real; 3] = std::array::from_fn(|r| {
-            let var: Real = (0..CHAINS).map(|i| j[(r, i)] * j[(r, i)] * d[i]).sum();
-            3.0 * var.sqrt()
-        });
-        out.iter().all(|v| v.is_finite()).then_some(out)
-    }
-
-    /// The largest of the three position 3 sigma (um) at a frame; `None` when unreachable or
-    /// singular.
-    pub fn max_three_sigma(&self, g: &Geometry, frame: &Frame) -> Option<Real> {
-        let sol = inverse_frame(g, frame).ok()?;
-        self.three_sigma_of(&sol, frame)
-            .map(|s| s[0].max(s[1]).max(s[2]))
-    }
-}
+pub use crate::position_error::PositionAccuracy;

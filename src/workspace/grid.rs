@@ -5,8 +5,10 @@
 //! The grid's statuses come from [`Engine::position_statuses`] (a status-only kernel on the
 //! fast CPU engine; [`Engine::eaf_grid`] at those poses elsewhere); inside points (status ok)
 //! then get the link-interference rule, block by block ([`super::interference`]: the verdict
-//! of the collision hook [`super::interferes`] at every point), and, where asked, the analytic
-//! 3 sigma of [`super::accuracy`] (f64). The sections and the axis take the EAF and status of
+//! of the collision hook [`super::interferes`] at every point). Where a limit is asked for, the
+//! statuses and the accuracy verdict (the analytic 3 sigma of [`super::accuracy`] against the
+//! limit) come together from [`Engine::accurate_positions`] (f64 on the host by default, on the
+//! device on the GPU engine). The sections and the axis take the EAF and status of
 //! each point through [`Engine::eaf_grid`].
 
 use super::accuracy::PositionAccuracy;
@@ -139,9 +141,9 @@ impl PointJob<'_> {
     }
 
     /// The flag bytes of the N^3 cell centres of `bounds`, index (iz * N + iy) * N + ix: the
-    /// statuses from [`Engine::position_statuses`], then at the inside points the
-    /// link-interference rule ([`LinkRule`], the verdict of [`super::interferes`]) and, where
-    /// a limit is set, the 3 sigma error. Evaluated in slabs of [`SLAB_LAYERS`] z layers, the
+    /// statuses from [`Engine::position_statuses`] (with the accuracy verdict from
+    /// [`Engine::accurate_positions`] where a limit is set), then at the inside points the
+    /// link-interference rule ([`LinkRule`], the verdict of [`super::interferes`]). Evaluated in slabs of [`SLAB_LAYERS`] z layers, the
     /// slabs in parallel; the engine gets at most [`CHUNK_POINTS`] points (at least one layer)
     /// per call.
     pub fn grid_flags(&self, bounds: &Aabb, n: usize) -> Result<Vec<u8>, EngineError> {
@@ -174,11 +176,27 @@ impl PointJob<'_> {
                         first: [0, 0, z0 + k * per_call],
                         n: [n, n, part.len() / layer],
                     };
-                    let states =
-                        self.engine
-                            .position_statuses(&self.design, &self.angles, &grid)?;
-                    for (o, s) in part.iter_mut().zip(&states) {
-                        *o = s.code() as u8 & flag::STATUS;
+                    if let Some(lim) = limit {
+                        let states = self.engine.accurate_positions(
+                            &self.design,
+                            &self.angles,
+                            &grid,
+                            &self.accuracy,
+                            lim,
+                        )?;
+                        for (o, (s, accurate)) in part.iter_mut().zip(&states) {
+                            *o = s.code() as u8 & flag::STATUS;
+                            if *accurate {
+                                *o |= flag::ACCURATE;
+                            }
+                        }
+                    } else {
+                        let states =
+                            self.engine
+                                .position_statuses(&self.design, &self.angles, &grid)?;
+                        for (o, s) in part.iter_mut().zip(&states) {
+                            *o = s.code() as u8 & flag::STATUS;
+                        }
                     }
                 }
                 let grid = PositionGrid {
@@ -189,26 +207,8 @@ impl PointJob<'_> {
                 };
                 let ok = PoseStatus::Ok.code() as u8;
                 if let Some(rule) = &rule {
-                    for k in rule.interfering(&grid, |k| out[k] == ok) {
+                    for k in rule.interfering(&grid, |k| out[k] & flag::STATUS == ok) {
                         out[k] |= flag::INTERFERING;
-                    }
-                }
-                if let Some(lim) = limit {
-                    let accurate: Vec<usize> = (0..out.len())
-                        .into_par_iter()
-                        .filter(|&k| out[k] & flag::STATUS == ok)
-                        .filter(|&k| {
-                            let frame = Frame {
-                                position: grid.point(k),
-                                rotation: self.rotation,
-                            };
-                            self.accuracy
-                                .max_three_sigma(&self.geometry, &frame)
-                                .is_some_and(|e| e <= lim)
-                        })
-                        .collect();
-                    for k in accurate {
-                        out[k] |= flag::ACCURATE;
                     }
                 }
                 Ok(())

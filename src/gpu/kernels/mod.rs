@@ -7,12 +7,15 @@
 //! * [`montecarlo`]: the Monte Carlo draw, propagation and fixed-order merge.
 //! * [`philox`]: the Philox test kernel (bit-identity with [`crate::philox`]).
 //! * [`exact`]: the exact-kinematics Monte Carlo (draw, f32 Newton, block partials).
+//! * [`workspace`]: the constant-orientation workspace's status and accuracy census, points
+//!   generated on the device.
 
 pub(super) mod eaf;
 pub(super) mod exact;
 pub(super) mod geaf;
 pub(super) mod montecarlo;
 pub(super) mod philox;
+pub(super) mod workspace;
 
 use super::layout::{f32_layout, f64_layout, NO_POSE};
 use crate::geometry::Geometry;
