@@ -8,7 +8,8 @@
 // Per point and chain (d_i = offset_i + index * step = OC + R B'_i - A_i,0): the loop
 // discriminant, lambda_i, n_i, c_i and the row [n_i, (R B'_i x n_i) / L] of the length-scaled
 // G (src/error_model.rs); then one elimination of Gs^T with partial pivoting (a tournament of
-// swaps, no data-dependent index), augmented with e_0, e_1, e_2 when the accuracy is asked for:
+// swaps, no data-dependent index; every loop has a constant trip count), augmented with e_0,
+// e_1, e_2:
 // |det Gs| for the singularity verdict (src/gpu/layout.rs DeviceVerdict), and the position rows
 // of G^-1 (those of Gs^-1) for var_j = sum_i (G^-1)_ji^2 c_i^2 D_ii (src/position_error.rs).
 // Every verdict is taken only where the margins of src/gpu/layout.rs WorkspaceMargins make it
@@ -55,8 +56,17 @@ struct WsDesign {
 // Columns of the augmented elimination: Gs^T and the three unit vectors e_0, e_1, e_2.
 const AUG: u32 = CHAINS + 3u;
 
-fn ws_v3(x: array<real, 18>, i: u32) -> vec3<real> {
-    return vec3<real>(x[3u * i], x[3u * i + 1u], x[3u * i + 2u]);
+// Chain i's vectors, read from the storage buffer (no private copy of the arrays).
+fn ws_offset(i: u32) -> vec3<real> {
+    return vec3<real>(wd.offset[3u * i], wd.offset[3u * i + 1u], wd.offset[3u * i + 2u]);
+}
+
+fn ws_a(i: u32) -> vec3<real> {
+    return vec3<real>(wd.a[3u * i], wd.a[3u * i + 1u], wd.a[3u * i + 2u]);
+}
+
+fn ws_rb(i: u32) -> vec3<real> {
+    return vec3<real>(wd.rb[3u * i], wd.rb[3u * i + 1u], wd.rb[3u * i + 2u]);
 }
 
 // c_i^2 D_ii = c^2 s_act + s_link + sum_j (R^T n)_j^2 s_pj + sum_j n_j^2 s_bj of chain i.
@@ -84,45 +94,52 @@ fn point_code(idx: vec3<real>) -> u32 {
     let lmax = wd.lambda_max;
     var m: array<real, CHAINS * AUG>;
     var dvar: array<real, 6>;
+    var unreachable = false;
     var open = false;
     var out_of_stroke = false;
     var stroke_open = false;
     var delta: real = WS_ROUNDING;
     var frob2: real = 0.0;
     var min_c: real = 1.0;
+    // Reachability first (the cheap part, and the verdict of most points outside).
     for (var i = 0u; i < CHAINS; i++) {
-        let d = ws_v3(wd.offset, i) + shift;
-        let a = ws_v3(wd.a, i);
+        let d = ws_offset(i) + shift;
+        let ad = dot(ws_a(i), d);
+        let dd = dot(d, d);
+        let l = wd.l[i];
+        let disc = ad * ad - dd + l * l;
+        let tol = WS_IK_TOL * (ad * ad + dd + l * l);
+        unreachable = unreachable || disc < -tol;
+        // NaN too
+        open = open || !(disc > tol);
+    }
+    if (unreachable) {
+        return STATUS_UNREACHABLE;
+    }
+    if (open) {
+        return WS_OPEN;
+    }
+    for (var i = 0u; i < CHAINS; i++) {
+        let d = ws_offset(i) + shift;
+        let a = ws_a(i);
         let ad = dot(a, d);
         let dd = dot(d, d);
         let l = wd.l[i];
         let disc = ad * ad - dd + l * l;
         let scale = ad * ad + dd + l * l;
-        let tol = WS_IK_TOL * scale;
-        if (disc < -tol) {
-            return STATUS_UNREACHABLE;
-        }
-        if (!(disc > tol)) {
-            // NaN too
-            open = true;
-            continue;
-        }
         let s = sqrt(disc);
         let lambda = ad - s;
         let margin = WS_IK_TOL * (abs(ad) + s + scale / s);
-        if (lambda < -margin || lambda > lmax + margin) {
-            out_of_stroke = true;
-        } else if (!(lambda > margin && lambda < lmax - margin)) {
-            stroke_open = true;
-        }
+        out_of_stroke = out_of_stroke || lambda < -margin || lambda > lmax + margin;
+        stroke_open = stroke_open || !(lambda > margin && lambda < lmax - margin);
         // n_i's error (first order): the inputs' rounding |dd| <= ~M u (M the larger of the
         // summands of d) moves n by |dd| (1 + l / s) / l, the discriminant's arithmetic by
         // ~S u / (s l), n's own by ~u: WS_ROUNDING (8 u) on each.
-        let big = max(length(ws_v3(wd.offset, i)), length(shift));
+        let big = max(length(ws_offset(i)), length(shift));
         delta = max(delta, WS_ROUNDING * (1.0 + (big / l) * (1.0 + l / s) + scale / (s * l)));
         let n = (d - lambda * a) / l;
         let c = dot(a, n);
-        let w = cross(ws_v3(wd.rb, i), n) * inv_len;
+        let w = cross(ws_rb(i), n) * inv_len;
         m[i] = n.x;
         m[AUG + i] = n.y;
         m[2u * AUG + i] = n.z;
@@ -131,14 +148,8 @@ fn point_code(idx: vec3<real>) -> u32 {
         m[5u * AUG + i] = w.z;
         frob2 = frob2 + dot(n, n) + dot(w, w);
         min_c = min(min_c, abs(c));
-        if (with_accuracy) {
-            dvar[i] = chain_variance(i, n, c);
-        }
+        dvar[i] = chain_variance(i, n, c);
     }
-    if (open) {
-        return WS_OPEN;
-    }
-    let cols = select(CHAINS, AUG, with_accuracy);
     for (var r = 0u; r < CHAINS; r++) {
         for (var j = 0u; j < 3u; j++) {
             m[AUG * r + CHAINS + j] = select(real(0.0), real(1.0), r == j);
@@ -149,7 +160,7 @@ fn point_code(idx: vec3<real>) -> u32 {
     for (var k = 0u; k < CHAINS; k++) {
         for (var r = k + 1u; r < CHAINS; r++) {
             let swap = abs(m[AUG * r + k]) > abs(m[AUG * k + k]);
-            for (var c = k; c < cols; c++) {
+            for (var c = k; c < AUG; c++) {
                 let top = m[AUG * k + c];
                 let row = m[AUG * r + c];
                 m[AUG * k + c] = select(top, row, swap);
@@ -158,13 +169,11 @@ fn point_code(idx: vec3<real>) -> u32 {
         }
         let piv = m[AUG * k + k];
         det = det * piv;
-        if (!(abs(piv) > 0.0)) {
-            break;
-        }
-        let inv = 1.0 / piv;
+        // A zero pivot leaves det = 0 (singular or open); the rest runs on harmlessly.
+        let inv = select(real(0.0), 1.0 / piv, abs(piv) > 0.0);
         for (var r = k + 1u; r < CHAINS; r++) {
             let f = m[AUG * r + k] * inv;
-            for (var c = k + 1u; c < cols; c++) {
+            for (var c = k + 1u; c < AUG; c++) {
                 m[AUG * r + c] = m[AUG * r + c] - f * m[AUG * k + c];
             }
         }
