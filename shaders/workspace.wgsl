@@ -1,8 +1,8 @@
 // The constant-orientation workspace on the device (src/gpu/kernels/workspace.rs): the status of
 // one design at every point of a regular grid at one orientation and, where asked, whether the
 // largest 3 sigma position error of the analytic covariance is within a limit. Each point is
-// generated from its invocation index; each invocation packs WS_PER_WORD points of WS_BITS into
-// one word: PoseStatus::code in the low bits, WS_ACCURATE, WS_ACCURACY_OPEN (the host decides the
+// generated from its invocation index (one point each); each workgroup packs its points,
+// WS_PER_WORD of WS_BITS to a word: PoseStatus::code in the low bits, WS_ACCURATE, WS_ACCURACY_OPEN (the host decides the
 // accuracy), or the whole code WS_OPEN (the host decides the point).
 //
 // Per point and chain (d_i = offset_i + index * step = OC + R B'_i - A_i,0): the loop
@@ -230,29 +230,34 @@ fn point_code(idx: vec3<real>) -> u32 {
     return STATUS_OK | WS_ACCURACY_OPEN;
 }
 
+// The words of one workgroup's points (WS_WG points, WS_PER_WORD to a word).
+var<workgroup> packed: array<atomic<u32>, WS_WG / WS_PER_WORD>;
+
 @compute @workgroup_size(WS_WG)
 fn workspace_points(
     @builtin(workgroup_id) wid: vec3<u32>,
     @builtin(num_workgroups) nwg: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
 ) {
-    let w = (wid.y * nwg.x + wid.x) * WS_WG + lid;
-    let local0 = w * WS_PER_WORD;
-    if (local0 >= wp.count) {
-        return;
+    let group = wid.y * nwg.x + wid.x;
+    let words = WS_WG / WS_PER_WORD;
+    if (lid < words) {
+        atomicStore(&packed[lid], 0u);
     }
-    var word = 0u;
-    for (var j = 0u; j < WS_PER_WORD; j++) {
-        let k = local0 + j;
-        if (k < wp.count) {
-            let g = wp.first + k;
-            let ix = g % wp.nx;
-            let row = g / wp.nx;
-            let iy = row % wp.ny;
-            let iz = row / wp.ny;
-            let code = point_code(vec3<real>(real(ix), real(iy), real(iz)));
-            word = word | (code << (WS_BITS * j));
-        }
+    workgroupBarrier();
+    let k = group * WS_WG + lid;
+    if (k < wp.count) {
+        let g = wp.first + k;
+        let ix = g % wp.nx;
+        let row = g / wp.nx;
+        let iy = row % wp.ny;
+        let iz = row / wp.ny;
+        let code = point_code(vec3<real>(real(ix), real(iy), real(iz)));
+        atomicOr(&packed[lid / WS_PER_WORD], code << (WS_BITS * (lid % WS_PER_WORD)));
     }
-    codes[w] = word;
+    workgroupBarrier();
+    let w = group * words + lid;
+    if (lid < words && w * WS_PER_WORD < wp.count) {
+        codes[w] = atomicLoad(&packed[lid]);
+    }
 }

@@ -96,12 +96,13 @@ pub const UNDECIDED_PER_POSE: u64 = 32;
 /// The smallest capacity of the undecided-pose list of one census dispatch.
 pub const UNDECIDED_MIN_CAPACITY: u64 = 1024;
 
-/// Invocations per workgroup of the workspace kernel (each packs [`WS_PER_WORD`] points).
+/// Invocations per workgroup of the workspace kernel (one point each; the workgroup packs its
+/// points into WS_WG / [`WS_PER_WORD`] words).
 pub const WS_WG: u32 = 64;
 /// Bits of one point's code in the workspace kernel's output.
 pub const WS_BITS: u32 = 4;
-/// Points per output word of the workspace kernel (point j of word w is grid point
-/// `first + w * WS_PER_WORD + j`, at bits `WS_BITS * j ..`).
+/// Points per output word of the workspace kernel (point j of word w is point
+/// `w * WS_PER_WORD + j` of the chunk, at bits `WS_BITS * j ..`).
 pub const WS_PER_WORD: u32 = 32 / WS_BITS;
 /// The low bits of a point's code: [`PoseStatus::code`].
 pub const WS_STATUS_MASK: u32 = 0b0011;
@@ -268,7 +269,7 @@ const _: () = {
     assert!(STATUS_UNDECIDED > 3);
     // The workspace kernel's codes: whole points per word, the bits apart, the open code
     // within a point's bits and none of the codes with status bits alone.
-    assert!(WS_BITS * WS_PER_WORD == 32);
+    assert!(WS_BITS * WS_PER_WORD == 32 && WS_WG.is_multiple_of(WS_PER_WORD));
     assert!(WS_ACCURATE & WS_STATUS_MASK == 0);
     assert!(WS_ACCURACY_OPEN & (WS_STATUS_MASK | WS_ACCURATE) == 0);
     assert!(WS_OPEN < 1 << WS_BITS && WS_OPEN > WS_STATUS_MASK);

@@ -3,8 +3,9 @@
 //!
 //! The host rotates the platform joints once (R B'_i), folds the grid's origin into one offset
 //! per chain (d_i at index (0, 0, 0), in f64) and uploads that compact design; the device
-//! generates every point from its invocation index and returns [`WS_BITS`] per point (the
-//! status, and the accuracy bit where a limit is given), packed [`WS_PER_WORD`] to a word.
+//! generates every point from its invocation index (one point each) and returns [`WS_BITS`]
+//! per point (the status, and the accuracy bit where a limit is given), packed [`WS_PER_WORD`]
+//! to a word in workgroup memory.
 //! Chunks of whole words stay under the adapter's binding and dispatch limits.
 //!
 //! The device decides only what the margins of [`super::super::layout::WorkspaceMargins`] make certain; the rest
@@ -130,9 +131,12 @@ pub(in crate::gpu) fn run<V: WsVariant>(
     let wd = V::design(&g, &rotation, grid, accuracy);
     // Whole words per chunk: the output binding and one 2-D dispatch.
     let words_total = total.div_ceil(per_word);
-    let words_per_chunk = (ctx.limits.binding / 4)
-        .min(u32::MAX as u64 / WS_PER_WORD as u64)
-        .max(1) as usize;
+    // A workgroup writes the WS_WG / WS_PER_WORD words of its WS_WG points.
+    let group_words = (WS_WG / WS_PER_WORD) as usize;
+    let words_per_chunk =
+        ((ctx.limits.binding / 4).min(u32::MAX as u64 / WS_PER_WORD as u64) as usize / group_words)
+            .max(1)
+            * group_words;
     let pipe = &pipes.workspace;
     // Grid indices the device left open (status) and open on accuracy only.
     let mut open: Vec<usize> = Vec::new();
@@ -167,7 +171,7 @@ pub(in crate::gpu) fn run<V: WsVariant>(
                 &mut enc,
                 &pipe.pipeline,
                 &bg,
-                (words as u64).div_ceil(WS_WG as u64),
+                (count as u64).div_ceil(WS_WG as u64),
                 true,
                 true,
             )?;
