@@ -28,6 +28,7 @@ pub(super) struct Pipelines {
     pub exact_draw: Pipeline,
     pub exact_solve: Pipeline,
     pub design_gen: Pipeline,
+    pub workspace: Pipeline,
 }
 
 fn layout_entry(b: &Binding) -> wgpu::BindGroupLayoutEntry {
@@ -101,6 +102,7 @@ impl Pipelines {
         let philox = program(Kernel::Philox);
         let exact = program(Kernel::Exact);
         let gen = program(Kernel::DesignGen);
+        let workspace = program(Kernel::Workspace);
         let pipes = Pipelines {
             eaf_grid: pipe(&eaf, "eaf_grid"),
             eaf_pairs: pipe(&eaf, "eaf_pairs"),
@@ -112,6 +114,7 @@ impl Pipelines {
             exact_draw: pipe(&exact, "exact_draw"),
             exact_solve: pipe(&exact, "exact_solve"),
             design_gen: pipe(&gen, "design_gen"),
+            workspace: pipe(&workspace, "workspace_points"),
         };
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(device_err("cannot build the compute pipelines", e));

@@ -8,6 +8,8 @@
 //! * [`philox`]: the Philox test kernel (bit-identity with [`crate::philox`]).
 //! * [`exact`]: the exact-kinematics Monte Carlo (draw, f32 Newton, block partials).
 //! * [`generate`]: the designs of a level table built on the device, and their census.
+//! * [`workspace`]: the constant-orientation workspace's status and accuracy census, points
+//!   generated on the device.
 
 pub(super) mod eaf;
 pub(super) mod exact;
@@ -15,6 +17,7 @@ pub(super) mod geaf;
 pub(super) mod generate;
 pub(super) mod montecarlo;
 pub(super) mod philox;
+pub(super) mod workspace;
 
 use super::layout::{f32_layout, f64_layout, NO_POSE};
 use crate::geometry::Geometry;
