@@ -294,14 +294,17 @@ pub(in crate::gpu) fn census<V: Variant>(
     if n_items == 0 || rel.is_empty() {
         // Nothing to measure, but a generating source still needs its designs made.
         if n_items > 0 {
-            for d0 in (0..n_items).step_by(nd) {
-                let ndc = nd.min(n_items - d0);
-                let mut enc = ctx.encoder();
-                let (_, _, reads) = src.encode(&mut enc, d0, ndc, true)?;
-                let r: Vec<(&wgpu::Buffer, u64)> = reads.iter().map(|(b, n)| (b, *n)).collect();
-                let bytes = ctx.read_back(enc, &r)?;
-                src.take(d0, &bytes)?;
-            }
+            ctx.op(|| {
+                for d0 in (0..n_items).step_by(nd) {
+                    let ndc = nd.min(n_items - d0);
+                    let mut enc = ctx.encoder();
+                    let (_, _, reads) = src.encode(&mut enc, d0, ndc, true)?;
+                    let r: Vec<(&wgpu::Buffer, u64)> = reads.iter().map(|(b, n)| (b, *n)).collect();
+                    let bytes = ctx.read_back(enc, &r)?;
+                    src.take(d0, &bytes)?;
+                }
+                Ok(())
+            })?;
         }
         return Ok(finish(state.acc, state.links));
     }

@@ -180,6 +180,17 @@ fn level_values(p: &Problem, base: &Design, var: Var, value: Option<Real>) -> Le
     l
 }
 
+/// A storage buffer holding `data`, owned by the caller (outside the engine's buffer pool).
+fn owned_storage(ctx: &GpuContext, label: &'static str, data: &[u8]) -> wgpu::Buffer {
+    use wgpu::util::DeviceExt;
+    ctx.device
+        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(label),
+            contents: data,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        })
+}
+
 fn consts(p: &Problem, base: &Design) -> ConstValues {
     let theta = |k: usize| ((120.0 as Real).to_radians() * k as Real).sin_cos();
     ConstValues {
@@ -273,11 +284,15 @@ impl<'a, V: Variant> Generated<'a, V> {
             table,
             first: range.start,
             n,
-            consts: ctx.upload(
+            // Owned by this source, not pooled: it is filled before the census takes the
+            // engine's serial lock, and a pooled buffer could be refilled by a concurrent call
+            // in between.
+            consts: owned_storage(
+                ctx,
                 "gen consts",
                 bytemuck::bytes_of(&V::consts(&consts(p, base))),
-            )?,
-            levels: ctx.upload("gen levels", bytemuck::cast_slice(&levels))?,
+            ),
+            levels: owned_storage(ctx, "gen levels", bytemuck::cast_slice(&levels)),
             levels_bytes,
             offset,
             count,
