@@ -473,17 +473,21 @@ mod tests {
     use super::*;
     use crate::engine::Engine;
 
-    /// [`det6`] against nalgebra's LU determinant on pseudo-random matrices (every lane a
-    /// different one, some near singular): the signs and complements of the Laplace terms.
-    #[test]
-    fn laplace_determinant_equals_lu() {
-        let mut s = 0x2545_f491_4f6c_dd1du64;
-        let mut next = || {
+    /// A xorshift stream of uniforms in [-1, 1).
+    fn uniform(mut s: u64) -> impl FnMut() -> f64 {
+        move || {
             s ^= s << 13;
             s ^= s >> 7;
             s ^= s << 17;
             (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        }
+    }
+
+    /// [`det6`] against nalgebra's LU determinant on pseudo-random matrices (every lane a
+    /// different one, some near singular): the signs and complements of the Laplace terms.
+    #[test]
+    fn laplace_determinant_equals_lu() {
+        let mut next = uniform(0x2545_f491_4f6c_dd1du64);
         for trial in 0..50 {
             let mats: Vec<crate::math::Mat6> = (0..WIDTH)
                 .map(|j| {
@@ -520,13 +524,7 @@ mod tests {
     /// coplanar (the Laplace fallback).
     #[test]
     fn schur_determinant_equals_lu() {
-        let mut s = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut next = uniform(0x9e37_79b9_7f4a_7c15u64);
         let unit = |v: [f64; 3]| {
             let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
             v.map(|x| x / l)

@@ -256,6 +256,28 @@ fn absorb<V: Variant>(
     Ok(())
 }
 
+/// Only `src`'s own passes over all its designs, `nd` per dispatch, with its extra read-backs
+/// (a generating source's designs and static verdicts), and no census; under the engine's
+/// serial lock.
+pub(in crate::gpu) fn make_designs(
+    ctx: &GpuContext,
+    src: &mut dyn CensusDesigns,
+    nd: usize,
+) -> Result<(), EngineError> {
+    let n_items = src.len();
+    ctx.op(|| {
+        for d0 in (0..n_items).step_by(nd) {
+            let ndc = nd.min(n_items - d0);
+            let mut enc = ctx.encoder();
+            let (_, _, reads) = src.encode(&mut enc, d0, ndc, true)?;
+            let r: Vec<(&wgpu::Buffer, u64)> = reads.iter().map(|(b, n)| (b, *n)).collect();
+            let bytes = ctx.read_back(enc, &r)?;
+            src.take(d0, &bytes)?;
+        }
+        Ok(())
+    })
+}
+
 /// The region census and link clearances of each design of `src` (a design the census does
 /// not measure gets an empty census).
 pub(in crate::gpu) fn census<V: Variant>(
@@ -294,17 +316,7 @@ pub(in crate::gpu) fn census<V: Variant>(
     if n_items == 0 || rel.is_empty() {
         // Nothing to measure, but a generating source still needs its designs made.
         if n_items > 0 {
-            ctx.op(|| {
-                for d0 in (0..n_items).step_by(nd) {
-                    let ndc = nd.min(n_items - d0);
-                    let mut enc = ctx.encoder();
-                    let (_, _, reads) = src.encode(&mut enc, d0, ndc, true)?;
-                    let r: Vec<(&wgpu::Buffer, u64)> = reads.iter().map(|(b, n)| (b, *n)).collect();
-                    let bytes = ctx.read_back(enc, &r)?;
-                    src.take(d0, &bytes)?;
-                }
-                Ok(())
-            })?;
+            make_designs(ctx, src, nd)?;
         }
         return Ok(finish(state.acc, state.links));
     }

@@ -20,7 +20,7 @@ use super::super::layout::{
     GEN_STATIC_HOST, GEN_WG, MAX_WORKGROUPS_PER_DIM,
 };
 use super::super::pipelines::Pipelines;
-use super::geaf::{census, CensusDesigns};
+use super::geaf::{census, make_designs, CensusDesigns};
 use super::Variant;
 use crate::constraints::{static_violations, Measure, Quantity, Violation};
 use crate::design::{Design, Problem, Var};
@@ -422,17 +422,7 @@ pub(in crate::gpu) fn generate<V: Variant>(
 ) -> Result<Vec<(DeviceDesign, DeviceStatics)>, EngineError> {
     let mut src = Generated::<V>::new(ctx, pipes, p, table, &range, true)?;
     let nd = src.max_chunk();
-    ctx.op(|| {
-        for d0 in (0..src.n).step_by(nd) {
-            let n = nd.min(src.n - d0);
-            let mut enc = ctx.encoder();
-            let (_, _, reads) = src.encode(&mut enc, d0, n, true)?;
-            let r: Vec<(&wgpu::Buffer, u64)> = reads.iter().map(|(b, n)| (b, *n)).collect();
-            let bytes = ctx.read_back(enc, &r)?;
-            src.take(d0, &bytes)?;
-        }
-        Ok(())
-    })?;
+    make_designs(ctx, &mut src, nd)?;
     let designs = src.designs.take().unwrap_or_default();
     Ok(designs.into_iter().zip(src.statics).collect())
 }
