@@ -150,6 +150,14 @@ fn point_code(idx: vec3<real>) -> u32 {
         min_c = min(min_c, abs(c));
         dvar[i] = chain_variance(i, n, c);
     }
+    // Stroke before singularity (PoseStatus::at_position): a point out of stroke needs no
+    // determinant.
+    if (out_of_stroke) {
+        return STATUS_OUT_OF_STROKE;
+    }
+    if (stroke_open) {
+        return WS_OPEN;
+    }
     for (var r = 0u; r < CHAINS; r++) {
         for (var j = 0u; j < 3u; j++) {
             m[AUG * r + CHAINS + j] = select(real(0.0), real(1.0), r == j);
@@ -191,12 +199,6 @@ fn point_code(idx: vec3<real>) -> u32 {
         return STATUS_SINGULAR;
     }
     if (!regular) {
-        return WS_OPEN;
-    }
-    if (out_of_stroke) {
-        return STATUS_OUT_OF_STROKE;
-    }
-    if (stroke_open) {
         return WS_OPEN;
     }
     if (!with_accuracy) {

@@ -80,6 +80,24 @@ impl PoseStatus {
         }
     }
 
+    /// The status of a point of the constant-orientation workspace (MODEL.md, Workspace) whose
+    /// pose has status `self` and stroke verdict `in_stroke`: the first condition the point
+    /// fails in the order a machine meets them, reach, then stroke, then singularity. It
+    /// differs from the pose status only where a pose is singular out of stroke: a
+    /// configuration with a slider off its rail, which the machine can never take, so its
+    /// singularity does not count (the point is out of stroke). Inside points (ok) and so
+    /// every volume are the same under both orders. The default
+    /// [`crate::engine::Engine::position_statuses`] and the GPU's host decisions classify
+    /// through here; the fast kernel and the workspace shader test the stroke before they form
+    /// G (the conformance suite checks every engine at singular points in and out of stroke).
+    #[inline(always)]
+    pub fn at_position(self, in_stroke: bool) -> PoseStatus {
+        match self {
+            PoseStatus::Singular if !in_stroke => PoseStatus::OutOfStroke,
+            s => s,
+        }
+    }
+
     /// Whether the IK has a solution.
     pub fn reachable(self) -> bool {
         !matches!(self, PoseStatus::Unreachable)

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{random_design, random_pair, rng};
+use common::{random_design, random_pair, rng, type2_singular_pose};
 use hsm_gpu::accuracy::{eaf_determinant, eaf_svd, PoseStatus};
 use hsm_gpu::design::Design;
 use hsm_gpu::engine::{EafValue, Engine};
@@ -15,7 +15,6 @@ use hsm_gpu::error_model::{
 use hsm_gpu::fast::FastEngine;
 use hsm_gpu::geometry::Geometry;
 use hsm_gpu::kinematics::{inverse, IkSolution, Pose};
-use hsm_gpu::region::centre_height;
 
 /// `n` random pairs whose pose is reachable.
 fn reachable_pairs(seed: u64, n: usize) -> Vec<(Design, Pose)> {
@@ -172,45 +171,6 @@ fn no_pose_with_kappa_up_to_1e6_is_singular() {
     assert!(max_kappa < 1e6, "max kappa {max_kappa:e}");
     // The old test did call some of these well-conditioned poses singular (issue 9).
     assert!(legacy_singular > 0);
-}
-
-/// A reachable pose of `d` near its region centre where det G changes sign along a rotation
-/// phi about z, bisected to the sign change: a genuinely rank-deficient G.
-fn type2_singular_pose(d: &Design) -> Option<Pose> {
-    let g = Geometry::from_design(d);
-    let zc = centre_height(g.z_limits()?, &Default::default());
-    let det = |phi: f64| -> Option<f64> {
-        let p = Pose::new(0.0, 0.0, zc, 0.0, 0.0, phi);
-        let sol = inverse(&g, &p).ok()?;
-        Some(plucker_matrix(&sol, &p.position).determinant())
-    };
-    let steps = 400;
-    let (lo_end, hi_end) = (-1.5f64, 1.5f64);
-    let h = (hi_end - lo_end) / steps as f64;
-    for k in 0..steps {
-        let (a, b) = (lo_end + h * k as f64, lo_end + h * (k + 1) as f64);
-        let (Some(da), Some(db)) = (det(a), det(b)) else {
-            continue;
-        };
-        if da * db < 0.0 {
-            let (mut lo, mut hi, mut dlo) = (a, b, da);
-            for _ in 0..200 {
-                let mid = 0.5 * (lo + hi);
-                let dm = det(mid)?;
-                if dm * dlo <= 0.0 {
-                    hi = mid;
-                } else {
-                    lo = mid;
-                    dlo = dm;
-                }
-                if hi - lo <= f64::EPSILON * hi.abs().max(1.0) {
-                    break;
-                }
-            }
-            return Some(Pose::new(0.0, 0.0, zc, 0.0, 0.0, 0.5 * (lo + hi)));
-        }
-    }
-    None
 }
 
 #[test]

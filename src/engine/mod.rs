@@ -180,9 +180,12 @@ pub trait Engine: Send + Sync {
     ) -> Result<McReport, EngineError>;
     /// The status of `design` at every point of `grid` at one orientation (`angles`, rad; R =
     /// Rx Ry Rz), in the grid's order: the constant-orientation workspace's census (MODEL.md,
-    /// Workspace). The same statuses as [`Engine::eaf_grid`] at those poses, which is what this
-    /// default does; the throughput engines override it with a kernel that rotates the
-    /// platform joints once and skips the EAF.
+    /// Workspace), in the workspace's order of verdicts ([`PoseStatus::at_position`]: a
+    /// singular pose out of stroke is out of stroke). This default takes the statuses of
+    /// [`Engine::eaf_grid`] at those poses and the stroke verdict of the f64 inverse
+    /// kinematics at its singular ones; the throughput engines override it with a kernel that
+    /// rotates the platform joints once, skips the EAF, and decides singularity only where
+    /// every slider is within stroke.
     fn position_statuses(
         &self,
         design: &Design,
@@ -195,10 +198,19 @@ pub trait Engine: Send + Sync {
                 angles: *angles,
             })
             .collect();
+        let geometry = crate::geometry::Geometry::from_design(design);
         Ok(self
             .eaf_grid(std::slice::from_ref(design), &poses)?
             .iter()
-            .map(|v| v.status)
+            .zip(&poses)
+            .map(|(v, pose)| match v.status {
+                PoseStatus::Singular => {
+                    let in_stroke =
+                        crate::kinematics::inverse(&geometry, pose).is_ok_and(|sol| sol.in_stroke);
+                    v.status.at_position(in_stroke)
+                }
+                s => s,
+            })
             .collect())
     }
     /// [`Engine::position_statuses`] with, at every inside (ok) point, whether the largest 3

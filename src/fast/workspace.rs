@@ -2,10 +2,11 @@
 //! [`crate::engine::Engine::position_statuses`]: the status of one design at every point of a
 //! [`PositionGrid`] at one orientation, without the EAF.
 //!
-//! What the workspace needs per point is the status only (MODEL.md, Workspace): the six loop
-//! discriminants, lambda_i and the stroke test, and, for every reachable point (the singular
-//! verdict outranks the stroke test), the unit-free singularity verdict. So, compared with the
-//! general pose kernel ([`super::kernel`]):
+//! What the workspace needs per point is the status only (MODEL.md, Workspace), in the
+//! workspace's order of verdicts ([`PoseStatus::at_position`]: reach, stroke, singularity): the
+//! six loop discriminants, lambda_i and the stroke test, and, only for a point within stroke,
+//! the unit-free singularity verdict. So, compared with the general pose kernel
+//! ([`super::kernel`]):
 //!
 //! * the platform joints are rotated once per call (R B'_i is the same at every point), and no
 //!   pose, rotation or EAF is built per point;
@@ -14,7 +15,10 @@
 //!   discriminant costs seven operations and is still summed in the reference's order;
 //! * a batch of [`WIDTH`] neighbouring points of a row first gets its discriminants only; when
 //!   no lane is reachable (about 40 % of the paper designs' boxes) the batch is done;
-//! * otherwise every lane gets lambda_i, the rows [n_i, (R B'_i) x n_i] of G and |det G| by the
+//! * then lambda_i and the stroke test; when no reachable lane is within stroke (most of the
+//!   rest: about 85 % of the reachable points of the paper designs' boxes are out of stroke)
+//!   the batch is done;
+//! * otherwise every lane gets the rows [n_i, (R B'_i) x n_i] of G and |det G| by the
 //!   Schur complement of the three links n_0, n_2, n_4 ([`abs_det6`], about 160 operations; the
 //!   Laplace expansion [`det6`] where those three are nearly coplanar), all in [`F8`] lane
 //!   values (one AVX-512 register per quantity), then the bounds of
@@ -92,10 +96,11 @@ pub fn position_statuses(
     let mut codes = vec![UNREACHABLE; grid.len()];
     if let Some(rows) = POINTS_PER_TASK.checked_div(nx) {
         let rows = rows.max(1);
+        let columns = Columns::new(&g, &rb, grid);
         codes
             .par_chunks_mut(rows * nx)
             .enumerate()
-            .for_each(|(t, out)| grid_rows(kernel, &g, &rb, grid, t * rows, out));
+            .for_each(|(t, out)| grid_rows(kernel, &g, &rb, grid, &columns, t * rows, out));
     }
     codes.into_iter().map(status_of).collect()
 }
@@ -264,6 +269,44 @@ struct ColumnChain {
     d0d0: F8,
 }
 
+/// The x coordinates of a grid's rows in batches of [`WIDTH`] (the same in every row; lanes
+/// past the row's end repeat its last point) and their [`ColumnChain`]s: built once per call
+/// and shared by every task (built per task, they cost about a tenth of the kernel's time).
+struct Columns {
+    xs: Vec<F8>,
+    chains: Vec<[ColumnChain; CHAINS]>,
+}
+
+impl Columns {
+    fn new(g: &FlatGeometry, rb: &[V3; CHAINS], grid: &PositionGrid) -> Columns {
+        let nx = grid.n[0];
+        let batches = nx.div_ceil(WIDTH);
+        let mut xs = Vec::with_capacity(batches);
+        let mut chains = Vec::with_capacity(batches);
+        for b in 0..batches {
+            let x = F8(std::array::from_fn(|j| {
+                grid.coordinate(0, (b * WIDTH + j).min(nx - 1))
+            }));
+            let mut c = [ColumnChain {
+                d0: x,
+                ad0: x,
+                d0d0: x,
+            }; CHAINS];
+            for (i, c) in c.iter_mut().enumerate() {
+                let d0 = x + F8::splat(rb[i][0] - g.a0[i][0]);
+                *c = ColumnChain {
+                    d0,
+                    ad0: F8::splat(g.a[i][0]) * d0,
+                    d0d0: d0 * d0,
+                };
+            }
+            xs.push(x);
+            chains.push(c);
+        }
+        Columns { xs, chains }
+    }
+}
+
 /// The status codes of the rows `first_row ..` of `grid` (row r: iy = r % n[1], iz = r / n[1])
 /// into `out` (whole rows), in batches of [`WIDTH`] points.
 #[inline(always)]
@@ -271,34 +314,13 @@ fn rows_generic(
     g: &FlatGeometry,
     rb: &[V3; CHAINS],
     grid: &PositionGrid,
+    columns: &Columns,
     first_row: usize,
     out: &mut [u8],
 ) {
     let nx = grid.n[0];
     let ny = grid.n[1];
-    // The row's x coordinates, the same in every row; lanes past the row's end repeat its
-    // last point.
-    let batches = nx.div_ceil(WIDTH);
-    let xs: Vec<F8> = (0..batches)
-        .map(|b| {
-            F8(std::array::from_fn(|j| {
-                grid.coordinate(0, (b * WIDTH + j).min(nx - 1))
-            }))
-        })
-        .collect();
-    let columns: Vec<[ColumnChain; CHAINS]> = xs
-        .iter()
-        .map(|&x| {
-            std::array::from_fn(|i| {
-                let d0 = x + F8::splat(rb[i][0] - g.a0[i][0]);
-                ColumnChain {
-                    d0,
-                    ad0: F8::splat(g.a[i][0]) * d0,
-                    d0d0: d0 * d0,
-                }
-            })
-        })
-        .collect();
+    let (xs, columns) = (&columns.xs, &columns.chains);
     for (r, row) in out.chunks_exact_mut(nx).enumerate() {
         let r = first_row + r;
         let y = grid.coordinate(1, r % ny);
@@ -315,9 +337,14 @@ fn rows_generic(
                 d2d2: F8::splat(d2 * d2),
             }
         });
-        for ((o, col), x) in row.chunks_mut(WIDTH).zip(&columns).zip(&xs) {
+        for ((o, col), x) in row.chunks_mut(WIDTH).zip(columns).zip(xs) {
             let codes = batch(g, rb, &chains, col, x, y, z);
-            o.copy_from_slice(&codes[..o.len()]);
+            // A whole batch as one fixed-size copy (a slice of run-time length is a memcpy
+            // call).
+            match <&mut [u8; WIDTH]>::try_from(&mut *o) {
+                Ok(o) => *o = codes,
+                Err(_) => o.copy_from_slice(&codes[..o.len()]),
+            }
         }
     }
 }
@@ -358,17 +385,41 @@ fn batch(
         return [UNREACHABLE; WIDTH];
     }
 
-    let inv_l = F8::splat(1.0 / g.l);
+    // lambda_i and the stroke verdict, then the singularity verdict only where it decides
+    // the status: a point out of stroke is out of stroke whatever G is
+    // ([`PoseStatus::at_position`]), and about 85 % of the reachable points of the paper
+    // designs' boxes are.
     let lambda_max = F8::splat(g.lambda_max);
-    let mut m = [[zero; 6]; 6];
+    let mut lambda = [zero; CHAINS];
     let mut excess = zero;
+    for i in 0..CHAINS {
+        lambda[i] = ad[i] - disc[i].max(zero).sqrt();
+        excess = excess.max(-lambda[i]).max(lambda[i] - lambda_max);
+    }
+    let in_stroke = excess.le(zero);
+    let live = reach.and(in_stroke);
+    let mut codes = [0u8; WIDTH];
+    for j in 0..WIDTH {
+        codes[j] = if !reach.test(j) {
+            UNREACHABLE
+        } else if !in_stroke.test(j) {
+            OUT_OF_STROKE
+        } else {
+            OK
+        };
+    }
+    if !live.any() {
+        return codes;
+    }
+
+    let inv_l = F8::splat(1.0 / g.l);
+    let mut m = [[zero; 6]; 6];
     let mut min_c = F8::splat(f64::INFINITY);
     let mut ww = zero;
     for i in 0..CHAINS {
         let a = g.a[i].map(F8::splat);
         let b = rb[i].map(F8::splat);
-        let lambda = ad[i] - disc[i].max(zero).sqrt();
-        excess = excess.max(-lambda).max(lambda - lambda_max);
+        let lambda = lambda[i];
         let n = [
             (col[i].d0 - lambda * a[0]) * inv_l,
             (chains[i].d1 - lambda * a[1]) * inv_l,
@@ -383,34 +434,28 @@ fn batch(
         ww = ww + (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
         m[i] = [n[0], n[1], n[2], w[0], w[1], w[2]];
     }
-    let inv_det = abs_det6(&m, reach).recip();
+    let inv_det = abs_det6(&m, live).recip();
 
     let len = g.platform_length;
     let frob2 = F8::splat(CHAINS as f64) + ww * F8::splat(1.0 / (len * len));
     let scaled = inv_det * F8::splat(len * len * len);
     let type1 = !min_c.ge(F8::splat(SINGULAR_COS));
-    let in_stroke = excess.le(zero);
-    let mut codes = [0u8; WIDTH];
     let mut recompute = false;
     for j in 0..WIDTH {
+        if !live.test(j) {
+            continue;
+        }
         let (regular, bound_singular) = bound_flags(frob2.0[j], scaled.0[j]);
-        let singular = type1.test(j) || bound_singular;
-        let status = if singular {
-            SINGULAR
-        } else if in_stroke.test(j) {
-            OK
-        } else {
-            OUT_OF_STROKE
-        };
-        let reachable = reach.test(j);
-        codes[j] = if reachable { status } else { UNREACHABLE };
-        recompute |= reachable && !type1.test(j) && !regular && !bound_singular;
+        if type1.test(j) || bound_singular {
+            codes[j] = SINGULAR;
+        }
+        recompute |= !type1.test(j) && !regular && !bound_singular;
     }
-    // The rare lanes the bounds leave open.
+    // The rare lanes the bounds leave open (in stroke: their pose status is the point's).
     if recompute {
         for j in 0..WIDTH {
             let (regular, bound_singular) = bound_flags(frob2.0[j], scaled.0[j]);
-            if reach.test(j) && !type1.test(j) && !regular && !bound_singular {
+            if live.test(j) && !type1.test(j) && !regular && !bound_singular {
                 codes[j] = eval_pose_pivoting(g, &[x.0[j], y, z], rb).status.code() as u8;
             }
         }
@@ -424,6 +469,7 @@ fn grid_rows(
     g: &FlatGeometry,
     rb: &[V3; CHAINS],
     grid: &PositionGrid,
+    columns: &Columns,
     first_row: usize,
     out: &mut [u8],
 ) {
@@ -435,20 +481,22 @@ fn grid_rows(
             g: &FlatGeometry,
             rb: &[V3; CHAINS],
             grid: &PositionGrid,
+            columns: &Columns,
             first_row: usize,
             out: &mut [u8],
         ) {
-            rows_generic(g, rb, grid, first_row, out)
+            rows_generic(g, rb, grid, columns, first_row, out)
         }
         #[target_feature(enable = "avx512f")]
         pub fn avx512(
             g: &FlatGeometry,
             rb: &[V3; CHAINS],
             grid: &PositionGrid,
+            columns: &Columns,
             first_row: usize,
             out: &mut [u8],
         ) {
-            rows_generic(g, rb, grid, first_row, out)
+            rows_generic(g, rb, grid, columns, first_row, out)
         }
     }
     match kernel {
@@ -456,15 +504,15 @@ fn grid_rows(
         Kernel::Avx2 if kernel.available() => {
             // SAFETY: the CPU supports AVX2 and FMA (checked just above), the only requirement
             // of a `#[target_feature(enable = "avx2,fma")]` function.
-            unsafe { builds::avx2(g, rb, grid, first_row, out) }
+            unsafe { builds::avx2(g, rb, grid, columns, first_row, out) }
         }
         #[cfg(target_arch = "x86_64")]
         Kernel::Avx512 if kernel.available() => {
             // SAFETY: the CPU supports AVX-512F (checked just above), the only requirement of
             // a `#[target_feature(enable = "avx512f")]` function.
-            unsafe { builds::avx512(g, rb, grid, first_row, out) }
+            unsafe { builds::avx512(g, rb, grid, columns, first_row, out) }
         }
-        _ => rows_generic(g, rb, grid, first_row, out),
+        _ => rows_generic(g, rb, grid, columns, first_row, out),
     }
 }
 
@@ -581,7 +629,9 @@ mod tests {
     }
 
     /// The kernel against the fast engine's `eaf_grid` at the same poses, every build, on a
-    /// grid over the paper designs' boxes (odd sizes: partial batches at the row ends).
+    /// grid over the paper designs' boxes (odd sizes: partial batches at the row ends), the
+    /// pose statuses taken in the workspace's order ([`PoseStatus::at_position`], the stroke
+    /// verdict from the f64 inverse kinematics).
     #[test]
     fn statuses_equal_the_pose_kernel_on_every_build() {
         for d in [Design::paper_initial(), Design::paper_optimum()] {
@@ -601,11 +651,17 @@ mod tests {
                     .collect();
                 for kernel in Kernel::available_kernels() {
                     let e = super::super::FastEngine::new().with_kernel(kernel).unwrap();
+                    let geometry = crate::geometry::Geometry::from_design(&d);
                     let want: Vec<PoseStatus> = e
                         .eaf_grid(&[d], &poses)
                         .unwrap()
                         .iter()
-                        .map(|v| v.status)
+                        .zip(&poses)
+                        .map(|(v, p)| {
+                            let in_stroke =
+                                crate::kinematics::inverse(&geometry, p).is_ok_and(|s| s.in_stroke);
+                            v.status.at_position(in_stroke)
+                        })
                         .collect();
                     let got = position_statuses(kernel, &d, &angles, &grid);
                     assert_eq!(got, want, "{} at {deg:?}", kernel.name());

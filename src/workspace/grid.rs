@@ -19,7 +19,7 @@ use crate::design::Design;
 use crate::engine::{EafValue, Engine, PositionGrid};
 use crate::error::EngineError;
 use crate::geometry::Geometry;
-use crate::kinematics::{Frame, Pose};
+use crate::kinematics::{inverse_frame, Frame, Pose};
 use crate::math::{Mat3, Real, Vec3};
 use rayon::prelude::*;
 
@@ -102,10 +102,24 @@ impl PointJob<'_> {
             .collect()
     }
 
-    /// Status and EAF of the points from the engine only.
+    /// Status and EAF of the points from the engine only, the status in the workspace's order
+    /// ([`PoseStatus::at_position`]: a singular pose out of stroke is out of stroke, by the
+    /// f64 inverse kinematics), as on the grid.
     pub fn statuses(&self, points: &[Vec3]) -> Result<Vec<EafValue>, EngineError> {
-        self.engine
-            .eaf_grid(std::slice::from_ref(&self.design), &self.poses(points))
+        let mut values = self
+            .engine
+            .eaf_grid(std::slice::from_ref(&self.design), &self.poses(points))?;
+        for (v, p) in values.iter_mut().zip(points) {
+            if v.status == PoseStatus::Singular {
+                let frame = Frame {
+                    position: *p,
+                    rotation: self.rotation,
+                };
+                let in_stroke = inverse_frame(&self.geometry, &frame).is_ok_and(|s| s.in_stroke);
+                v.status = v.status.at_position(in_stroke);
+            }
+        }
+        Ok(values)
     }
 
     /// The full verdict at each point; `with_error` computes the 3 sigma error at inside points
@@ -207,7 +221,11 @@ impl PointJob<'_> {
                 };
                 let ok = PoseStatus::Ok.code() as u8;
                 if let Some(rule) = &rule {
-                    for k in rule.interfering(&grid, |k| out[k] & flag::STATUS == ok) {
+                    let inside: Vec<u8> = out
+                        .iter()
+                        .map(|&f| u8::from(f & flag::STATUS == ok))
+                        .collect();
+                    for k in rule.interfering(&grid, &inside) {
                         out[k] |= flag::INTERFERING;
                     }
                 }

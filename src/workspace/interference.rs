@@ -148,9 +148,18 @@ impl LinkRule {
         (out, real)
     }
 
-    /// The grid indices of the points of `grid` that interfere, among those `inside` says are
-    /// in the workspace, in increasing order.
-    pub fn interfering(&self, grid: &PositionGrid, inside: impl Fn(usize) -> bool) -> Vec<usize> {
+    /// The grid indices of the points of `grid` that interfere, among those in the workspace
+    /// (`inside[k]` nonzero for point k, grid order), in increasing order.
+    pub fn interfering(&self, grid: &PositionGrid, inside: &[u8]) -> Vec<usize> {
+        assert_eq!(inside.len(), grid.len(), "one inside byte per point");
+        // A run of a row holds an inside point: eight bytes at a time (a run of the first
+        // blocks is [`TILE`] points).
+        let any_inside = |run: std::ops::Range<usize>| match inside.get(run.clone()) {
+            Some(b) if b.len() == 8 => u64::from_ne_bytes(b.try_into().unwrap()) != 0,
+            Some(b) => b.iter().any(|&f| f != 0),
+            None => false,
+        };
+        let inside = |k: usize| inside[k] != 0;
         let [nx, ny, nz] = grid.n;
         let mut out = Vec::new();
         let mut points = Vec::with_capacity(TILE * TILE * nz);
@@ -162,7 +171,7 @@ impl LinkRule {
                     for iy in ty..(ty + TILE).min(ny) {
                         let row = (iz * ny + iy) * nx;
                         let run = tx..(tx + TILE).min(nx);
-                        if !run.clone().any(|ix| inside(row + ix)) {
+                        if !any_inside(row + run.start..row + run.end) {
                             continue;
                         }
                         let y = grid.coordinate(1, iy);
@@ -329,7 +338,8 @@ mod tests {
                 )
                 .is_ok()
             };
-            let got = rule.interfering(&grid, reachable);
+            let mask: Vec<u8> = (0..grid.len()).map(|k| reachable(k) as u8).collect();
+            let got = rule.interfering(&grid, &mask);
             let want: Vec<usize> = (0..grid.len())
                 .filter(|&k| reachable(k))
                 .filter(|&k| {

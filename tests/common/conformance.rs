@@ -674,10 +674,62 @@ pub fn check_workspace(e: &dyn Engine, t: &Tol) {
             }
         }
     }
+    check_singular_positions(e);
     eprintln!(
         "{} position_statuses: {points} points in {:.3} s (reference included)",
         e.name(),
         t0.elapsed().as_secs_f64()
+    );
+}
+
+/// The workspace's order of verdicts ([`PoseStatus::at_position`]) at genuinely singular
+/// points (det G through zero, [`type2_singular_pose`] of random designs): with a stroke that
+/// holds every slider the point is singular, with one that does not it is out of stroke,
+/// while its pose status is singular in both.
+fn check_singular_positions(e: &dyn Engine) {
+    use hsm_gpu::engine::PositionGrid;
+    let mut r = rng(31);
+    let mut checked = 0;
+    for _ in 0..1000 {
+        if checked == 4 {
+            break;
+        }
+        let d = random_design(&mut r);
+        let Some(p) = type2_singular_pose(&d) else {
+            continue;
+        };
+        let sol = inverse(&Geometry::from_design(&d), &p).unwrap();
+        let lo = sol.lambda.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = sol.lambda.iter().copied().fold(0.0, f64::max);
+        if lo < 1.0 {
+            continue;
+        }
+        // One point exactly at p (step 0).
+        let grid = PositionGrid {
+            lo: [p.position.x, p.position.y, p.position.z],
+            step: [0.0; 3],
+            first: [0; 3],
+            n: [1, 1, 1],
+        };
+        for (lambda_max, want) in [
+            (hi + 1.0, PoseStatus::Singular),
+            (0.5 * hi, PoseStatus::OutOfStroke),
+        ] {
+            let d = Design { lambda_max, ..d };
+            assert_eq!(
+                e.eaf_grid(&[d], &[p]).unwrap()[0].status,
+                PoseStatus::Singular,
+                "{} {d:?} {p:?}",
+                e.name()
+            );
+            let got = e.position_statuses(&d, &p.angles, &grid).unwrap();
+            assert_eq!(got, [want], "{} {d:?} {p:?}", e.name());
+        }
+        checked += 1;
+    }
+    assert_eq!(
+        checked, 4,
+        "too few singular poses with every slider above 1 mm"
     );
 }
 

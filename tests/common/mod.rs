@@ -171,3 +171,42 @@ pub fn gpu_small_chunks() -> Option<&'static GpuEngine> {
     }
     e
 }
+
+/// A reachable pose of `d` near its region centre where det G changes sign along a rotation
+/// phi about z, bisected to the sign change: a genuinely rank-deficient G.
+pub fn type2_singular_pose(d: &Design) -> Option<Pose> {
+    let g = Geometry::from_design(d);
+    let zc = centre_height(g.z_limits()?, &Default::default());
+    let det = |phi: f64| -> Option<f64> {
+        let p = Pose::new(0.0, 0.0, zc, 0.0, 0.0, phi);
+        let sol = inverse(&g, &p).ok()?;
+        Some(plucker_matrix(&sol, &p.position).determinant())
+    };
+    let steps = 400;
+    let (lo_end, hi_end) = (-1.5f64, 1.5f64);
+    let h = (hi_end - lo_end) / steps as f64;
+    for k in 0..steps {
+        let (a, b) = (lo_end + h * k as f64, lo_end + h * (k + 1) as f64);
+        let (Some(da), Some(db)) = (det(a), det(b)) else {
+            continue;
+        };
+        if da * db < 0.0 {
+            let (mut lo, mut hi, mut dlo) = (a, b, da);
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                let dm = det(mid)?;
+                if dm * dlo <= 0.0 {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                    dlo = dm;
+                }
+                if hi - lo <= f64::EPSILON * hi.abs().max(1.0) {
+                    break;
+                }
+            }
+            return Some(Pose::new(0.0, 0.0, zc, 0.0, 0.0, 0.5 * (lo + hi)));
+        }
+    }
+    None
+}

@@ -214,7 +214,8 @@ pub(in crate::gpu) fn run<V: WsVariant>(
                 position: grid.point(at),
                 angles: *angles,
             };
-            let status = eaf(&g, &pose, EafMethod::Determinant).status;
+            let sample = eaf(&g, &pose, EafMethod::Determinant);
+            let status = sample.status.at_position(sample.in_stroke);
             (at, (status, status == PoseStatus::Ok && within(at)))
         })
         .chain(
