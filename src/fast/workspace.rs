@@ -16,7 +16,7 @@
 //! * a batch of [`WIDTH`] neighbouring points of a row first gets its discriminants only; when
 //!   no lane is reachable (about 40 % of the paper designs' boxes) the batch is done;
 //! * then lambda_i and the stroke test; when no reachable lane is within stroke (most of the
-//!   rest: about 85 % of the reachable points of the paper designs' boxes are out of stroke)
+//!   rest: 80-87 % of the reachable points of the paper designs' boxes are out of stroke)
 //!   the batch is done;
 //! * otherwise every lane gets the rows [n_i, (R B'_i) x n_i] of G and |det G| by the
 //!   Schur complement of the three links n_0, n_2, n_4 ([`abs_det6`], about 160 operations; the
@@ -387,7 +387,7 @@ fn batch(
 
     // lambda_i and the stroke verdict, then the singularity verdict only where it decides
     // the status: a point out of stroke is out of stroke whatever G is
-    // ([`PoseStatus::at_position`]), and about 85 % of the reachable points of the paper
+    // ([`PoseStatus::at_position`]), and 80-87 % of the reachable points of the paper
     // designs' boxes are.
     let lambda_max = F8::splat(g.lambda_max);
     let mut lambda = [zero; CHAINS];
