@@ -99,7 +99,9 @@ fn assess_gpu(c: &mut Criterion) {
 
 /// The fast engine's parts on one thread: the census kernel alone ([`Assessor::census`]), the
 /// link rule alone ([`hsm_gpu::fast::region_links`] at the rule's limit) on 200 designs that
-/// have a region, and one block of the CPU Monte Carlo ([`montecarlo::block_sums_stacked`]).
+/// have a region, and one block of the CPU Monte Carlo: the E product
+/// ([`montecarlo::block_sums_stacked`], the reference's) and the fast engine's fused kernel
+/// ([`hsm_gpu::fast::montecarlo::block_sums`]), draws included.
 fn kernels(c: &mut Criterion) {
     use hsm_gpu::fast::{region_links, region_rotations, Assessor, FlatGeometry};
     use hsm_gpu::geometry::Geometry;
@@ -163,6 +165,23 @@ fn kernels(c: &mut Criterion) {
             ))
         })
     });
+    let (factors, _) =
+        hsm_gpu::fast::montecarlo::region_factors(&base).expect("the paper's design has a region");
+    group.bench_function(
+        format!("fused block_sums/{}/256 trials", Kernel::detect().name()),
+        |b| {
+            b.iter(|| {
+                black_box(hsm_gpu::fast::montecarlo::block_sums(
+                    Kernel::detect(),
+                    &factors,
+                    &base.budget,
+                    1,
+                    0,
+                    montecarlo::TRIAL_BLOCK,
+                ))
+            })
+        },
+    );
     group.finish();
 }
 

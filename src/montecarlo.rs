@@ -24,10 +24,25 @@ pub const TRIAL_BLOCK: u64 = 256;
 /// Factor from E's angle rows (um / mm = 1e-3 rad) to degrees.
 pub const ANGLE_TO_DEG: Real = 1e-3 * 180.0 / std::f64::consts::PI;
 
+/// u^(1/3) for u in (0, 1] to within a few units in the last place: the exponent divided by
+/// three in the bits (within 4 %), two Halley steps (cubic: to ~1e-13) and a Newton step. About
+/// three times as fast as `f64::cbrt` here (the software cbrt of `compiler_builtins`, a sixth
+/// of the Monte Carlo's time); the draws' radii are the cube roots to ~1e-15.
+#[inline]
+pub fn cbrt_unit(u: Real) -> Real {
+    let y = f64::from_bits(u.to_bits() / 3 + 0x2A9F_7893_782D_A1CE);
+    let halley = |y: Real| {
+        let y3 = y * y * y;
+        y * (y3 + 2.0 * u) / (2.0 * y3 + u)
+    };
+    let y = halley(halley(y));
+    y - (y * y * y - u) / (3.0 * y * y)
+}
+
 /// A uniform point in the ball of radius `r` from three uniforms in (0, 1).
 #[inline]
 pub fn ball_point(r: Real, u_r: Real, u_z: Real, u_phi: Real) -> [Real; 3] {
-    let rho = r * u_r.cbrt();
+    let rho = r * cbrt_unit(u_r);
     let z = 2.0 * u_z - 1.0;
     let s = (1.0 - z * z).max(0.0).sqrt();
     let (sp, cp) = (2.0 * std::f64::consts::PI * u_phi).sin_cos();
@@ -279,9 +294,24 @@ pub fn simulate(
     trials: u64,
     progress: &(dyn Fn(u64) + Sync),
 ) -> McSums {
-    let blocks = trials.div_ceil(TRIAL_BLOCK);
     let stacked = stack(es);
-    let mut total = McSums::new(es.len());
+    simulate_blocks(es.len(), trials, progress, |first, count| {
+        block_sums_stacked(&stacked, budget, seed, first, count)
+    })
+}
+
+/// The sums over `trials` trials at `poses` poses from `block(first, count)`, the sums of the
+/// trials [first, first + count): blocks of [`TRIAL_BLOCK`] trials on rayon's current pool,
+/// merged in block order, so the result does not depend on the thread count. Every CPU
+/// Monte Carlo runs through here.
+pub fn simulate_blocks(
+    poses: usize,
+    trials: u64,
+    progress: &(dyn Fn(u64) + Sync),
+    block: impl Fn(u64, u64) -> McSums + Sync,
+) -> McSums {
+    let blocks = trials.div_ceil(TRIAL_BLOCK);
+    let mut total = McSums::new(poses);
     const GROUP: u64 = 64;
     let mut b0 = 0;
     while b0 < blocks {
@@ -291,7 +321,7 @@ pub fn simulate(
             .map(|b| {
                 let first = b * TRIAL_BLOCK;
                 let count = TRIAL_BLOCK.min(trials - first);
-                block_sums_stacked(&stacked, budget, seed, first, count)
+                block(first, count)
             })
             .collect();
         for part in &parts {
@@ -323,15 +353,21 @@ pub fn run(
     seed: u64,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<McReport, AnalysisError> {
+    check_trials(trials)?;
+    let es = region_error_matrices(p)?;
+    let sums = simulate(&es, &p.budget, seed, trials, progress);
+    Ok(report_from_sums(p, &es, &sums, seed))
+}
+
+/// A Monte Carlo needs at least two trials (a sample standard deviation).
+pub fn check_trials(trials: u64) -> Result<(), AnalysisError> {
     if trials < 2 {
         return Err(AnalysisError::Input {
             field: "trials".into(),
             reason: format!("must be at least 2, got {trials}"),
         });
     }
-    let es = region_error_matrices(p)?;
-    let sums = simulate(&es, &p.budget, seed, trials, progress);
-    Ok(report_from_sums(p, &es, &sums, seed))
+    Ok(())
 }
 
 /// Assemble a report from sums (shared by every engine).
@@ -347,5 +383,43 @@ pub fn report_from_sums(p: &Problem, es: &[Mat6x48], sums: &McSums, seed: u64) -
         three_sigma_mc: max_over_poses(sums.three_sigma()),
         three_sigma_analytic: max_over_poses(es.iter().map(|e| analytic_three_sigma(e, &p.budget))),
         max_abs,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// [`cbrt_unit`] against `f64::cbrt` over the uniforms a draw can give (down to 2^-33)
+    /// and at the ends: within 4e-16 relative (a few units in the last place), and its cube
+    /// within the same of u.
+    #[test]
+    fn unit_cube_root_is_the_cube_root() {
+        let mut s = TrialStream::new(3, 0);
+        let mut worst = 0.0f64;
+        for k in 0..200_000 {
+            let w = s.next_unit();
+            // every other draw spread over 33 binary orders of magnitude
+            let u = if k % 2 == 0 { w } else { w.powf(33.0 * w) };
+            let u = u.max(philox::unit_f64(0));
+            let (got, want) = (cbrt_unit(u), u.cbrt());
+            let rel = (got - want).abs() / want;
+            worst = worst.max(rel);
+            assert!(rel <= 4e-16, "u = {u:e}: {got:e} vs {want:e} ({rel:e})");
+            assert!((got * got * got - u).abs() <= 1e-15 * u, "u = {u:e}");
+        }
+        for u in [
+            philox::unit_f64(0),
+            0.125,
+            0.5,
+            philox::unit_f64(u32::MAX),
+            1.0,
+        ] {
+            assert!(
+                (cbrt_unit(u) - u.cbrt()).abs() <= 4e-16 * u.cbrt(),
+                "u = {u:e}"
+            );
+        }
+        assert!(worst > 0.0, "every root exact: the test is not testing");
     }
 }

@@ -7,8 +7,8 @@
 //! baseline target. Writing kernels in these values instead of loops over `[[f64; N]; ...]`
 //! arrays keeps the vectoriser on the lane dimension (over such arrays it vectorised across the
 //! six chains instead, with gathers and scatters). Only IEEE operations that every build does the
-//! same way are used (no fused multiply-add, no reassociation), so every build gives bit-identical
-//! results.
+//! same way are used (no reassociation; fused multiply-add only where a kernel asks for it with
+//! [`F8::mul_add`]), so a kernel that does not ask gives bit-identical results on every build.
 
 #![allow(clippy::needless_range_loop)] // lanes indexed side by side
 
@@ -82,6 +82,23 @@ impl F8 {
     #[inline(always)]
     pub fn min(self, o: F8) -> F8 {
         map2(self, o, |a, b| if a < b { a } else { b })
+    }
+
+    /// Lane-wise `self * a + b`, fused (one rounding) when `FUSED`, else a product and a sum.
+    /// Only builds whose target has FMA instructions take `FUSED` (elsewhere
+    /// [`f64::mul_add`] is a slow library call); the two differ in rounding, so a kernel that
+    /// uses this is not bit-identical across builds.
+    #[inline(always)]
+    pub fn mul_add<const FUSED: bool>(self, a: F8, b: F8) -> F8 {
+        let mut r = [0.0; WIDTH];
+        for j in 0..WIDTH {
+            r[j] = if FUSED {
+                self.0[j].mul_add(a.0[j], b.0[j])
+            } else {
+                self.0[j] * a.0[j] + b.0[j]
+            };
+        }
+        F8(r)
     }
 
     /// Lane-wise `1 / self`.

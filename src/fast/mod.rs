@@ -37,6 +37,7 @@ use rayon::prelude::*;
 pub mod exact;
 pub mod kernel;
 pub mod lanes;
+pub mod montecarlo;
 pub mod workspace;
 
 pub use kernel::{Kernel, RegionTables, LANES};
@@ -615,7 +616,7 @@ impl Engine for FastEngine {
         seed: u64,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<McReport, EngineError> {
-        Ok(self.run(|| crate::montecarlo::run(problem, trials, seed, progress))?)
+        Ok(self.run(|| montecarlo::run(self.kernel, problem, trials, seed, progress))?)
     }
     fn position_statuses(
         &self,
