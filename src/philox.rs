@@ -33,6 +33,33 @@ pub fn philox4x32_10(counter: [u32; 4], key: [u32; 2]) -> [u32; 4] {
     c
 }
 
+/// [`philox4x32_10`] of `N` counters side by side: `counter[w][j]` is word w of lane j's
+/// counter, and so is the result. Written lane by lane so that the vectoriser maps the lanes
+/// to SIMD lanes (32 x 32 -> 64-bit multiplies); bit-identical to `N` calls of
+/// [`philox4x32_10`].
+#[inline(always)]
+pub fn philox4x32_10_lanes<const N: usize>(counter: [[u32; N]; 4], key: [u32; 2]) -> [[u32; N]; 4] {
+    let mut c = counter;
+    let mut k = key;
+    for round in 0..10 {
+        if round > 0 {
+            k[0] = k[0].wrapping_add(W0);
+            k[1] = k[1].wrapping_add(W1);
+        }
+        let mut next = [[0u32; N]; 4];
+        for j in 0..N {
+            let p0 = M0 as u64 * c[0][j] as u64;
+            let p1 = M1 as u64 * c[2][j] as u64;
+            next[0][j] = (p1 >> 32) as u32 ^ c[1][j] ^ k[0];
+            next[1][j] = p1 as u32;
+            next[2][j] = (p0 >> 32) as u32 ^ c[3][j] ^ k[1];
+            next[3][j] = p0 as u32;
+        }
+        c = next;
+    }
+    c
+}
+
 /// The key of a seed.
 pub fn seed_key(seed: u64) -> [u32; 2] {
     [seed as u32, (seed >> 32) as u32]
@@ -102,6 +129,25 @@ impl TrialStream {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The lane form equals one call per lane, on counters that carry across every word.
+    #[test]
+    fn lanes_equal_single_calls() {
+        let key = seed_key(0x0123_4567_89AB_CDEF);
+        for t0 in [0u64, 0xFFFF_FFFC, u64::MAX - 7] {
+            let counters: [[u32; 4]; 8] =
+                std::array::from_fn(|j| trial_counter(t0.wrapping_add(j as u64), 5));
+            let lanes: [[u32; 8]; 4] =
+                std::array::from_fn(|w| std::array::from_fn(|j| counters[j][w]));
+            let got = philox4x32_10_lanes(lanes, key);
+            for (j, c) in counters.iter().enumerate() {
+                let want = philox4x32_10(*c, key);
+                for w in 0..4 {
+                    assert_eq!(got[w][j], want[w], "t0 {t0} lane {j} word {w}");
+                }
+            }
+        }
+    }
 
     // Known-answer vectors of Random123 (kat_vectors, philox4x32_10).
     #[test]

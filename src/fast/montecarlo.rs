@@ -29,7 +29,10 @@ use crate::error_model::{columns, error_matrix, inverse_jacobian, source_matrix}
 use crate::geometry::Geometry;
 use crate::kinematics::inverse;
 use crate::math::{Mat6x48, Real, CHAINS, ERROR_SOURCES};
-use crate::montecarlo::{draw_errors, report_from_sums, simulate_blocks, McReport, McSums};
+use crate::montecarlo::{
+    draw_errors_from, report_from_sums, simulate_blocks, McReport, McSums, DRAWS_PER_TRIAL,
+};
+use crate::philox::{self, philox4x32_10_lanes};
 use crate::region::Region;
 
 /// Trials per pass over the poses: 8 lane batches, whose 48 error values (24 KiB) stay in L1.
@@ -109,13 +112,13 @@ impl Moments {
 /// The errors of one sub-block: `eps[b][k]` is source k of the trials 8 b .. 8 b + 8.
 type SubBlock = [[F8; ERROR_SOURCES]; SUB_BLOCK / WIDTH];
 
-/// Add the trials of `eps` (every lane batch) to each pose's moments. Written out per chain
+/// Add the trials of `eps` (lane batches) to each pose's moments. Written out per chain
 /// and per row with constant indices: as loops over the chains, LLVM vectorised across them
 /// (gathers and scatters) instead of across the lanes.
 #[inline(always)]
 fn sub_block_generic<const FUSED: bool>(
     factors: &[PoseFactors],
-    eps: &SubBlock,
+    eps: &[[F8; ERROR_SOURCES]],
     moments: &mut [Moments],
 ) {
     let c = F8::splat;
@@ -162,74 +165,66 @@ fn sub_block_generic<const FUSED: bool>(
     }
 }
 
-/// [`sub_block_generic`] with the given build (the portable one where the CPU cannot run it).
-fn sub_block(kernel: Kernel, factors: &[PoseFactors], eps: &SubBlock, moments: &mut [Moments]) {
-    #[cfg(target_arch = "x86_64")]
-    mod builds {
-        use super::*;
-        #[target_feature(enable = "avx2,fma")]
-        pub fn avx2(factors: &[PoseFactors], eps: &SubBlock, moments: &mut [Moments]) {
-            sub_block_generic::<true>(factors, eps, moments)
-        }
-        #[target_feature(enable = "avx512f,fma")]
-        pub fn avx512(factors: &[PoseFactors], eps: &SubBlock, moments: &mut [Moments]) {
-            sub_block_generic::<true>(factors, eps, moments)
+/// Philox blocks of four words per trial: [`DRAWS_PER_TRIAL`] uniforms.
+const UNIT_BLOCKS: usize = DRAWS_PER_TRIAL.div_ceil(4);
+
+/// The error vectors of the trials t0 .. t0 + `n` (n <= [`WIDTH`]) as lane values (lane j:
+/// trial t0 + j; lanes from n on zero): the Philox words of [`WIDTH`] trials at once
+/// ([`philox4x32_10_lanes`]), each lane's errors by [`draw_errors_from`] on its words, so
+/// every value is bit-identical to [`draw_errors`]'s.
+#[inline(always)]
+fn draw_lanes(budget: &ErrorBudget, key: [u32; 2], t0: u64, n: usize) -> [F8; ERROR_SOURCES] {
+    let trials: [u64; WIDTH] = std::array::from_fn(|j| t0.wrapping_add(j as u64));
+    let mut units = [[0.0; WIDTH]; 4 * UNIT_BLOCKS];
+    for b in 0..UNIT_BLOCKS {
+        let counters: [[u32; WIDTH]; 4] = std::array::from_fn(|w| {
+            std::array::from_fn(|j| philox::trial_counter(trials[j], b as u32)[w])
+        });
+        let words = philox4x32_10_lanes(counters, key);
+        for w in 0..4 {
+            for j in 0..WIDTH {
+                units[4 * b + w][j] = philox::unit_f64(words[w][j]);
+            }
         }
     }
-    match kernel {
-        #[cfg(target_arch = "x86_64")]
-        Kernel::Avx2 if kernel.available() => {
-            // SAFETY: the CPU supports AVX2 and FMA (checked just above), the only requirement
-            // of a `#[target_feature(enable = "avx2,fma")]` function.
-            unsafe { builds::avx2(factors, eps, moments) }
+    let mut out = [F8::splat(0.0); ERROR_SOURCES];
+    for j in 0..n {
+        let mut d = 0;
+        let e = draw_errors_from(budget, || {
+            d += 1;
+            units[d - 1][j]
+        });
+        for (o, v) in out.iter_mut().zip(e) {
+            o.0[j] = v;
         }
-        #[cfg(target_arch = "x86_64")]
-        Kernel::Avx512 if kernel.available() && is_x86_feature_detected!("fma") => {
-            // SAFETY: the CPU supports AVX-512F and FMA (checked just above), the only
-            // requirement of a `#[target_feature(enable = "avx512f,fma")]` function.
-            unsafe { builds::avx512(factors, eps, moments) }
-        }
-        _ => sub_block_generic::<false>(factors, eps, moments),
     }
+    out
 }
 
 /// The sums of the trials [first, first + count) at every pose (the block of
-/// [`crate::montecarlo::block_sums`]).
-pub fn block_sums(
-    kernel: Kernel,
+/// [`crate::montecarlo::block_sums`]), in the given build.
+#[inline(always)]
+fn block_generic<const FUSED: bool>(
     factors: &[PoseFactors],
     budget: &ErrorBudget,
     seed: u64,
     first: u64,
     count: u64,
 ) -> McSums {
+    let key = philox::seed_key(seed);
     let mut moments = vec![Moments::ZERO; factors.len()];
     let mut eps: Box<SubBlock> = Box::new([[F8::splat(0.0); ERROR_SOURCES]; SUB_BLOCK / WIDTH]);
     let mut t = first;
     let end = first + count;
     while t < end {
         let n = (end - t).min(SUB_BLOCK as u64) as usize;
-        for c in 0..SUB_BLOCK {
-            let e = if c < n {
-                draw_errors(budget, seed, t + c as u64)
-            } else {
-                [0.0; ERROR_SOURCES]
-            };
-            let batch = &mut eps[c / WIDTH];
-            for (k, v) in e.iter().enumerate() {
-                batch[k].0[c % WIDTH] = *v;
-            }
-        }
-        // Whole lane batches of zeros add nothing; skip them.
+        // Whole lane batches of zeros would add nothing: only the batches with a trial run.
         let batches = n.div_ceil(WIDTH);
-        if batches == SUB_BLOCK / WIDTH {
-            sub_block(kernel, factors, &eps, &mut moments);
-        } else {
-            let mut part: Box<SubBlock> =
-                Box::new([[F8::splat(0.0); ERROR_SOURCES]; SUB_BLOCK / WIDTH]);
-            part[..batches].copy_from_slice(&eps[..batches]);
-            sub_block(kernel, factors, &part, &mut moments);
+        for (b, batch) in eps[..batches].iter_mut().enumerate() {
+            let lanes = (n - b * WIDTH).min(WIDTH);
+            *batch = draw_lanes(budget, key, t + (b * WIDTH) as u64, lanes);
         }
+        sub_block_generic::<FUSED>(factors, &eps[..batches], &mut moments);
         t += n as u64;
     }
     let lanes_sum = |v: &F8| v.0.iter().fold(0.0, |a, b| a + b);
@@ -248,6 +243,58 @@ pub fn block_sums(
             .iter()
             .map(|m| std::array::from_fn(|r| lanes_max(&m.max_abs[r])))
             .collect(),
+    }
+}
+
+/// The sums of the trials [first, first + count) at every pose (the block of
+/// [`crate::montecarlo::block_sums`]) with the given build (the portable one where the CPU
+/// cannot run it).
+pub fn block_sums(
+    kernel: Kernel,
+    factors: &[PoseFactors],
+    budget: &ErrorBudget,
+    seed: u64,
+    first: u64,
+    count: u64,
+) -> McSums {
+    #[cfg(target_arch = "x86_64")]
+    mod builds {
+        use super::*;
+        #[target_feature(enable = "avx2,fma")]
+        pub fn avx2(
+            factors: &[PoseFactors],
+            budget: &ErrorBudget,
+            seed: u64,
+            first: u64,
+            count: u64,
+        ) -> McSums {
+            block_generic::<true>(factors, budget, seed, first, count)
+        }
+        #[target_feature(enable = "avx512f,fma")]
+        pub fn avx512(
+            factors: &[PoseFactors],
+            budget: &ErrorBudget,
+            seed: u64,
+            first: u64,
+            count: u64,
+        ) -> McSums {
+            block_generic::<true>(factors, budget, seed, first, count)
+        }
+    }
+    match kernel {
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx2 if kernel.available() => {
+            // SAFETY: the CPU supports AVX2 and FMA (checked just above), the only requirement
+            // of a `#[target_feature(enable = "avx2,fma")]` function.
+            unsafe { builds::avx2(factors, budget, seed, first, count) }
+        }
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx512 if kernel.available() && is_x86_feature_detected!("fma") => {
+            // SAFETY: the CPU supports AVX-512F and FMA (checked just above), the only
+            // requirement of a `#[target_feature(enable = "avx512f,fma")]` function.
+            unsafe { builds::avx512(factors, budget, seed, first, count) }
+        }
+        _ => block_generic::<false>(factors, budget, seed, first, count),
     }
 }
 
@@ -307,6 +354,34 @@ mod tests {
                             want.sum[pose][r]
                         );
                     }
+                }
+            }
+        }
+    }
+
+    /// The lane draws are [`crate::montecarlo::draw_errors`]'s, bit for bit, and lanes past
+    /// `n` are zero.
+    #[test]
+    fn lane_draws_are_the_trial_draws() {
+        let budget = ErrorBudget::default();
+        for (seed, t0, n) in [
+            (1u64, 0u64, WIDTH),
+            (7, 1000, 5),
+            (u64::MAX, u32::MAX as u64 - 3, WIDTH),
+        ] {
+            let got = draw_lanes(&budget, philox::seed_key(seed), t0, n);
+            for j in 0..WIDTH {
+                let want = if j < n {
+                    crate::montecarlo::draw_errors(&budget, seed, t0 + j as u64)
+                } else {
+                    [0.0; ERROR_SOURCES]
+                };
+                for k in 0..ERROR_SOURCES {
+                    assert_eq!(
+                        got[k].0[j].to_bits(),
+                        want[k].to_bits(),
+                        "seed {seed} lane {j} source {k}"
+                    );
                 }
             }
         }
