@@ -173,6 +173,7 @@ const UNIT_BLOCKS: usize = DRAWS_PER_TRIAL.div_ceil(4);
 /// ([`philox4x32_10_lanes`]), each lane's errors by [`draw_errors_from`] on its words, so
 /// every value is bit-identical to [`draw_errors`]'s.
 #[inline(always)]
+#[allow(clippy::needless_range_loop)] // lanes of several arrays side by side
 fn draw_lanes(budget: &ErrorBudget, key: [u32; 2], t0: u64, n: usize) -> [F8; ERROR_SOURCES] {
     let trials: [u64; WIDTH] = std::array::from_fn(|j| t0.wrapping_add(j as u64));
     let mut units = [[0.0; WIDTH]; 4 * UNIT_BLOCKS];
