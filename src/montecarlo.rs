@@ -16,6 +16,7 @@ use crate::region::Region;
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 use serde::Serialize;
+use std::ops::{Add, Div, Mul, Neg, Sub};
 
 /// Uniform draws used per trial: 12 scalars and 18 balls of 3.
 pub const DRAWS_PER_TRIAL: usize = 66;
@@ -24,28 +25,150 @@ pub const TRIAL_BLOCK: u64 = 256;
 /// Factor from E's angle rows (um / mm = 1e-3 rad) to degrees.
 pub const ANGLE_TO_DEG: Real = 1e-3 * 180.0 / std::f64::consts::PI;
 
-/// u^(1/3) for u in (0, 1] to within a few units in the last place: the exponent divided by
-/// three in the bits (within 4 %), two Halley steps (cubic: to ~1e-13) and a Newton step. About
-/// three times as fast as `f64::cbrt` here (the software cbrt of `compiler_builtins`, a sixth
-/// of the Monte Carlo's time); the draws' radii are the cube roots to ~1e-15.
-#[inline]
-pub fn cbrt_unit(u: Real) -> Real {
-    let y = f64::from_bits(u.to_bits() / 3 + 0x2A9F_7893_782D_A1CE);
-    let halley = |y: Real| {
+/// The arithmetic of a draw, on one value ([`Real`]) or on lanes of values side by side (the
+/// fast engine's `F8`). Implementations are the IEEE operations themselves (no fused
+/// multiply-add, no reordering), so every lane of a lane value equals the scalar result bit for
+/// bit: the draw formulas below are written once, generically.
+pub trait DrawArith:
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+{
+    /// Every lane `x`.
+    fn splat(x: Real) -> Self;
+    /// Lane-wise floor.
+    fn floor(self) -> Self;
+    /// Lane-wise square root.
+    fn sqrt(self) -> Self;
+    /// Lane-wise `if self > o { self } else { o }`.
+    fn max(self, o: Self) -> Self;
+    /// Lane-wise [`cbrt_guess`].
+    fn cbrt_guess(self) -> Self;
+    /// Lane-wise `if self == k { a } else { b }`.
+    fn select_eq(self, k: Real, a: Self, b: Self) -> Self;
+}
+
+/// A first guess of u^(1/3) within 4 %: the bits (exponent and mantissa) divided by three.
+#[inline(always)]
+pub fn cbrt_guess(u: Real) -> Real {
+    f64::from_bits(u.to_bits() / 3 + 0x2A9F_7893_782D_A1CE)
+}
+
+impl DrawArith for Real {
+    #[inline(always)]
+    fn splat(x: Real) -> Real {
+        x
+    }
+    #[inline(always)]
+    fn floor(self) -> Real {
+        Real::floor(self)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Real {
+        Real::sqrt(self)
+    }
+    #[inline(always)]
+    fn max(self, o: Real) -> Real {
+        if self > o {
+            self
+        } else {
+            o
+        }
+    }
+    #[inline(always)]
+    fn cbrt_guess(self) -> Real {
+        cbrt_guess(self)
+    }
+    #[inline(always)]
+    fn select_eq(self, k: Real, a: Real, b: Real) -> Real {
+        if self == k {
+            a
+        } else {
+            b
+        }
+    }
+}
+
+/// u^(1/3) for u in (0, 1] to within a few units in the last place: [`cbrt_guess`], two Halley
+/// steps (cubic: to ~1e-13) and a Newton step. About three times as fast as `f64::cbrt` here
+/// (the software cbrt of `compiler_builtins`, which took a sixth of the Monte Carlo's time),
+/// and it runs in SIMD lanes; the draws' radii are the cube roots to ~1e-15.
+#[inline(always)]
+pub fn cbrt_unit<T: DrawArith>(u: T) -> T {
+    let c = T::splat;
+    let halley = |y: T| {
         let y3 = y * y * y;
-        y * (y3 + 2.0 * u) / (2.0 * y3 + u)
+        y * (y3 + c(2.0) * u) / (c(2.0) * y3 + u)
     };
-    let y = halley(halley(y));
-    y - (y * y * y - u) / (3.0 * y * y)
+    let y = halley(halley(u.cbrt_guess()));
+    y - (y * y * y - u) / (c(3.0) * y * y)
+}
+
+/// Taylor coefficients of sin x (x^3, x^5, .., x^17) and cos x (x^2, .., x^18).
+const SIN_TAYLOR: [Real; 8] = {
+    let mut c = [0.0; 8];
+    let mut f = 1.0;
+    let mut k = 0;
+    while k < 8 {
+        // (2k + 3)!
+        let n = 2 * k + 3;
+        f = f * ((n - 1) as Real) * (n as Real);
+        c[k] = if k % 2 == 0 { -1.0 / f } else { 1.0 / f };
+        k += 1;
+    }
+    c
+};
+const COS_TAYLOR: [Real; 9] = {
+    let mut c = [0.0; 9];
+    let mut f = 1.0;
+    let mut k = 0;
+    while k < 9 {
+        // (2k + 2)!
+        let n = 2 * k + 2;
+        f = f * ((n - 1) as Real) * (n as Real);
+        c[k] = if k % 2 == 0 { -1.0 / f } else { 1.0 / f };
+        k += 1;
+    }
+    c
+};
+
+/// (sin 2 pi u, cos 2 pi u) for u in [0, 1], to a few 1e-16: the nearest quarter turn q / 4
+/// is taken off exactly (u - q / 4 is exact, Sterbenz), the rest, |2 pi f| <= pi / 4, goes to
+/// Taylor polynomials through x^17 and x^18 (truncation below 1e-19), and the quadrant swaps
+/// and signs the pair. Polynomial arithmetic only, so it runs in SIMD lanes.
+#[inline(always)]
+pub fn sin_cos_turn<T: DrawArith>(u: T) -> (T, T) {
+    let c = T::splat;
+    let q = (c(4.0) * u + c(0.5)).floor();
+    let x = (u - q * c(0.25)) * c(std::f64::consts::TAU);
+    let x2 = x * x;
+    let mut ps = c(SIN_TAYLOR[7]);
+    for k in (0..7).rev() {
+        ps = ps * x2 + c(SIN_TAYLOR[k]);
+    }
+    let s = x + x * x2 * ps;
+    let mut pc = c(COS_TAYLOR[8]);
+    for k in (0..8).rev() {
+        pc = pc * x2 + c(COS_TAYLOR[k]);
+    }
+    let co = c(1.0) + x2 * pc;
+    // quadrant q (0 and 4 alike): (s, c), (c, -s), (-s, -c), (-c, s)
+    let sin = q.select_eq(1.0, co, q.select_eq(2.0, -s, q.select_eq(3.0, -co, s)));
+    let cos = q.select_eq(1.0, -s, q.select_eq(2.0, -co, q.select_eq(3.0, s, co)));
+    (sin, cos)
 }
 
 /// A uniform point in the ball of radius `r` from three uniforms in (0, 1).
-#[inline]
-pub fn ball_point(r: Real, u_r: Real, u_z: Real, u_phi: Real) -> [Real; 3] {
-    let rho = r * cbrt_unit(u_r);
-    let z = 2.0 * u_z - 1.0;
-    let s = (1.0 - z * z).max(0.0).sqrt();
-    let (sp, cp) = (2.0 * std::f64::consts::PI * u_phi).sin_cos();
+#[inline(always)]
+pub fn ball_point<T: DrawArith>(r: Real, u_r: T, u_z: T, u_phi: T) -> [T; 3] {
+    let c = T::splat;
+    let rho = c(r) * cbrt_unit(u_r);
+    let z = c(2.0) * u_z - c(1.0);
+    let s = (c(1.0) - z * z).max(c(0.0)).sqrt();
+    let (sp, cp) = sin_cos_turn(u_phi);
     [rho * s * cp, rho * s * sp, rho * z]
 }
 
@@ -70,32 +193,43 @@ pub fn draw_errors_f32_units(budget: &ErrorBudget, seed: u64, trial: u64) -> [Re
 /// The draw order of [`draw_errors`] over any stream of uniforms in (0, 1).
 pub fn draw_errors_from(
     budget: &ErrorBudget,
-    mut next_unit: impl FnMut() -> Real,
+    next_unit: impl FnMut() -> Real,
 ) -> [Real; ERROR_SOURCES] {
-    let mut e = [0.0; ERROR_SOURCES];
+    draw_errors_generic(budget, next_unit)
+}
+
+/// [`draw_errors_from`] on any [`DrawArith`] (lanes of trials side by side: each lane's
+/// stream of uniforms in its lane).
+#[inline(always)]
+pub fn draw_errors_generic<T: DrawArith>(
+    budget: &ErrorBudget,
+    mut next_unit: impl FnMut() -> T,
+) -> [T; ERROR_SOURCES] {
+    let c = T::splat;
+    let mut e = [c(0.0); ERROR_SOURCES];
     for x in &mut e[columns::ACTUATOR..columns::ACTUATOR + CHAINS] {
-        *x = budget.actuator * (2.0 * next_unit() - 1.0);
+        *x = c(budget.actuator) * (c(2.0) * next_unit() - c(1.0));
     }
     for x in &mut e[columns::LINK..columns::LINK + CHAINS] {
-        *x = budget.link * (2.0 * next_unit() - 1.0);
+        *x = c(budget.link) * (c(2.0) * next_unit() - c(1.0));
     }
     let mut ball = |r: Real| {
-        let (a, b, c) = (next_unit(), next_unit(), next_unit());
-        ball_point(r, a, b, c)
+        let (a, b, cc) = (next_unit(), next_unit(), next_unit());
+        ball_point(r, a, b, cc)
     };
     for i in 0..CHAINS {
-        let c = columns::PLATFORM_JOINT + 3 * i;
-        e[c..c + 3].copy_from_slice(&ball(budget.platform_joint));
+        let k = columns::PLATFORM_JOINT + 3 * i;
+        e[k..k + 3].copy_from_slice(&ball(budget.platform_joint));
     }
     for i in 0..CHAINS {
-        let c = columns::BASE_JOINT + 3 * i;
-        e[c..c + 3].copy_from_slice(&ball(budget.base_joint));
+        let k = columns::BASE_JOINT + 3 * i;
+        e[k..k + 3].copy_from_slice(&ball(budget.base_joint));
     }
     for i in 0..CHAINS {
         let p = ball(budget.rail_alignment);
-        let c = columns::BASE_JOINT + 3 * i;
-        for k in 0..3 {
-            e[c + k] += p[k];
+        let k = columns::BASE_JOINT + 3 * i;
+        for m in 0..3 {
+            e[k + m] = e[k + m] + p[m];
         }
     }
     e
@@ -389,6 +523,35 @@ pub fn report_from_sums(p: &Problem, es: &[Mat6x48], sums: &McSums, seed: u64) -
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// [`sin_cos_turn`] against `f64::sin_cos` of 2 pi u: within 3e-16 (|values| <= 1) over
+    /// uniforms and at the quarter turns, and the pair on the unit circle.
+    #[test]
+    fn turn_sine_and_cosine() {
+        let mut s = TrialStream::new(4, 0);
+        let mut worst = 0.0f64;
+        let check = |u: Real, worst: &mut Real| {
+            let (sg, cg) = sin_cos_turn(u);
+            // the reference's own argument error, |2 pi u| ulp, is part of the difference
+            let (sw, cw) = (std::f64::consts::TAU * u).sin_cos();
+            let tol = 3e-16 + 2.0 * f64::EPSILON * std::f64::consts::TAU * u;
+            let err = (sg - sw).abs().max((cg - cw).abs());
+            *worst = worst.max(err);
+            assert!(err <= tol, "u = {u:e}: ({sg}, {cg}) vs ({sw}, {cw})");
+            assert!((sg * sg + cg * cg - 1.0).abs() <= 4e-16, "u = {u:e}");
+        };
+        for _ in 0..200_000 {
+            check(s.next_unit(), &mut worst);
+        }
+        for k in 0..=8 {
+            let q = k as Real / 8.0;
+            for u in [q, q + 1e-12, (q - 1e-12).max(0.0)] {
+                check(u, &mut worst);
+            }
+        }
+        assert_eq!(sin_cos_turn(0.25), (1.0, 0.0));
+        assert!(worst > 0.0, "every value exact: the test is not testing");
+    }
 
     /// [`cbrt_unit`] against `f64::cbrt` over the uniforms a draw can give (down to 2^-33)
     /// and at the ends: within 4e-16 relative (a few units in the last place), and its cube

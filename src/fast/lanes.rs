@@ -12,7 +12,7 @@
 
 #![allow(clippy::needless_range_loop)] // lanes indexed side by side
 
-use std::ops::{Add, Mul, Neg, Not, Sub};
+use std::ops::{Add, Div, Mul, Neg, Not, Sub};
 
 /// Lanes per value.
 pub const WIDTH: usize = 8;
@@ -153,6 +153,55 @@ impl Mul for F8 {
     #[inline(always)]
     fn mul(self, o: F8) -> F8 {
         map2(self, o, |a, b| a * b)
+    }
+}
+
+impl Div for F8 {
+    type Output = F8;
+    #[inline(always)]
+    fn div(self, o: F8) -> F8 {
+        map2(self, o, |a, b| a / b)
+    }
+}
+
+/// The Monte Carlo draw formulas on eight trials at once, each lane bit-identical to the
+/// scalar draw (every operation is the lane-wise IEEE one).
+impl crate::montecarlo::DrawArith for F8 {
+    #[inline(always)]
+    fn splat(x: f64) -> F8 {
+        F8::splat(x)
+    }
+    #[inline(always)]
+    fn floor(self) -> F8 {
+        let mut r = self.0;
+        for x in &mut r {
+            *x = x.floor();
+        }
+        F8(r)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> F8 {
+        F8::sqrt(self)
+    }
+    #[inline(always)]
+    fn max(self, o: F8) -> F8 {
+        F8::max(self, o)
+    }
+    #[inline(always)]
+    fn cbrt_guess(self) -> F8 {
+        let mut r = self.0;
+        for x in &mut r {
+            *x = crate::montecarlo::cbrt_guess(*x);
+        }
+        F8(r)
+    }
+    #[inline(always)]
+    fn select_eq(self, k: f64, a: F8, b: F8) -> F8 {
+        let mut r = [0.0; WIDTH];
+        for j in 0..WIDTH {
+            r[j] = if self.0[j] == k { a.0[j] } else { b.0[j] };
+        }
+        F8(r)
     }
 }
 

@@ -30,7 +30,7 @@ use crate::geometry::Geometry;
 use crate::kinematics::inverse;
 use crate::math::{Mat6x48, Real, CHAINS, ERROR_SOURCES};
 use crate::montecarlo::{
-    draw_errors_from, report_from_sums, simulate_blocks, McReport, McSums, DRAWS_PER_TRIAL,
+    draw_errors_generic, report_from_sums, simulate_blocks, McReport, McSums, DRAWS_PER_TRIAL,
 };
 use crate::philox::{self, philox4x32_10_lanes};
 use crate::region::Region;
@@ -170,8 +170,9 @@ const UNIT_BLOCKS: usize = DRAWS_PER_TRIAL.div_ceil(4);
 
 /// The error vectors of the trials t0 .. t0 + `n` (n <= [`WIDTH`]) as lane values (lane j:
 /// trial t0 + j; lanes from n on zero): the Philox words of [`WIDTH`] trials at once
-/// ([`philox4x32_10_lanes`]), each lane's errors by [`draw_errors_from`] on its words, so
-/// every value is bit-identical to [`draw_errors`]'s.
+/// ([`philox4x32_10_lanes`]), then the draw formulas on lane values
+/// ([`draw_errors_generic`]), so every value is bit-identical to
+/// [`crate::montecarlo::draw_errors`]'s.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // lanes of several arrays side by side
 fn draw_lanes(budget: &ErrorBudget, key: [u32; 2], t0: u64, n: usize) -> [F8; ERROR_SOURCES] {
@@ -188,15 +189,14 @@ fn draw_lanes(budget: &ErrorBudget, key: [u32; 2], t0: u64, n: usize) -> [F8; ER
             }
         }
     }
-    let mut out = [F8::splat(0.0); ERROR_SOURCES];
-    for j in 0..n {
-        let mut d = 0;
-        let e = draw_errors_from(budget, || {
-            d += 1;
-            units[d - 1][j]
-        });
-        for (o, v) in out.iter_mut().zip(e) {
-            o.0[j] = v;
+    let mut d = 0;
+    let mut out = draw_errors_generic(budget, || {
+        d += 1;
+        F8(units[d - 1])
+    });
+    for o in &mut out {
+        for v in &mut o.0[n..] {
+            *v = 0.0;
         }
     }
     out
