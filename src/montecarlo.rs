@@ -198,6 +198,14 @@ pub fn draw_errors_from(
     draw_errors_generic(budget, next_unit)
 }
 
+/// A ball point of radius `r` from the next three uniforms (radius, z, azimuth). A function,
+/// not a closure, so that it inlines into the SIMD builds of the lane draws.
+#[inline(always)]
+fn next_ball<T: DrawArith>(r: Real, next_unit: &mut impl FnMut() -> T) -> [T; 3] {
+    let (a, b, c) = (next_unit(), next_unit(), next_unit());
+    ball_point(r, a, b, c)
+}
+
 /// [`draw_errors_from`] on any [`DrawArith`] (lanes of trials side by side: each lane's
 /// stream of uniforms in its lane).
 #[inline(always)]
@@ -213,20 +221,16 @@ pub fn draw_errors_generic<T: DrawArith>(
     for x in &mut e[columns::LINK..columns::LINK + CHAINS] {
         *x = c(budget.link) * (c(2.0) * next_unit() - c(1.0));
     }
-    let mut ball = |r: Real| {
-        let (a, b, cc) = (next_unit(), next_unit(), next_unit());
-        ball_point(r, a, b, cc)
-    };
     for i in 0..CHAINS {
         let k = columns::PLATFORM_JOINT + 3 * i;
-        e[k..k + 3].copy_from_slice(&ball(budget.platform_joint));
+        e[k..k + 3].copy_from_slice(&next_ball(budget.platform_joint, &mut next_unit));
     }
     for i in 0..CHAINS {
         let k = columns::BASE_JOINT + 3 * i;
-        e[k..k + 3].copy_from_slice(&ball(budget.base_joint));
+        e[k..k + 3].copy_from_slice(&next_ball(budget.base_joint, &mut next_unit));
     }
     for i in 0..CHAINS {
-        let p = ball(budget.rail_alignment);
+        let p = next_ball(budget.rail_alignment, &mut next_unit);
         let k = columns::BASE_JOINT + 3 * i;
         for m in 0..3 {
             e[k + m] = e[k + m] + p[m];
