@@ -323,6 +323,11 @@ fn every_kernel_build_equals_the_portable_one_and_the_scalar_path() {
                 k.name()
             );
         }
+        // The whole assessment, link clearances (region_links in each build) included.
+        let first = assessors[0].assess(d);
+        for (k, a) in kernels.iter().zip(&mut assessors).skip(1) {
+            assert_eq!(a.assess(d), first, "design {i}: {} assessment", k.name());
+        }
     }
     // Arbitrary poses (the eaf_grid path), lane by lane against the scalar eval_pose.
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
