@@ -363,9 +363,7 @@ impl Assessor {
         let below = p.limits.link_clearance;
         let links = || {
             let g = FlatGeometry::from_geometry(&geom);
-            census.map(|(_, points)| {
-                region_links_in(self.kernel, &g, &points, &self.rotations, below)
-            })
+            census.map(|(_, points)| region_links(&g, &points, &self.rotations, below))
         };
         Assessment::from_parts(
             census.map(|(c, _)| c),
@@ -386,64 +384,6 @@ impl Assessor {
 /// pose is asked only for distances below the region's running minima (a pose that comes no
 /// closer cannot change the result, which keeps the first pose of a tie).
 pub fn region_links(
-    g: &FlatGeometry,
-    points: &[V3],
-    rotations: &[[V3; 3]],
-    below: f64,
-) -> RegionLinkClearance {
-    region_links_in(Kernel::detect(), g, points, rotations, below)
-}
-
-/// [`region_links`] compiled for the given build (the portable one where the CPU cannot run
-/// it). Scalar code without fused operations: every build gives the same clearances.
-pub fn region_links_in(
-    kernel: Kernel,
-    g: &FlatGeometry,
-    points: &[V3],
-    rotations: &[[V3; 3]],
-    below: f64,
-) -> RegionLinkClearance {
-    #[cfg(target_arch = "x86_64")]
-    mod builds {
-        use super::*;
-        #[target_feature(enable = "avx2,fma")]
-        pub fn avx2(
-            g: &FlatGeometry,
-            points: &[V3],
-            rotations: &[[V3; 3]],
-            below: f64,
-        ) -> RegionLinkClearance {
-            region_links_generic(g, points, rotations, below)
-        }
-        #[target_feature(enable = "avx512f")]
-        pub fn avx512(
-            g: &FlatGeometry,
-            points: &[V3],
-            rotations: &[[V3; 3]],
-            below: f64,
-        ) -> RegionLinkClearance {
-            region_links_generic(g, points, rotations, below)
-        }
-    }
-    match kernel {
-        #[cfg(target_arch = "x86_64")]
-        Kernel::Avx2 if kernel.available() => {
-            // SAFETY: the CPU supports AVX2 and FMA (checked just above), the only requirement
-            // of a `#[target_feature(enable = "avx2,fma")]` function.
-            unsafe { builds::avx2(g, points, rotations, below) }
-        }
-        #[cfg(target_arch = "x86_64")]
-        Kernel::Avx512 if kernel.available() => {
-            // SAFETY: the CPU supports AVX-512F (checked just above), the only requirement of
-            // a `#[target_feature(enable = "avx512f")]` function.
-            unsafe { builds::avx512(g, points, rotations, below) }
-        }
-        _ => region_links_generic(g, points, rotations, below),
-    }
-}
-
-#[inline(always)]
-fn region_links_generic(
     g: &FlatGeometry,
     points: &[V3],
     rotations: &[[V3; 3]],
