@@ -316,3 +316,54 @@ fn count_verdict_changes_against_the_old_test() {
         kappas.last().unwrap_or(&0.0)
     );
 }
+
+/// The second tier of the fast verdict (kappa_F = ||G||_F ||G^-1||_F) never disagrees with
+/// the SVD where it decides: matrices U diag(sigma) V^T with random orthogonal U, V and
+/// condition numbers log-uniform over 1e3 .. 1e9 (around the 1e6 threshold), singular values
+/// spread geometrically or clustered at the ends. It decides most of them: only kappa within
+/// its factor-6 band around the threshold (kappa_F / 6 <= kappa <= kappa_F: kappa in about
+/// 1.65e5 .. 6.1e6, narrower for these spectra) needs the SVD.
+#[test]
+fn inverse_bound_tier_agrees_with_the_svd() {
+    use hsm_gpu::error_model::BoundVerdict;
+    use hsm_gpu::fast::inverse_bound_verdict;
+    use hsm_gpu::math::Mat6;
+    let mut r = rng(41);
+    let orthogonal = |r: &mut rand_xoshiro::Xoshiro256PlusPlus| {
+        Mat6::from_fn(|_, _| rand::Rng::random_range(r, -1.0..1.0))
+            .qr()
+            .q()
+    };
+    let (mut regular, mut singular, mut open) = (0, 0, 0);
+    for k in 0..4000 {
+        let kappa = 10f64.powf(rand::Rng::random_range(&mut r, 3.0..9.0));
+        let sigma: [f64; 6] = match k % 3 {
+            0 => std::array::from_fn(|i| kappa.powf(-(i as f64) / 5.0)),
+            1 => std::array::from_fn(|i| if i < 5 { 1.0 } else { 1.0 / kappa }),
+            _ => std::array::from_fn(|i| if i == 0 { 1.0 } else { 1.0 / kappa }),
+        };
+        let m = orthogonal(&mut r)
+            * Mat6::from_diagonal(&hsm_gpu::math::Vec6::from_column_slice(&sigma))
+            * orthogonal(&mut r).transpose();
+        let svd = condition_number(&m);
+        match inverse_bound_verdict(&m) {
+            BoundVerdict::Regular => {
+                regular += 1;
+                assert!(svd <= KAPPA_SINGULAR, "kappa {svd:e} called regular");
+            }
+            BoundVerdict::Singular => {
+                singular += 1;
+                assert!(svd > KAPPA_SINGULAR, "kappa {svd:e} called singular");
+            }
+            BoundVerdict::Undecided => {
+                open += 1;
+                assert!(
+                    svd > KAPPA_SINGULAR / 6.1 && svd < 6.2 * KAPPA_SINGULAR,
+                    "kappa {svd:e} left open"
+                );
+            }
+        }
+    }
+    eprintln!("{regular} regular, {singular} singular, {open} open of 4000");
+    assert!(regular > 1000 && singular > 1000 && open > 0 && open < 800);
+}

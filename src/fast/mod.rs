@@ -24,8 +24,8 @@ use crate::design::{Design, Problem, RegionSpec};
 use crate::engine::{check_pairs, Assessment, EafValue, Engine, PositionGrid, Precision};
 use crate::error::EngineError;
 use crate::error_model::{
-    bound_verdict, condition_number, scaled_plucker_matrix, BoundVerdict, KAPPA_SINGULAR,
-    SINGULAR_COS,
+    bound_verdict, condition_number, scaled_plucker_matrix, BoundVerdict, BOUND_MARGIN,
+    KAPPA_SINGULAR, SINGULAR_COS,
 };
 use crate::geometry::Geometry;
 use crate::kinematics::Pose;
@@ -121,7 +121,39 @@ pub fn platform_length(bp: &[V3; CHAINS]) -> f64 {
 /// rows of G (`[n_i, w_i]`) with the moment columns divided by `length`, as the reference does.
 pub fn svd_singular(rows: &[[f64; 6]; 6], length: f64) -> bool {
     let g = crate::math::Mat6::from_fn(|i, k| rows[i][k]);
-    !(condition_number(&scaled_plucker_matrix(&g, length)) <= KAPPA_SINGULAR)
+    let scaled = scaled_plucker_matrix(&g, length);
+    match inverse_bound_verdict(&scaled) {
+        BoundVerdict::Regular => false,
+        BoundVerdict::Singular => true,
+        BoundVerdict::Undecided => !(condition_number(&scaled) <= KAPPA_SINGULAR),
+    }
+}
+
+/// Largest Frobenius condition number [`inverse_bound_verdict`] trusts on the singular side:
+/// there the LU inverse's relative error, ~kappa * 1e-16, is still below 1e-3.
+const INVERSE_TRUSTED_KAPPA: f64 = 1e13;
+
+/// The second tier of the verdict, for the poses the determinant bounds leave open: kappa_F =
+/// ||G|| ||G^-1|| in the Frobenius norm, G^-1 by LU with partial pivoting (about a tenth of an
+/// SVD). Since ||A||_2 <= ||A||_F <= sqrt(6) ||A||_2 for a 6 x 6 matrix,
+/// `kappa_F / 6 <= kappa <= kappa_F`: regular when kappa_F clears [`KAPPA_SINGULAR`] by
+/// [`BOUND_MARGIN`], singular when kappa_F / 6 exceeds it by the margin (and kappa_F is small
+/// enough for the LU inverse to be accurate), else undecided (the SVD decides). The margin
+/// absorbs the inverse's rounding (relative ~kappa * eps, at most ~1e-10 near the threshold).
+pub fn inverse_bound_verdict(scaled: &crate::math::Mat6) -> BoundVerdict {
+    let Some(inv) = scaled.try_inverse() else {
+        return BoundVerdict::Undecided;
+    };
+    let kappa_f = scaled.norm() * inv.norm();
+    if !kappa_f.is_finite() {
+        BoundVerdict::Undecided
+    } else if kappa_f * BOUND_MARGIN <= KAPPA_SINGULAR {
+        BoundVerdict::Regular
+    } else if kappa_f / 6.0 > KAPPA_SINGULAR * BOUND_MARGIN && kappa_f < INVERSE_TRUSTED_KAPPA {
+        BoundVerdict::Singular
+    } else {
+        BoundVerdict::Undecided
+    }
 }
 
 /// The singularity verdict of the fast engines from what the elimination gives: min |c_i|, the
