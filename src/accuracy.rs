@@ -98,6 +98,18 @@ impl PoseStatus {
         }
     }
 
+    /// [`PoseStatus::at_position`] of the pose at `frame` of geometry `g` whose pose status is
+    /// `self`, for callers without the stroke verdict: the f64 inverse kinematics gives it,
+    /// asked only where it can matter (a singular pose).
+    pub fn at_position_of(self, g: &Geometry, frame: &Frame) -> PoseStatus {
+        match self {
+            PoseStatus::Singular => {
+                self.at_position(inverse_frame(g, frame).is_ok_and(|sol| sol.in_stroke))
+            }
+            s => s,
+        }
+    }
+
     /// Whether the IK has a solution.
     pub fn reachable(self) -> bool {
         !matches!(self, PoseStatus::Unreachable)

@@ -188,12 +188,21 @@ pub fn source_matrix(sol: &IkSolution, rotation: &Mat3) -> Mat6x48 {
     k
 }
 
-/// The error matrix E = J K, or `None` at a singular configuration.
-pub fn error_matrix(sol: &IkSolution, position: &Vec3, rotation: &Mat3) -> Option<Mat6x48> {
+/// The factors (J, K) of E = J K, or `None` at a singular configuration.
+pub fn error_factors(
+    sol: &IkSolution,
+    position: &Vec3,
+    rotation: &Mat3,
+) -> Option<(Mat6, Mat6x48)> {
     let g = plucker_matrix(sol, position);
     if is_singular(sol, &g) {
         return None;
     }
     let j = inverse_jacobian(sol, position).try_inverse()?;
-    Some(j * source_matrix(sol, rotation))
+    Some((j, source_matrix(sol, rotation)))
+}
+
+/// The error matrix E = J K, or `None` at a singular configuration.
+pub fn error_matrix(sol: &IkSolution, position: &Vec3, rotation: &Mat3) -> Option<Mat6x48> {
+    error_factors(sol, position, rotation).map(|(j, k)| j * k)
 }

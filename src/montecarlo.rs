@@ -7,10 +7,10 @@
 
 use crate::design::{ErrorBudget, Problem};
 use crate::error::AnalysisError;
-use crate::error_model::{columns, error_matrix};
+use crate::error_model::{columns, error_factors};
 use crate::geometry::Geometry;
 use crate::kinematics::inverse;
-use crate::math::{Mat6x48, Real, CHAINS, ERROR_SOURCES};
+use crate::math::{Mat6, Mat6x48, Real, CHAINS, ERROR_SOURCES};
 use crate::philox::{self, TrialStream};
 use crate::region::Region;
 use nalgebra::DMatrix;
@@ -241,6 +241,15 @@ pub fn draw_errors_generic<T: DrawArith>(
 
 /// The error matrices of every region pose of a problem.
 pub fn region_error_matrices(p: &Problem) -> Result<Vec<Mat6x48>, AnalysisError> {
+    Ok(region_error_factors(p)?
+        .into_iter()
+        .map(|(j, k)| j * k)
+        .collect())
+}
+
+/// The factors (J, K) of E = J K ([`error_factors`]) at every region pose of a problem, with
+/// the errors of [`region_error_matrices`].
+pub fn region_error_factors(p: &Problem) -> Result<Vec<(Mat6, Mat6x48)>, AnalysisError> {
     let g = Geometry::from_design(&p.design);
     let region = Region::new(&g, &p.region).ok_or(AnalysisError::NoRegion)?;
     region
@@ -252,7 +261,7 @@ pub fn region_error_matrices(p: &Problem) -> Result<Vec<Mat6x48>, AnalysisError>
                 index,
                 status: "unreachable".into(),
             })?;
-            error_matrix(&sol, &pose.position, &pose.rotation()).ok_or(
+            error_factors(&sol, &pose.position, &pose.rotation()).ok_or(
                 AnalysisError::PoseNotUsable {
                     index,
                     status: "singular".into(),

@@ -203,14 +203,7 @@ pub trait Engine: Send + Sync {
             .eaf_grid(std::slice::from_ref(design), &poses)?
             .iter()
             .zip(&poses)
-            .map(|(v, pose)| match v.status {
-                PoseStatus::Singular => {
-                    let in_stroke =
-                        crate::kinematics::inverse(&geometry, pose).is_ok_and(|sol| sol.in_stroke);
-                    v.status.at_position(in_stroke)
-                }
-                s => s,
-            })
+            .map(|(v, pose)| v.status.at_position_of(&geometry, &pose.into()))
             .collect())
     }
     /// [`Engine::position_statuses`] with, at every inside (ok) point, whether the largest 3

@@ -25,15 +25,12 @@ use super::kernel::Kernel;
 use super::lanes::{F8, WIDTH};
 use crate::design::{ErrorBudget, Problem};
 use crate::error::AnalysisError;
-use crate::error_model::{columns, error_matrix, inverse_jacobian, source_matrix};
-use crate::geometry::Geometry;
-use crate::kinematics::inverse;
+use crate::error_model::columns;
 use crate::math::{Mat6x48, Real, CHAINS, ERROR_SOURCES};
 use crate::montecarlo::{
     draw_errors_generic, report_from_sums, simulate_blocks, McReport, McSums, DRAWS_PER_TRIAL,
 };
 use crate::philox::{self, philox4x32_10_lanes};
-use crate::region::Region;
 
 /// Trials per pass over the poses: 8 lane batches, whose 48 error values (24 KiB) stay in L1.
 pub const SUB_BLOCK: usize = 8 * WIDTH;
@@ -68,29 +65,12 @@ impl PoseFactors {
 }
 
 /// The factors and the full E of every region pose of a problem (E for the analytic 3 sigma of
-/// the report), with the errors of [`crate::montecarlo::region_error_matrices`].
+/// the report), from [`crate::montecarlo::region_error_factors`] (its errors too).
 pub fn region_factors(p: &Problem) -> Result<(Vec<PoseFactors>, Vec<Mat6x48>), AnalysisError> {
-    let g = Geometry::from_design(&p.design);
-    let region = Region::new(&g, &p.region).ok_or(AnalysisError::NoRegion)?;
-    let mut factors = Vec::with_capacity(region.poses.len());
-    let mut es = Vec::with_capacity(region.poses.len());
-    for (index, pose) in region.poses.iter().enumerate() {
-        let unusable = |status: &str| AnalysisError::PoseNotUsable {
-            index,
-            status: status.into(),
-        };
-        let sol = inverse(&g, pose).map_err(|_| unusable("unreachable"))?;
-        let rotation = pose.rotation();
-        // The singularity verdict and E of the reference path; J and K as it forms them.
-        let e =
-            error_matrix(&sol, &pose.position, &rotation).ok_or_else(|| unusable("singular"))?;
-        let j = inverse_jacobian(&sol, &pose.position)
-            .try_inverse()
-            .ok_or_else(|| unusable("singular"))?;
-        factors.push(PoseFactors::new(&j, &source_matrix(&sol, &rotation)));
-        es.push(e);
-    }
-    Ok((factors, es))
+    Ok(crate::montecarlo::region_error_factors(p)?
+        .iter()
+        .map(|(j, k)| (PoseFactors::new(j, k), j * k))
+        .unzip())
 }
 
 /// Per pose and component, each lane's running sum, sum of squares and largest |dX|.

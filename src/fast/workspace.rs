@@ -287,21 +287,15 @@ impl Columns {
             let x = F8(std::array::from_fn(|j| {
                 grid.coordinate(0, (b * WIDTH + j).min(nx - 1))
             }));
-            let mut c = [ColumnChain {
-                d0: x,
-                ad0: x,
-                d0d0: x,
-            }; CHAINS];
-            for (i, c) in c.iter_mut().enumerate() {
+            xs.push(x);
+            chains.push(std::array::from_fn(|i| {
                 let d0 = x + F8::splat(rb[i][0] - g.a0[i][0]);
-                *c = ColumnChain {
+                ColumnChain {
                     d0,
                     ad0: F8::splat(g.a[i][0]) * d0,
                     d0d0: d0 * d0,
-                };
-            }
-            xs.push(x);
-            chains.push(c);
+                }
+            }));
         }
         Columns { xs, chains }
     }

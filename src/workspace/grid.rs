@@ -19,7 +19,7 @@ use crate::design::Design;
 use crate::engine::{EafValue, Engine, PositionGrid};
 use crate::error::EngineError;
 use crate::geometry::Geometry;
-use crate::kinematics::{inverse_frame, Frame, Pose};
+use crate::kinematics::{Frame, Pose};
 use crate::math::{Mat3, Real, Vec3};
 use rayon::prelude::*;
 
@@ -110,14 +110,11 @@ impl PointJob<'_> {
             .engine
             .eaf_grid(std::slice::from_ref(&self.design), &self.poses(points))?;
         for (v, p) in values.iter_mut().zip(points) {
-            if v.status == PoseStatus::Singular {
-                let frame = Frame {
-                    position: *p,
-                    rotation: self.rotation,
-                };
-                let in_stroke = inverse_frame(&self.geometry, &frame).is_ok_and(|s| s.in_stroke);
-                v.status = v.status.at_position(in_stroke);
-            }
+            let frame = Frame {
+                position: *p,
+                rotation: self.rotation,
+            };
+            v.status = v.status.at_position_of(&self.geometry, &frame);
         }
         Ok(values)
     }
