@@ -98,12 +98,12 @@ fn assess_gpu(c: &mut Criterion) {
 }
 
 /// The fast engine's parts on one thread: the census kernel alone ([`Assessor::census`]), the
-/// link rule alone ([`hsm_gpu::fast::region_links`] at the rule's limit) on 200 designs that
+/// link rule alone ([`hsm_gpu::fast::region_links_in`] at the rule's limit, scratch reused) on 200 designs that
 /// have a region, and one block of the CPU Monte Carlo: the E product
 /// ([`montecarlo::block_sums_stacked`], the reference's) and the fast engine's fused kernel
 /// ([`hsm_gpu::fast::montecarlo::block_sums`]), draws included.
 fn kernels(c: &mut Criterion) {
-    use hsm_gpu::fast::{region_links, region_rotations, Assessor, FlatGeometry};
+    use hsm_gpu::fast::{region_links_in, region_rotations, Assessor, FlatGeometry, LinkScratch};
     use hsm_gpu::geometry::Geometry;
     use hsm_gpu::montecarlo;
     use hsm_gpu::region::{centre_height, region_points};
@@ -142,13 +142,24 @@ fn kernels(c: &mut Criterion) {
         })
         .collect();
     let below = base.limits.link_clearance;
-    group.bench_function("region_links/200 designs", |b| {
-        b.iter(|| {
-            for (g, pts) in &inputs {
-                black_box(region_links(g, pts, &rotations, below));
-            }
-        })
-    });
+    let mut scratch = LinkScratch::default();
+    group.bench_function(
+        format!("region_links/{}/200 designs", Kernel::detect().name()),
+        |b| {
+            b.iter(|| {
+                for (g, pts) in &inputs {
+                    black_box(region_links_in(
+                        Kernel::detect(),
+                        g,
+                        pts,
+                        &rotations,
+                        below,
+                        &mut scratch,
+                    ));
+                }
+            })
+        },
+    );
     let es = montecarlo::region_error_matrices(&base).expect("the paper's design has a region");
     let stacked = montecarlo::stack(&es);
     group.throughput(Throughput::Elements(

@@ -230,7 +230,7 @@ pub fn link_clearance_flat(
 /// nearly touch (an absolute error of about sqrt(eps) |r| in the distance, ~1e-5 mm for metre
 /// sized segments at distance 0); at distances of a clearance limit it is exact to ~1e-12.
 #[inline(always)]
-fn distance2_known_lengths(r: &P3, d1: &P3, inv_a: f64, d2: &P3, inv_e: f64) -> f64 {
+pub fn distance2_known_lengths(r: &P3, d1: &P3, inv_a: f64, d2: &P3, inv_e: f64) -> f64 {
     let a = dot(d1, d1);
     let e = dot(d2, d2);
     let b = dot(d1, d2);
@@ -238,39 +238,86 @@ fn distance2_known_lengths(r: &P3, d1: &P3, inv_a: f64, d2: &P3, inv_e: f64) -> 
     let f = dot(d2, r);
     let rr = dot(r, r);
     let q = |s: f64, t: f64| rr + s * (s * a + 2.0 * (c - t * b)) + t * (t * e - 2.0 * f);
-    let mut best = q(0.0, (f * inv_e).clamp(0.0, 1.0));
-    best = best.min(q(1.0, ((f + b) * inv_e).clamp(0.0, 1.0)));
-    best = best.min(q((-c * inv_a).clamp(0.0, 1.0), 0.0));
-    best = best.min(q(((b - c) * inv_a).clamp(0.0, 1.0), 1.0));
-    let denom = a * e - b * b;
-    if denom > 0.0 {
-        let inv = 1.0 / denom;
-        let s = (b * f - c * e) * inv;
-        let t = (a * f - b * c) * inv;
-        if (0.0..=1.0).contains(&s) && (0.0..=1.0).contains(&t) {
-            best = best.min(q(s, t));
+    // Clamps and minima as compares and selects, one vector instruction each (f64::clamp and
+    // f64::min also order NaNs, which cost three); the same values for finite operands.
+    let unit = |x: f64| {
+        let x = if x > 0.0 { x } else { 0.0 };
+        if x < 1.0 {
+            x
+        } else {
+            1.0
         }
+    };
+    let least = |x: f64, y: f64| if y < x { y } else { x };
+    let mut best = q(0.0, unit(f * inv_e));
+    best = least(best, q(1.0, unit((f + b) * inv_e)));
+    best = least(best, q(unit(-c * inv_a), 0.0));
+    best = least(best, q(unit((b - c) * inv_a), 1.0));
+    // The interior candidate, by selects rather than branches (so that a loop of this over
+    // many poses vectorises); a zero or negative denominator (parallel segments) leaves s and
+    // t infinite or NaN, which fail the range test.
+    let denom = a * e - b * b;
+    let inv = 1.0 / denom;
+    let s = (b * f - c * e) * inv;
+    let t = (a * f - b * c) * inv;
+    let inside = denom > 0.0 && (0.0..=1.0).contains(&s) && (0.0..=1.0).contains(&t);
+    let interior = q(s, t);
+    best = if inside { least(best, interior) } else { best };
+    if best > 0.0 {
+        best
+    } else {
+        0.0
     }
-    best.max(0.0)
 }
 
-/// A design's rails prepared for the per-pose link interference of the fast census
-/// ([`Rails::link_clearance`]): start points, rail vectors lambda_max a_i, midpoints.
+/// A design's rails prepared for the link interference of the fast census
+/// ([`Rails::link_clearance`], [`crate::fast::links`]): start points, directions and rail
+/// vectors lambda_max a_i.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Rails {
     a0: [P3; CHAINS],
     a: [P3; CHAINS],
     d: [P3; CHAINS],
-    mid: [P3; CHAINS],
     /// 1 / |rail|^2 (0 for a zero stroke).
     inv_len2: f64,
-    /// Half the length of each rail, a hair long (see [`SAFE`]).
-    half_rail: [f64; CHAINS],
 }
 
-/// The order in which a link meets the other chains' rails and links: neighbours first, so
-/// that the running minimum is small early and the separating-axis test skips far pairs.
+/// The order in which a link meets the other chains' rails: neighbours first.
 const OTHERS: [usize; 5] = [1, 5, 2, 4, 3];
+
+/// How many pairs the link rule measures: each link against the other chains' rails and
+/// links.
+pub const LINK_PAIRS: usize = CHAINS * (CHAINS - 1) + CHAINS * (CHAINS - 1) / 2;
+
+/// One pair of the link rule: link `first` against the rail (`rail`) or the link of chain
+/// `second`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LinkPair {
+    pub first: usize,
+    pub second: usize,
+    pub rail: bool,
+}
+
+impl LinkPair {
+    /// Its bit in a `skip` mask.
+    pub fn bit(&self) -> u32 {
+        if self.rail {
+            Rails::rail_pair_bit(self.first, self.second)
+        } else {
+            Rails::link_pair_bit(self.first, self.second)
+        }
+    }
+}
+
+/// 1 / x for a squared length, 0 for a zero one (a zero-length segment).
+#[inline(always)]
+pub fn inverse_length2(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0 / x
+    } else {
+        0.0
+    }
+}
 
 impl Rails {
     /// From rail start points `a0`, unit directions `a` and the stroke.
@@ -281,153 +328,88 @@ impl Rails {
             a0: *a0,
             a: *a,
             d,
-            mid: std::array::from_fn(|i| at(&a0[i], &d[i], 0.5)),
             inv_len2: if len2 > 0.0 { 1.0 / len2 } else { 0.0 },
-            half_rail: d.map(|x| 0.5 * dot(&x, &x).sqrt() * SAFE),
         }
     }
 
     /// [`link_clearance_flat`] for this design's rails at one pose (slider positions `lambda`,
-    /// platform joints `b`): the same minima to ~1e-12 relative (see
-    /// [`distance2_known_lengths`]) and the same chains barring exact ties. Pairs that a
-    /// separating axis (the line of their midpoints) shows to be farther apart than the
-    /// running minimum are skipped. No allocation;
-    /// about 0.5 us of CPU per pose (45 pairs before pruning; the exact [`link_clearance_flat`]
-    /// takes about 1.3 us), so ~0.12 ms for a 243-pose region.
-    #[inline]
+    /// platform joints `b`): every pair of [`Rails::pairs`] measured by
+    /// [`distance2_known_lengths`], so the same minima to ~1e-12 relative and the same chains
+    /// barring exact ties. The region rule of the fast census ([`crate::fast::links`]) measures
+    /// the same pairs the same way, many poses at a time.
     pub fn link_clearance(&self, lambda: &[f64; CHAINS], b: &[P3; CHAINS]) -> LinkClearance {
-        self.link_clearance_below(lambda, b, f64::INFINITY)
-    }
-
-    /// [`Rails::link_clearance`] where only distances below `below` matter (the limit of the
-    /// rule): a pair the separating axis shows to be at least `below` apart is skipped, so a
-    /// measure with no pair closer than `below` reads exactly `below` (and its chains are 0, 0).
-    /// Below it the minima are exact as in [`Rails::link_clearance`]. The fast census asks with
-    /// the `link_clearance` limit: the verdict and a violation's numbers need nothing more, and
-    /// most pairs of a buildable design are far beyond the limit.
-    #[inline]
-    pub fn link_clearance_below(
-        &self,
-        lambda: &[f64; CHAINS],
-        b: &[P3; CHAINS],
-        below: f64,
-    ) -> LinkClearance {
-        self.link_clearance_under(lambda, b, [below, below], 0)
-    }
-
-    /// [`Rails::link_clearance_below`] with separate limits for the link-to-rail and the
-    /// link-to-link measure (`below = [rail, link]`) and the pairs of `skip` left out: bit
-    /// [`Rails::rail_pair_bit`]`(i, j)` and [`Rails::link_pair_bit`]`(i, j)`, set by the caller
-    /// only for pairs it has shown to be at least the limit apart (as [`Rails::region_skips`]
-    /// does), so the result is that of [`Rails::link_clearance_below`] wherever a measure comes
-    /// below its limit, and the limit itself (chains 0, 0) otherwise.
-    ///
-    /// Each pair is first tested by the spheres around the midpoints (half-lengths l / 2 and
-    /// lambda_max / 2: no root, no dot products with the segment vectors), then by the
-    /// separating axis, and only then measured.
-    #[inline]
-    pub fn link_clearance_under(
-        &self,
-        lambda: &[f64; CHAINS],
-        b: &[P3; CHAINS],
-        below: [f64; 2],
-        skip: u64,
-    ) -> LinkClearance {
         let slider: [P3; CHAINS] = std::array::from_fn(|i| at(&self.a0[i], &self.a[i], lambda[i]));
         let link: [P3; CHAINS] = std::array::from_fn(|i| sub(&b[i], &slider[i]));
-        let mid: [P3; CHAINS] = std::array::from_fn(|i| at(&slider[i], &link[i], 0.5));
-        let len2: [f64; CHAINS] = std::array::from_fn(|i| dot(&link[i], &link[i]));
-        let inv: [f64; CHAINS] = std::array::from_fn(|i| {
-            let x = len2[i];
-            if x > 0.0 {
-                1.0 / x
-            } else {
-                0.0
-            }
-        });
-        // Half-lengths (a hair long, so the sphere test stays conservative under rounding).
-        let half: [f64; CHAINS] = std::array::from_fn(|i| 0.5 * len2[i].sqrt() * SAFE);
+        let inv: [f64; CHAINS] = std::array::from_fn(|i| inverse_length2(dot(&link[i], &link[i])));
+        let mut best = [f64::INFINITY; 2];
         let mut out = LinkClearance::NONE;
-        // Squared running minima and their roots, starting at the limits.
-        let (mut rail_best, mut link_best) = (below[0] * below[0], below[1] * below[1]);
-        let (mut rail_root, mut link_root) = (below[0], below[1]);
-        // Sphere bound: distance >= |delta| - h1 - h2; then the separating-axis bound along
-        // the line of the midpoints: segment k projects onto u = delta / |delta| as an
-        // interval of half-width |v_k . u| / 2 (v_k the segment vector) around its midpoint,
-        // so distance >= |delta| - (|v1.delta| + |v2.delta|) / (2 |delta|). Skip when either
-        // exceeds the running minimum `root`.
-        let far = |m1: &P3, v1: &P3, h1: f64, m2: &P3, v2: &P3, h2: f64, root: f64| {
-            let delta = sub(m1, m2);
-            let n2 = dot(&delta, &delta);
-            let r = root * SAFE + h1 + h2;
-            if n2 > r * r {
-                return true;
-            }
-            let reach = 0.5 * (dot(v1, &delta).abs() + dot(v2, &delta).abs());
-            n2 - reach > root * n2.sqrt()
-        };
-        for i in 0..CHAINS {
-            for (k, o) in OTHERS.into_iter().enumerate() {
-                let j = (i + o) % CHAINS;
-                if skip & (1 << (5 * i + k)) != 0
-                    || far(
-                        &mid[i],
-                        &link[i],
-                        half[i],
-                        &self.mid[j],
-                        &self.d[j],
-                        self.half_rail[j],
-                        rail_root,
-                    )
-                {
-                    continue;
-                }
+        for p in Rails::pairs(0) {
+            let (i, j) = (p.first, p.second);
+            let (e2, slot, c) = if p.rail {
                 let r = sub(&slider[i], &self.a0[j]);
                 let e2 = distance2_known_lengths(&r, &link[i], inv[i], &self.d[j], self.inv_len2);
-                if e2 < rail_best {
-                    rail_best = e2;
-                    rail_root = e2.sqrt();
-                    out.link_rail = Clearance {
-                        distance: 0.0,
-                        first: i,
-                        second: j,
-                    };
-                }
-            }
-            for j in i + 1..CHAINS {
-                if skip & (1 << Rails::link_pair_bit(i, j)) != 0
-                    || far(
-                        &mid[i], &link[i], half[i], &mid[j], &link[j], half[j], link_root,
-                    )
-                {
-                    continue;
-                }
+                (e2, 0, &mut out.link_rail)
+            } else {
                 let r = sub(&slider[i], &slider[j]);
                 let e2 = distance2_known_lengths(&r, &link[i], inv[i], &link[j], inv[j]);
-                if e2 < link_best {
-                    link_best = e2;
-                    link_root = e2.sqrt();
-                    out.link_link = Clearance {
-                        distance: 0.0,
-                        first: i,
-                        second: j,
-                    };
-                }
+                (e2, 1, &mut out.link_link)
+            };
+            if e2 < best[slot] {
+                best[slot] = e2;
+                *c = Clearance {
+                    distance: e2.sqrt(),
+                    first: i,
+                    second: j,
+                };
             }
         }
-        out.link_rail.distance = rail_best.sqrt();
-        out.link_link.distance = link_best.sqrt();
         out
     }
 
-    /// The bit of [`Rails::link_clearance_under`]'s `skip` for link `i` against rail `j`.
+    /// Start point of rail `j`.
+    pub fn start(&self, j: usize) -> &P3 {
+        &self.a0[j]
+    }
+
+    /// Rail `j` as a vector (lambda_max a_j).
+    pub fn rail(&self, j: usize) -> &P3 {
+        &self.d[j]
+    }
+
+    /// 1 / |rail|^2 (0 for a zero stroke), the `inv_e` of a rail in [`distance2_known_lengths`].
+    pub fn inv_len2(&self) -> f64 {
+        self.inv_len2
+    }
+
+    /// The link-to-rail and link-to-link pairs whose bit is not set in `skip`, in the order
+    /// every fast path measures them (which decides between exact ties): for each link i,
+    /// the other chains' rails, neighbours first ([`OTHERS`]), then links j > i.
+    pub fn pairs(skip: u64) -> impl Iterator<Item = LinkPair> {
+        (0..CHAINS).flat_map(move |i| {
+            let rails = OTHERS.into_iter().map(move |o| LinkPair {
+                first: i,
+                second: (i + o) % CHAINS,
+                rail: true,
+            });
+            let links = (i + 1..CHAINS).map(move |j| LinkPair {
+                first: i,
+                second: j,
+                rail: false,
+            });
+            rails
+                .chain(links)
+                .filter(move |p| skip & (1u64 << p.bit()) == 0)
+        })
+    }
+
+    /// The bit of a `skip` mask ([`Rails::pairs`]) for link `i` against rail `j`.
     pub fn rail_pair_bit(i: usize, j: usize) -> u32 {
         let o = (j + CHAINS - i) % CHAINS;
         let k = OTHERS.iter().position(|&x| x == o).expect("another chain");
         (5 * i + k) as u32
     }
 
-    /// The bit of [`Rails::link_clearance_under`]'s `skip` for links `i` and `j` (i < j).
+    /// The bit of a `skip` mask ([`Rails::pairs`]) for links `i` and `j` (i < j).
     pub fn link_pair_bit(i: usize, j: usize) -> u32 {
         debug_assert!(i < j && j < CHAINS);
         // Pairs (i, j > i) in order: 30 + the number of pairs before row i, + (j - i - 1).
@@ -435,44 +417,53 @@ impl Rails {
     }
 
     /// The pairs that cannot come closer than `below` anywhere in a region, as a `skip` mask
-    /// for [`Rails::link_clearance_under`]: `lo[i]` and `hi[i]` bound every point of link `i`
+    /// for [`Rails::pairs`]: `lo[i]` and `hi[i]` bound every point of link `i`
     /// (its slider and platform joint) over the region's reachable poses, so its distance from
     /// rail `j` (or link `j`) is at least the distance of their axis-aligned boxes.
     pub fn region_skips(&self, lo: &[P3; CHAINS], hi: &[P3; CHAINS], below: [f64; 2]) -> u64 {
-        let gap2 = |alo: &P3, ahi: &P3, blo: &P3, bhi: &P3| {
-            (0..3)
-                .map(|c| {
-                    let g = (alo[c] - bhi[c]).max(blo[c] - ahi[c]).max(0.0);
-                    g * g
-                })
-                .sum::<f64>()
-        };
-        let lim = |x: f64| {
-            let r = x * SAFE;
-            r * r
-        };
         let mut skip = 0u64;
         for i in 0..CHAINS {
+            let link = (lo[i], hi[i]);
             for j in 0..CHAINS {
                 if j == i {
                     continue;
                 }
-                let end = at(&self.a0[j], &self.d[j], 1.0);
-                let rlo: P3 = std::array::from_fn(|c| self.a0[j][c].min(end[c]));
-                let rhi: P3 = std::array::from_fn(|c| self.a0[j][c].max(end[c]));
-                if gap2(&lo[i], &hi[i], &rlo, &rhi) > lim(below[0]) {
+                if boxes_apart(&link, &self.rail_box(j), below[0]) {
                     skip |= 1 << Rails::rail_pair_bit(i, j);
                 }
-                if j > i && gap2(&lo[i], &hi[i], &lo[j], &hi[j]) > lim(below[1]) {
+                if j > i && boxes_apart(&link, &(lo[j], hi[j]), below[1]) {
                     skip |= 1 << Rails::link_pair_bit(i, j);
                 }
             }
         }
         skip
     }
+
+    /// The box (lower and upper corner) of rail `j`.
+    pub fn rail_box(&self, j: usize) -> (P3, P3) {
+        let end = at(&self.a0[j], &self.d[j], 1.0);
+        (
+            std::array::from_fn(|c| self.a0[j][c].min(end[c])),
+            std::array::from_fn(|c| self.a0[j][c].max(end[c])),
+        )
+    }
 }
 
-/// Relative slack of the conservative skips of [`Rails::link_clearance_under`] (far above the
+/// Whether two axis-aligned boxes (lower and upper corners) are more than `below` apart (with
+/// the slack [`SAFE`], so that rounding in the boxes never makes the answer wrong).
+#[inline(always)]
+pub fn boxes_apart(a: &(P3, P3), b: &(P3, P3), below: f64) -> bool {
+    let gap2: f64 = (0..3)
+        .map(|c| {
+            let g = (a.0[c] - b.1[c]).max(b.0[c] - a.1[c]).max(0.0);
+            g * g
+        })
+        .sum();
+    let r = below * SAFE;
+    gap2 > r * r
+}
+
+/// Relative slack of the conservative skips of [`Rails::region_skips`] (far above the
 /// rounding of the bounds, far below any distance that matters).
 const SAFE: f64 = 1.0 + 1e-9;
 

@@ -337,3 +337,35 @@ fn fast_rails_form_matches_the_exact_link_clearance() {
     }
     assert!(compared > 243 * 2, "{compared} poses compared");
 }
+
+/// The pair order of the fast link rule: every link against the five other rails and the
+/// links after it, each pair once with its own skip bit, and a skip mask leaves out exactly
+/// its pairs.
+#[test]
+fn link_pairs_are_each_measured_once_and_skipped_by_their_bit() {
+    use hsm_gpu::collision::{Rails, LINK_PAIRS};
+    let all: Vec<_> = Rails::pairs(0).collect();
+    assert_eq!(all.len(), LINK_PAIRS);
+    assert_eq!(LINK_PAIRS, 45);
+    let mut bits: Vec<u32> = all.iter().map(|p| p.bit()).collect();
+    bits.sort_unstable();
+    bits.dedup();
+    assert_eq!(bits.len(), LINK_PAIRS);
+    assert!(bits.iter().all(|&b| b < 64));
+    for p in &all {
+        assert_ne!(p.first, p.second);
+        assert!(p.rail || p.first < p.second, "{p:?}");
+    }
+    assert_eq!(all.iter().filter(|p| p.rail).count(), 30);
+    let mut r = Xoshiro256PlusPlus::seed_from_u64(9);
+    for _ in 0..100 {
+        let skip: u64 = r.random();
+        let kept: Vec<_> = Rails::pairs(skip).collect();
+        let want: Vec<_> = all
+            .iter()
+            .copied()
+            .filter(|p| skip & (1 << p.bit()) == 0)
+            .collect();
+        assert_eq!(kept, want);
+    }
+}

@@ -451,3 +451,99 @@ fn one_and_two_threads_give_identical_results() {
         "eaf_pairs: 1 thread vs 2 threads"
     );
 }
+
+/// The fast link rule ([`region_links_in`], every kernel build) against the reference
+/// `region_link_clearance` (every pair measured at every pose by the exact segment distance):
+/// below the limit the same minimum (its square to 1e-9 (1 + d^2) mm^2: the quadratic form of
+/// the fast rule loses digits where links nearly touch), at a pose and pair that attain it
+/// (exact ties may be broken differently); otherwise the limit itself. Limits from the rule's 50 mm to
+/// infinity, so that the pruning by boxes and by the running minimum is exercised both ways.
+/// Every build gives the portable build's result bit for bit.
+#[test]
+fn region_links_equal_the_reference_below_the_limit() {
+    use hsm_gpu::collision::{region_link_clearance, segment_distance, Clearance};
+    use hsm_gpu::fast::{region_links_in, region_rotations, LinkScratch};
+    use hsm_gpu::kinematics::inverse;
+    let b = base();
+    let rotations = region_rotations(&b.region);
+    let kernels = Kernel::available_kernels();
+    let mut scratch = LinkScratch::default();
+    let (mut below_seen, mut limit_seen) = (0, 0);
+    for (n, d) in designs(60).iter().enumerate() {
+        let g = Geometry::from_design(d);
+        let Some(region) = Region::new(&g, &b.region) else {
+            continue;
+        };
+        let flat = FlatGeometry::from_geometry(&g);
+        let points: Vec<[f64; 3]> = region
+            .poses
+            .iter()
+            .step_by(rotations.len())
+            .map(|p| [p.position.x, p.position.y, p.position.z])
+            .collect();
+        let want = region_link_clearance(&g, &region);
+        for below in [50.0, 150.0, 400.0, 1000.0, f64::INFINITY] {
+            let got = region_links_in(
+                Kernel::Portable,
+                &flat,
+                &points,
+                &rotations,
+                below,
+                &mut scratch,
+            );
+            for &k in &kernels {
+                let other = region_links_in(k, &flat, &points, &rotations, below, &mut scratch);
+                assert_eq!(other, got, "design {n}, limit {below}: {} build", k.name());
+            }
+            assert_eq!(got.unreachable, want.unreachable, "design {n}");
+            let pose_distance = |pose: usize, c: &Clearance, rail: bool| {
+                let sol = inverse(&g, &region.poses[pose]).expect("a reachable pose");
+                let (i, j) = (c.first, c.second);
+                let slider = |k: usize| g.a0[k] + sol.lambda[k] * g.a[k];
+                if rail {
+                    let end = g.a0[j] + g.lambda_max * g.a[j];
+                    segment_distance(&slider(i), &sol.b[i], &g.a0[j], &end).distance
+                } else {
+                    segment_distance(&slider(i), &sol.b[i], &slider(j), &sol.b[j]).distance
+                }
+            };
+            for (what, rail, x, y, pose) in [
+                (
+                    "link-rail",
+                    true,
+                    want.link_rail,
+                    got.link_rail,
+                    got.link_rail_pose,
+                ),
+                (
+                    "link-link",
+                    false,
+                    want.link_link,
+                    got.link_link,
+                    got.link_link_pose,
+                ),
+            ] {
+                if x.distance < below {
+                    below_seen += 1;
+                    let close = |a: f64, b: f64| (a * a - b * b).abs() <= 1e-9 * (1.0 + a * a);
+                    assert!(
+                        close(x.distance, y.distance),
+                        "design {n}, limit {below}, {what}: reference {x:?}, fast {y:?}"
+                    );
+                    let at = pose_distance(pose, &y, rail);
+                    assert!(
+                        close(at, y.distance),
+                        "design {n}, limit {below}, {what}: fast {y:?} at pose {pose}, where that pair is {at}"
+                    );
+                } else {
+                    limit_seen += 1;
+                    assert_eq!(y.distance, below, "design {n}, {what}: reference {x:?}");
+                }
+            }
+        }
+    }
+    assert!(
+        below_seen > 200 && limit_seen > 200,
+        "{below_seen} measured, {limit_seen} at the limit"
+    );
+}

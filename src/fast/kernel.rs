@@ -550,6 +550,8 @@ macro_rules! multiversion {
     };
 }
 
+pub(crate) use multiversion;
+
 multiversion! {
     /// The census of one design (its geometry and region points) with the given build (the
     /// portable one where the CPU cannot run it); `t` is scratch space for the region.

@@ -18,7 +18,6 @@
 //! scalar path, which takes an SVD.
 
 use crate::accuracy::{GeafResult, PoseStatus};
-use crate::collision::{Rails, RegionLinkClearance};
 use crate::constraints::static_violations;
 use crate::design::{Design, Problem, RegionSpec};
 use crate::engine::{check_pairs, Assessment, EafValue, Engine, PositionGrid, Precision};
@@ -37,10 +36,12 @@ use rayon::prelude::*;
 pub mod exact;
 pub mod kernel;
 pub mod lanes;
+pub mod links;
 pub mod montecarlo;
 pub mod workspace;
 
 pub use kernel::{Kernel, RegionTables, LANES};
+pub use links::{region_links, region_links_in, LinkScratch};
 
 /// A 3-vector as a plain array.
 pub type V3 = [f64; 3];
@@ -353,6 +354,7 @@ pub struct Assessor {
     base: Problem,
     kernel: Kernel,
     tables: RegionTables,
+    links: LinkScratch,
     rotations: Vec<[V3; 3]>,
 }
 
@@ -364,6 +366,7 @@ impl Assessor {
             base: *base,
             kernel,
             tables: RegionTables::new(&rotations, 9),
+            links: LinkScratch::default(),
             rotations,
         }
     }
@@ -395,7 +398,16 @@ impl Assessor {
         let below = p.limits.link_clearance;
         let links = || {
             let g = FlatGeometry::from_geometry(&geom);
-            census.map(|(_, points)| region_links(&g, &points, &self.rotations, below))
+            census.map(|(_, points)| {
+                region_links_in(
+                    self.kernel,
+                    &g,
+                    &points,
+                    &self.rotations,
+                    below,
+                    &mut self.links,
+                )
+            })
         };
         Assessment::from_parts(
             census.map(|(c, _)| c),
@@ -404,77 +416,6 @@ impl Assessor {
             below,
         )
     }
-}
-
-/// The link clearances of a design over its region (`points` x `rotations`, in
-/// [`crate::region::Region`] order), by [`Rails::link_clearance_under`] at every reachable
-/// pose: the fast census's form of [`crate::collision::region_link_clearance`], exact below
-/// `below` (the rule's limit), reading `below` where no pair comes closer.
-///
-/// The inverse kinematics of every pose comes first; the boxes of each link over the region
-/// then rule out the pairs that are never within `below` ([`Rails::region_skips`]), and each
-/// pose is asked only for distances below the region's running minima (a pose that comes no
-/// closer cannot change the result, which keeps the first pose of a tie).
-pub fn region_links(
-    g: &FlatGeometry,
-    points: &[V3],
-    rotations: &[[V3; 3]],
-    below: f64,
-) -> RegionLinkClearance {
-    let rails = Rails::new(&g.a0, &g.a, g.lambda_max);
-    let rbs: Vec<[V3; CHAINS]> = rotations
-        .iter()
-        .map(|r| g.bp.each_ref().map(|b| mat_vec(r, b)))
-        .collect();
-    let mut poses: Vec<Option<([f64; CHAINS], [V3; CHAINS])>> =
-        Vec::with_capacity(points.len() * rbs.len());
-    let mut lo = [[f64::INFINITY; 3]; CHAINS];
-    let mut hi = [[f64::NEG_INFINITY; 3]; CHAINS];
-    for oc in points {
-        for rb in &rbs {
-            let mut lambda = [0.0; CHAINS];
-            let mut b = [[0.0; 3]; CHAINS];
-            let mut reachable = true;
-            for i in 0..CHAINS {
-                b[i] = [oc[0] + rb[i][0], oc[1] + rb[i][1], oc[2] + rb[i][2]];
-                let dd = [
-                    b[i][0] - g.a0[i][0],
-                    b[i][1] - g.a0[i][1],
-                    b[i][2] - g.a0[i][2],
-                ];
-                let ad = dot(&g.a[i], &dd);
-                let disc = ad * ad - dot(&dd, &dd) + g.l * g.l;
-                if !(disc >= 0.0) {
-                    reachable = false;
-                    break;
-                }
-                lambda[i] = ad - disc.sqrt();
-            }
-            if reachable {
-                for i in 0..CHAINS {
-                    for c in 0..3 {
-                        let s = g.a0[i][c] + lambda[i] * g.a[i][c];
-                        lo[i][c] = lo[i][c].min(s).min(b[i][c]);
-                        hi[i][c] = hi[i][c].max(s).max(b[i][c]);
-                    }
-                }
-            }
-            poses.push(reachable.then_some((lambda, b)));
-        }
-    }
-    let skip = rails.region_skips(&lo, &hi, [below, below]);
-    let mut out = RegionLinkClearance::NONE;
-    for (k, p) in poses.iter().enumerate() {
-        let c = p.as_ref().map(|(lambda, b)| {
-            let limits = [
-                below.min(out.link_rail.distance),
-                below.min(out.link_link.distance),
-            ];
-            rails.link_clearance_under(lambda, b, limits, skip)
-        });
-        out.record(k, c.as_ref());
-    }
-    out
 }
 
 /// Region census of one design by the scalar [`eval_pose`] (the batched kernel's yardstick).

@@ -1,0 +1,342 @@
+//! The link rule of the fast census over a design's region ([`region_links`]): the
+//! smallest distance of a link from another chain's rail and from another link, exact below the
+//! rule's limit, many poses at a time.
+//!
+//! The work is laid out by pose, structure-of-arrays, so that each step is one loop over the
+//! region's poses that LLVM vectorises (and that [`region_links_in`] compiles for the kernel's
+//! SIMD builds):
+//! 1. the inverse kinematics of every chain at every pose (the sliders' travel);
+//! 2. a box around each link at each region point (over the point's rotations: its platform
+//!    joints' box is the point plus that of the rotated joint, its slider's the rail between
+//!    the extreme travels), and their union over the region, which rules out the pairs that
+//!    are never within the limit ([`Rails::region_skips`]);
+//! 3. the exact squared distance of each remaining pair at every pose
+//!    ([`distance2_known_lengths`]) but at the points where the pair's boxes are farther apart
+//!    than the limit ([`boxes_apart`]), and per pose the smallest of the rail and the link
+//!    pairs;
+//! 4. the region minimum, in pose order, visiting only the poses whose smallest distance is
+//!    below the running minimum (no other pose can change it).
+//!
+//! Step 4 keeps the result of measuring every pose in turn ([`Rails::link_clearance`] with the
+//! running minimum as the limit): the first pose of a tie, at a pose the first pair of
+//! [`Rails::pairs`], the limit itself (chains 0, 0) where nothing comes closer. The kernel
+//! builds give bit-identical results (no fused multiply-adds; tested).
+
+use super::kernel::{Kernel, LANES};
+use super::{mat_vec, FlatGeometry, V3};
+use crate::collision::{
+    boxes_apart, distance2_known_lengths, inverse_length2, Clearance, LinkClearance, LinkPair,
+    Rails, RegionLinkClearance, LINK_PAIRS,
+};
+use crate::math::CHAINS;
+
+/// Scratch space of [`region_links_in`], reused from design to design (its size follows the
+/// region's pose count). Poses are indexed `p = k * nr + r` for point k and rotation r, with
+/// `nr` the rotation count rounded up to whole [`LANES`], so that every loop runs in whole
+/// vectors; the padding rotations repeat rotation 0 and count as unreachable.
+#[derive(Debug, Clone, Default)]
+pub struct LinkScratch {
+    /// `rb[(3 i + c) * nr + r]`: component c of R_r B'_i.
+    rb: Vec<f64>,
+    /// `lambda[i * npad + p]`: slider i's travel at pose p (NaN where chain i has no root).
+    lambda: Vec<f64>,
+    /// Whether every chain has a root at pose p (npad = nr times the point count).
+    reach: Vec<bool>,
+    /// `e2[q * npad + p]`: squared distance of the q-th measured pair at pose p.
+    e2: Vec<f64>,
+    /// `boxes[i * points + k]`: the box of link i over the rotations at point k (None where
+    /// chain i has no root there).
+    boxes: Vec<Option<([f64; 3], [f64; 3])>>,
+    /// `least[k][p]`: the smallest e2 of the link-to-rail (k = 0) and link-to-link (k = 1)
+    /// pairs at pose p.
+    least: [Vec<f64>; 2],
+}
+
+/// The smallest and largest of `v` (of whole [`LANES`]), NaNs left out (infinite, reversed,
+/// for none): compares and selects, which vectorise.
+#[inline(always)]
+fn range(v: &[f64]) -> (f64, f64) {
+    let mut lo = [f64::INFINITY; LANES];
+    let mut hi = [f64::NEG_INFINITY; LANES];
+    for vs in v.chunks_exact(LANES) {
+        for j in 0..LANES {
+            let x = vs[j];
+            lo[j] = if x < lo[j] { x } else { lo[j] };
+            hi[j] = if x > hi[j] { x } else { hi[j] };
+        }
+    }
+    (
+        lo.into_iter().fold(f64::INFINITY, f64::min),
+        hi.into_iter().fold(f64::NEG_INFINITY, f64::max),
+    )
+}
+
+/// Three consecutive rows of length `n` from `v[at..]`.
+#[inline(always)]
+fn rows3(v: &[f64], at: usize, n: usize) -> [&[f64]; 3] {
+    [&v[at..][..n], &v[at + n..][..n], &v[at + 2 * n..][..n]]
+}
+
+/// Slider S = A0 + lambda a and link vector B - S (B = OC + R B', `rb` = R B') of one chain.
+#[inline(always)]
+fn link_at(a0: &V3, a: &V3, lambda: f64, oc: &V3, rb: [f64; 3]) -> (V3, V3) {
+    let s = [
+        a0[0] + lambda * a[0],
+        a0[1] + lambda * a[1],
+        a0[2] + lambda * a[2],
+    ];
+    let v = [
+        oc[0] + rb[0] - s[0],
+        oc[1] + rb[1] - s[1],
+        oc[2] + rb[2] - s[2],
+    ];
+    (s, v)
+}
+
+#[inline(always)]
+fn links_generic<const N: usize>(
+    g: &FlatGeometry,
+    points: &[V3],
+    rotations: &[[V3; 3]],
+    below: f64,
+    s: &mut LinkScratch,
+) -> RegionLinkClearance {
+    let nrot = rotations.len();
+    let npose = nrot * points.len();
+    let mut out = RegionLinkClearance::NONE;
+    if npose == 0 {
+        return out;
+    }
+    let rails = Rails::new(&g.a0, &g.a, g.lambda_max);
+    let nr = nrot.next_multiple_of(LANES);
+    let npad = nr * points.len();
+    s.rb.resize(3 * CHAINS * nr, 0.0);
+    for r in 0..nr {
+        let rot = &rotations[if r < nrot { r } else { 0 }];
+        for (i, bp) in g.bp.iter().enumerate() {
+            for (c, x) in mat_vec(rot, bp).into_iter().enumerate() {
+                s.rb[(3 * i + c) * nr + r] = x;
+            }
+        }
+    }
+    // 1. Inverse kinematics (B_i - A0_i as (OC + R B'_i) - A0_i, as in the census kernel).
+    s.lambda.resize(CHAINS * npad, 0.0);
+    s.reach.clear();
+    s.reach.resize(npad, true);
+    for k in 0..points.len() {
+        s.reach[k * nr + nrot..][..nr - nrot].fill(false);
+    }
+    let l2 = g.l * g.l;
+    for i in 0..CHAINS {
+        let (a, a0) = (&g.a[i], &g.a0[i]);
+        let [rx, ry, rz] = rows3(&s.rb, 3 * i * nr, nr);
+        for (k, oc) in points.iter().enumerate() {
+            let lam = &mut s.lambda[i * npad + k * nr..][..nr];
+            let reach = &mut s.reach[k * nr..][..nr];
+            for r in 0..nr {
+                let d = [
+                    oc[0] + rx[r] - a0[0],
+                    oc[1] + ry[r] - a0[1],
+                    oc[2] + rz[r] - a0[2],
+                ];
+                let ad = a[0] * d[0] + a[1] * d[1] + a[2] * d[2];
+                let disc = ad * ad - (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) + l2;
+                let real = disc >= 0.0;
+                lam[r] = if real { ad - disc.sqrt() } else { f64::NAN };
+                reach[r] &= real;
+            }
+        }
+    }
+    // 2. Boxes. Rounding is monotone, so the box of fl(OC + R B'_i) over a point's rotations
+    // is fl(OC + box of R B'_i), and that of fl(A0 + lambda a) is spanned by the extreme
+    // travels: exactly the boxes of the computed points.
+    if !s.reach.contains(&true) {
+        out.unreachable = npose;
+        return out;
+    }
+    let mut lo = [[0.0; 3]; CHAINS];
+    let mut hi = [[0.0; 3]; CHAINS];
+    s.boxes.clear();
+    for i in 0..CHAINS {
+        // Rotations beyond nrot repeat rotation 0.
+        let rbox: [(f64, f64); 3] = std::array::from_fn(|c| range(&s.rb[(3 * i + c) * nr..][..nr]));
+        // The link at each point: its sliders over the point's rotations (where chain i has a
+        // root, the unreachable poses included, so the box is if anything too large: still a
+        // bound) and its platform joints OC + R B'_i. None where chain i has no root there.
+        for oc in points {
+            let k = s.boxes.len() % points.len();
+            let (lmin, lmax) = range(&s.lambda[i * npad + k * nr..][..nr]);
+            let b = (lmin <= lmax).then(|| {
+                let mut b = ([0.0; 3], [0.0; 3]);
+                for c in 0..3 {
+                    let s0 = g.a0[i][c] + lmin * g.a[i][c];
+                    let s1 = g.a0[i][c] + lmax * g.a[i][c];
+                    b.0[c] = (oc[c] + rbox[c].0).min(s0).min(s1);
+                    b.1[c] = (oc[c] + rbox[c].1).max(s0).max(s1);
+                }
+                b
+            });
+            s.boxes.push(b);
+        }
+        // Over the region: the union (some pose is reachable, so every chain has a root
+        // somewhere); the platform joints' box is that of the points plus rbox.
+        let (mut l, mut h) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        for b in s.boxes[i * points.len()..].iter().flatten() {
+            for c in 0..3 {
+                l[c] = l[c].min(b.0[c]);
+                h[c] = h[c].max(b.1[c]);
+            }
+        }
+        (lo[i], hi[i]) = (l, h);
+    }
+    let skip = rails.region_skips(&lo, &hi, [below, below]);
+    let mut pairs = [LinkPair {
+        first: 0,
+        second: 0,
+        rail: true,
+    }; LINK_PAIRS];
+    let mut npairs = 0;
+    for p in Rails::pairs(skip) {
+        pairs[npairs] = p;
+        npairs += 1;
+    }
+    let pairs = &pairs[..npairs];
+    // 3. Each pair's distance, its links' sliders S_i and vectors B_i - S_i formed on the way.
+    // Every link is l long (to rounding, at a pose with a root; the others are never read),
+    // so 1 / |B_i - S_i|^2 is 1 / l^2: the candidates' parameters move by ~1e-16 relative,
+    // which changes the distances at second order only.
+    let inv_l2 = inverse_length2(l2);
+    s.e2.resize(npairs * npad, 0.0);
+    for k in &mut s.least {
+        k.clear();
+        k.resize(npad, f64::INFINITY);
+    }
+    let (lambda, rb) = (&s.lambda, &s.rb);
+    let chain = |i: usize| {
+        let rbi = rows3(rb, 3 * i * nr, nr);
+        (&g.a0[i], &g.a[i], &lambda[i * npad..][..npad], rbi)
+    };
+    for (q, pair) in pairs.iter().enumerate() {
+        let (a0i, ai, lami, [xi, yi, zi]) = chain(pair.first);
+        let e2 = &mut s.e2[q * npad..][..npad];
+        let least = &mut s.least[usize::from(!pair.rail)][..npad];
+        let j = pair.second;
+        let boxes = &s.boxes;
+        // Whether the pair is more than `below` apart at every rotation of point k (its
+        // distances there are then never read, but set to infinity).
+        let rail_box = rails.rail_box(j);
+        let apart = |k: usize| {
+            let other = if pair.rail {
+                Some(rail_box)
+            } else {
+                boxes[j * points.len() + k]
+            };
+            match (boxes[pair.first * points.len() + k], other) {
+                (Some(a), Some(b)) => boxes_apart(&a, &b, below),
+                _ => true,
+            }
+        };
+        if pair.rail {
+            let (start, rail, inv_rail) = (*rails.start(j), *rails.rail(j), rails.inv_len2());
+            for (k, oc) in points.iter().enumerate() {
+                let at = k * nr;
+                let lami = &lami[at..][..nr];
+                let (e2, least) = (&mut e2[at..][..nr], &mut least[at..][..nr]);
+                if apart(k) {
+                    e2.fill(f64::INFINITY);
+                    continue;
+                }
+                for r in 0..nr {
+                    let (si, vi) = link_at(a0i, ai, lami[r], oc, [xi[r], yi[r], zi[r]]);
+                    let d = [si[0] - start[0], si[1] - start[1], si[2] - start[2]];
+                    let x = distance2_known_lengths(&d, &vi, inv_l2, &rail, inv_rail);
+                    e2[r] = x;
+                    least[r] = if x < least[r] { x } else { least[r] };
+                }
+            }
+        } else {
+            let (a0j, aj, lamj, [xj, yj, zj]) = chain(j);
+            for (k, oc) in points.iter().enumerate() {
+                let at = k * nr;
+                let (lami, lamj) = (&lami[at..][..nr], &lamj[at..][..nr]);
+                let (e2, least) = (&mut e2[at..][..nr], &mut least[at..][..nr]);
+                if apart(k) {
+                    e2.fill(f64::INFINITY);
+                    continue;
+                }
+                for r in 0..nr {
+                    let (si, vi) = link_at(a0i, ai, lami[r], oc, [xi[r], yi[r], zi[r]]);
+                    let (sj, vj) = link_at(a0j, aj, lamj[r], oc, [xj[r], yj[r], zj[r]]);
+                    let d = [si[0] - sj[0], si[1] - sj[1], si[2] - sj[2]];
+                    let x = distance2_known_lengths(&d, &vi, inv_l2, &vj, inv_l2);
+                    e2[r] = x;
+                    least[r] = if x < least[r] { x } else { least[r] };
+                }
+            }
+        }
+    }
+    // 4. The region minimum in pose order.
+    for (k, r) in (0..points.len()).flat_map(|k| (0..nrot).map(move |r| (k, r))) {
+        let (p, pose) = (k * nr + r, k * nrot + r);
+        if !s.reach[p] {
+            out.record(pose, None);
+            continue;
+        }
+        let limit = [
+            below.min(out.link_rail.distance),
+            below.min(out.link_link.distance),
+        ];
+        let mut best = limit.map(|x| x * x);
+        let first = out.link_rail.distance == f64::INFINITY;
+        if !first && !(s.least[0][p] < best[0]) && !(s.least[1][p] < best[1]) {
+            continue;
+        }
+        let mut c = LinkClearance::NONE;
+        for (q, pair) in pairs.iter().enumerate() {
+            let e2 = s.e2[q * npad + p];
+            let slot = usize::from(!pair.rail);
+            if e2 < best[slot] {
+                best[slot] = e2;
+                let m = if pair.rail {
+                    &mut c.link_rail
+                } else {
+                    &mut c.link_link
+                };
+                *m = Clearance {
+                    distance: 0.0,
+                    first: pair.first,
+                    second: pair.second,
+                };
+            }
+        }
+        c.link_rail.distance = best[0].sqrt();
+        c.link_link.distance = best[1].sqrt();
+        out.record(pose, Some(&c));
+    }
+    out
+}
+
+super::kernel::multiversion! {
+    /// The link clearances of a design over its region (`points` x `rotations`, in
+    /// [`crate::region::Region`] order) with the given kernel build: the fast census's form of
+    /// [`crate::collision::region_link_clearance`], exact below `below` (the rule's limit),
+    /// reading `below` where no pair comes closer (see the module notes); `s` is scratch.
+    pub fn region_links_in(g: &FlatGeometry, points: &[V3], rotations: &[[V3; 3]], below: f64, s: &mut LinkScratch) -> RegionLinkClearance = links_generic;
+}
+
+/// [`region_links_in`] with the best build and fresh scratch space.
+pub fn region_links(
+    g: &FlatGeometry,
+    points: &[V3],
+    rotations: &[[V3; 3]],
+    below: f64,
+) -> RegionLinkClearance {
+    region_links_in(
+        Kernel::detect(),
+        g,
+        points,
+        rotations,
+        below,
+        &mut LinkScratch::default(),
+    )
+}
