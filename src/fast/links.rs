@@ -163,8 +163,7 @@ fn links_generic<const N: usize>(
         // The link at each point: its sliders over the point's rotations (where chain i has a
         // root, the unreachable poses included, so the box is if anything too large: still a
         // bound) and its platform joints OC + R B'_i. None where chain i has no root there.
-        for oc in points {
-            let k = s.boxes.len() % points.len();
+        for (k, oc) in points.iter().enumerate() {
             let (lmin, lmax) = range(&s.lambda[i * npad + k * nr..][..nr]);
             let b = (lmin <= lmax).then(|| {
                 let mut b = ([0.0; 3], [0.0; 3]);
