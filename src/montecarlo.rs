@@ -107,33 +107,33 @@ pub fn cbrt_unit<T: DrawArith>(u: T) -> T {
     y - (y * y * y - u) / (c(3.0) * y * y)
 }
 
+/// The coefficients (-1)^(k+1) / (first + 2k)! of a Taylor series in steps of x^2, from
+/// x^first.
+const fn alternating_taylor<const N: usize>(first: usize) -> [Real; N] {
+    let mut c = [0.0; N];
+    // first!
+    let mut f = 1.0;
+    let mut n = 2;
+    while n <= first {
+        f *= n as Real;
+        n += 1;
+    }
+    let mut k = 0;
+    while k < N {
+        // (first + 2k)!
+        if k > 0 {
+            let n = first + 2 * k;
+            f = f * ((n - 1) as Real) * (n as Real);
+        }
+        c[k] = if k % 2 == 0 { -1.0 / f } else { 1.0 / f };
+        k += 1;
+    }
+    c
+}
+
 /// Taylor coefficients of sin x (x^3, x^5, .., x^17) and cos x (x^2, .., x^18).
-const SIN_TAYLOR: [Real; 8] = {
-    let mut c = [0.0; 8];
-    let mut f = 1.0;
-    let mut k = 0;
-    while k < 8 {
-        // (2k + 3)!
-        let n = 2 * k + 3;
-        f = f * ((n - 1) as Real) * (n as Real);
-        c[k] = if k % 2 == 0 { -1.0 / f } else { 1.0 / f };
-        k += 1;
-    }
-    c
-};
-const COS_TAYLOR: [Real; 9] = {
-    let mut c = [0.0; 9];
-    let mut f = 1.0;
-    let mut k = 0;
-    while k < 9 {
-        // (2k + 2)!
-        let n = 2 * k + 2;
-        f = f * ((n - 1) as Real) * (n as Real);
-        c[k] = if k % 2 == 0 { -1.0 / f } else { 1.0 / f };
-        k += 1;
-    }
-    c
-};
+const SIN_TAYLOR: [Real; 8] = alternating_taylor(3);
+const COS_TAYLOR: [Real; 9] = alternating_taylor(2);
 
 /// (sin 2 pi u, cos 2 pi u) for u in [0, 1], to a few 1e-16: the nearest quarter turn q / 4
 /// is taken off exactly (u - q / 4 is exact, Sterbenz), the rest, |2 pi f| <= pi / 4, goes to

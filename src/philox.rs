@@ -16,27 +16,15 @@ fn mulhilo(a: u32, b: u32) -> (u32, u32) {
     ((p >> 32) as u32, p as u32)
 }
 
-/// One Philox4x32 block with 10 rounds.
+/// One Philox4x32 block with 10 rounds ([`philox4x32_10_lanes`] of one lane).
 #[inline]
 pub fn philox4x32_10(counter: [u32; 4], key: [u32; 2]) -> [u32; 4] {
-    let mut c = counter;
-    let mut k = key;
-    for round in 0..10 {
-        if round > 0 {
-            k[0] = k[0].wrapping_add(W0);
-            k[1] = k[1].wrapping_add(W1);
-        }
-        let (hi0, lo0) = mulhilo(M0, c[0]);
-        let (hi1, lo1) = mulhilo(M1, c[2]);
-        c = [hi1 ^ c[1] ^ k[0], lo1, hi0 ^ c[3] ^ k[1], lo0];
-    }
-    c
+    philox4x32_10_lanes(counter.map(|w| [w]), key).map(|[w]| w)
 }
 
-/// [`philox4x32_10`] of `N` counters side by side: `counter[w][j]` is word w of lane j's
-/// counter, and so is the result. Written lane by lane so that the vectoriser maps the lanes
-/// to SIMD lanes (32 x 32 -> 64-bit multiplies); bit-identical to `N` calls of
-/// [`philox4x32_10`].
+/// Philox4x32-10 of `N` counters side by side: `counter[w][j]` is word w of lane j's counter,
+/// and so is the result. Written lane by lane so that the vectoriser maps the lanes to SIMD
+/// lanes (32 x 32 -> 64-bit multiplies); each lane is [`philox4x32_10`] of its counter.
 #[inline(always)]
 pub fn philox4x32_10_lanes<const N: usize>(counter: [[u32; N]; 4], key: [u32; 2]) -> [[u32; N]; 4] {
     let mut c = counter;
@@ -48,12 +36,12 @@ pub fn philox4x32_10_lanes<const N: usize>(counter: [[u32; N]; 4], key: [u32; 2]
         }
         let mut next = [[0u32; N]; 4];
         for j in 0..N {
-            let p0 = M0 as u64 * c[0][j] as u64;
-            let p1 = M1 as u64 * c[2][j] as u64;
-            next[0][j] = (p1 >> 32) as u32 ^ c[1][j] ^ k[0];
-            next[1][j] = p1 as u32;
-            next[2][j] = (p0 >> 32) as u32 ^ c[3][j] ^ k[1];
-            next[3][j] = p0 as u32;
+            let (hi0, lo0) = mulhilo(M0, c[0][j]);
+            let (hi1, lo1) = mulhilo(M1, c[2][j]);
+            next[0][j] = hi1 ^ c[1][j] ^ k[0];
+            next[1][j] = lo1;
+            next[2][j] = hi0 ^ c[3][j] ^ k[1];
+            next[3][j] = lo0;
         }
         c = next;
     }

@@ -468,7 +468,7 @@ pub enum Kernel {
     Portable,
     /// AVX2 and FMA (x86-64).
     Avx2,
-    /// AVX-512F (x86-64).
+    /// AVX-512F with FMA (x86-64; every AVX-512 CPU has FMA).
     Avx512,
 }
 
@@ -483,7 +483,9 @@ impl Kernel {
             #[cfg(target_arch = "x86_64")]
             Kernel::Avx2 => is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma"),
             #[cfg(target_arch = "x86_64")]
-            Kernel::Avx512 => is_x86_feature_detected!("avx512f"),
+            Kernel::Avx512 => {
+                is_x86_feature_detected!("avx512f") && is_x86_feature_detected!("fma")
+            }
             #[cfg(not(target_arch = "x86_64"))]
             _ => false,
         }
@@ -515,20 +517,27 @@ impl Kernel {
 
 /// Generates the multiversioned entry points of one generic function: a portable one and, on
 /// x86-64, `#[target_feature]` builds that are only called after [`Kernel::available`] said yes.
+/// `= f;` calls `f::<LANES>` in every build; `= portable, simd;` names the instance of the
+/// portable build and that of the SIMD builds (the Monte Carlo's fused multiply-adds).
 macro_rules! multiversion {
-    ($(#[$doc:meta])* pub fn $name:ident($($arg:ident: $ty:ty),*) -> $ret:ty = $generic:ident;) => {
+    ($(#[$doc:meta])* $vis:vis fn $name:ident($($arg:ident: $ty:ty),*) -> $ret:ty = $generic:ident;) => {
+        $crate::fast::kernel::multiversion! {
+            $(#[$doc])* $vis fn $name($($arg: $ty),*) -> $ret = $generic::<LANES>, $generic::<LANES>;
+        }
+    };
+    ($(#[$doc:meta])* $vis:vis fn $name:ident($($arg:ident: $ty:ty),*) -> $ret:ty = $portable:expr, $simd:expr;) => {
         $(#[$doc])*
-        pub fn $name(kernel: Kernel, $($arg: $ty),*) -> $ret {
+        $vis fn $name(kernel: Kernel, $($arg: $ty),*) -> $ret {
             #[cfg(target_arch = "x86_64")]
             mod builds {
                 use super::*;
                 #[target_feature(enable = "avx2,fma")]
                 pub fn avx2($($arg: $ty),*) -> $ret {
-                    $generic::<LANES>($($arg),*)
+                    ($simd)($($arg),*)
                 }
-                #[target_feature(enable = "avx512f")]
+                #[target_feature(enable = "avx512f,fma")]
                 pub fn avx512($($arg: $ty),*) -> $ret {
-                    $generic::<LANES>($($arg),*)
+                    ($simd)($($arg),*)
                 }
             }
             match kernel {
@@ -540,11 +549,11 @@ macro_rules! multiversion {
                 }
                 #[cfg(target_arch = "x86_64")]
                 Kernel::Avx512 if kernel.available() => {
-                    // SAFETY: the CPU supports AVX-512F (checked just above), the only
-                    // requirement of a `#[target_feature(enable = "avx512f")]` function.
+                    // SAFETY: the CPU supports AVX-512F and FMA (checked just above), the only
+                    // requirement of a `#[target_feature(enable = "avx512f,fma")]` function.
                     unsafe { builds::avx512($($arg),*) }
                 }
-                _ => $generic::<LANES>($($arg),*),
+                _ => ($portable)($($arg),*),
             }
         }
     };

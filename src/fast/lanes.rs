@@ -28,6 +28,11 @@ pub struct F8(pub [f64; WIDTH]);
 pub struct M8(pub [u64; WIDTH]);
 
 #[inline(always)]
+fn map1(a: F8, f: impl Fn(f64) -> f64) -> F8 {
+    F8(a.0.map(f))
+}
+
+#[inline(always)]
 fn map2(a: F8, b: F8, f: impl Fn(f64, f64) -> f64) -> F8 {
     let mut r = [0.0; WIDTH];
     for j in 0..WIDTH {
@@ -55,21 +60,13 @@ impl F8 {
     /// Lane-wise square root.
     #[inline(always)]
     pub fn sqrt(self) -> F8 {
-        let mut r = self.0;
-        for x in &mut r {
-            *x = x.sqrt();
-        }
-        F8(r)
+        map1(self, f64::sqrt)
     }
 
     /// Lane-wise |x|.
     #[inline(always)]
     pub fn abs(self) -> F8 {
-        let mut r = self.0;
-        for x in &mut r {
-            *x = x.abs();
-        }
-        F8(r)
+        map1(self, f64::abs)
     }
 
     /// Lane-wise `if self > o { self } else { o }` (the other operand where either is NaN).
@@ -173,11 +170,7 @@ impl crate::montecarlo::DrawArith for F8 {
     }
     #[inline(always)]
     fn floor(self) -> F8 {
-        let mut r = self.0;
-        for x in &mut r {
-            *x = x.floor();
-        }
-        F8(r)
+        map1(self, f64::floor)
     }
     #[inline(always)]
     fn sqrt(self) -> F8 {
@@ -189,11 +182,7 @@ impl crate::montecarlo::DrawArith for F8 {
     }
     #[inline(always)]
     fn cbrt_guess(self) -> F8 {
-        let mut r = self.0;
-        for x in &mut r {
-            *x = crate::montecarlo::cbrt_guess(*x);
-        }
-        F8(r)
+        map1(self, crate::montecarlo::cbrt_guess)
     }
     #[inline(always)]
     fn select_eq(self, k: f64, a: F8, b: F8) -> F8 {
@@ -209,11 +198,7 @@ impl Neg for F8 {
     type Output = F8;
     #[inline(always)]
     fn neg(self) -> F8 {
-        let mut r = self.0;
-        for x in &mut r {
-            *x = -*x;
-        }
-        F8(r)
+        map1(self, |x| -x)
     }
 }
 

@@ -227,56 +227,11 @@ fn block_generic<const FUSED: bool>(
     }
 }
 
-/// The sums of the trials [first, first + count) at every pose (the block of
-/// [`crate::montecarlo::block_sums`]) with the given build (the portable one where the CPU
-/// cannot run it).
-pub fn block_sums(
-    kernel: Kernel,
-    factors: &[PoseFactors],
-    budget: &ErrorBudget,
-    seed: u64,
-    first: u64,
-    count: u64,
-) -> McSums {
-    #[cfg(target_arch = "x86_64")]
-    mod builds {
-        use super::*;
-        #[target_feature(enable = "avx2,fma")]
-        pub fn avx2(
-            factors: &[PoseFactors],
-            budget: &ErrorBudget,
-            seed: u64,
-            first: u64,
-            count: u64,
-        ) -> McSums {
-            block_generic::<true>(factors, budget, seed, first, count)
-        }
-        #[target_feature(enable = "avx512f,fma")]
-        pub fn avx512(
-            factors: &[PoseFactors],
-            budget: &ErrorBudget,
-            seed: u64,
-            first: u64,
-            count: u64,
-        ) -> McSums {
-            block_generic::<true>(factors, budget, seed, first, count)
-        }
-    }
-    match kernel {
-        #[cfg(target_arch = "x86_64")]
-        Kernel::Avx2 if kernel.available() => {
-            // SAFETY: the CPU supports AVX2 and FMA (checked just above), the only requirement
-            // of a `#[target_feature(enable = "avx2,fma")]` function.
-            unsafe { builds::avx2(factors, budget, seed, first, count) }
-        }
-        #[cfg(target_arch = "x86_64")]
-        Kernel::Avx512 if kernel.available() && is_x86_feature_detected!("fma") => {
-            // SAFETY: the CPU supports AVX-512F and FMA (checked just above), the only
-            // requirement of a `#[target_feature(enable = "avx512f,fma")]` function.
-            unsafe { builds::avx512(factors, budget, seed, first, count) }
-        }
-        _ => block_generic::<false>(factors, budget, seed, first, count),
-    }
+super::kernel::multiversion! {
+    /// The sums of the trials [first, first + count) at every pose (the block of
+    /// [`crate::montecarlo::block_sums`]) with the given build (the portable one where the CPU
+    /// cannot run it).
+    pub fn block_sums(factors: &[PoseFactors], budget: &ErrorBudget, seed: u64, first: u64, count: u64) -> McSums = block_generic::<false>, block_generic::<true>;
 }
 
 /// The Monte Carlo report of a problem on the fast kernel (the blocks on rayon's current pool).

@@ -457,57 +457,9 @@ fn batch(
     codes
 }
 
-/// [`rows_generic`] with the given build (the portable one where the CPU cannot run it).
-fn grid_rows(
-    kernel: Kernel,
-    g: &FlatGeometry,
-    rb: &[V3; CHAINS],
-    grid: &PositionGrid,
-    columns: &Columns,
-    first_row: usize,
-    out: &mut [u8],
-) {
-    #[cfg(target_arch = "x86_64")]
-    mod builds {
-        use super::*;
-        #[target_feature(enable = "avx2,fma")]
-        pub fn avx2(
-            g: &FlatGeometry,
-            rb: &[V3; CHAINS],
-            grid: &PositionGrid,
-            columns: &Columns,
-            first_row: usize,
-            out: &mut [u8],
-        ) {
-            rows_generic(g, rb, grid, columns, first_row, out)
-        }
-        #[target_feature(enable = "avx512f")]
-        pub fn avx512(
-            g: &FlatGeometry,
-            rb: &[V3; CHAINS],
-            grid: &PositionGrid,
-            columns: &Columns,
-            first_row: usize,
-            out: &mut [u8],
-        ) {
-            rows_generic(g, rb, grid, columns, first_row, out)
-        }
-    }
-    match kernel {
-        #[cfg(target_arch = "x86_64")]
-        Kernel::Avx2 if kernel.available() => {
-            // SAFETY: the CPU supports AVX2 and FMA (checked just above), the only requirement
-            // of a `#[target_feature(enable = "avx2,fma")]` function.
-            unsafe { builds::avx2(g, rb, grid, columns, first_row, out) }
-        }
-        #[cfg(target_arch = "x86_64")]
-        Kernel::Avx512 if kernel.available() => {
-            // SAFETY: the CPU supports AVX-512F (checked just above), the only requirement of
-            // a `#[target_feature(enable = "avx512f")]` function.
-            unsafe { builds::avx512(g, rb, grid, columns, first_row, out) }
-        }
-        _ => rows_generic(g, rb, grid, columns, first_row, out),
-    }
+super::kernel::multiversion! {
+    /// [`rows_generic`] with the given build (the portable one where the CPU cannot run it).
+    fn grid_rows(g: &FlatGeometry, rb: &[V3; CHAINS], grid: &PositionGrid, columns: &Columns, first_row: usize, out: &mut [u8]) -> () = rows_generic, rows_generic;
 }
 
 #[cfg(test)]
