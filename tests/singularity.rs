@@ -367,3 +367,37 @@ fn inverse_bound_tier_agrees_with_the_svd() {
     eprintln!("{regular} regular, {singular} singular, {open} open of 4000");
     assert!(regular > 1000 && singular > 1000 && open > 0 && open < 800);
 }
+
+/// The second tier's inverse ([`hsm_gpu::fast::inverse_frobenius2`], Gauss-Jordan with partial
+/// pivoting) gives the squared Frobenius norm of the library's LU inverse on random matrices
+/// (entries of both signs and mixed scales, as in G) to 1e-14 kappa_F relative (both inverses
+/// carry a relative error of about kappa eps), and None where a column is zero.
+#[test]
+fn gauss_jordan_inverse_norm_equals_the_lu_inverse() {
+    use hsm_gpu::fast::inverse_frobenius2;
+    use hsm_gpu::math::Mat6;
+    let mut r = rng(43);
+    for k in 0..2000 {
+        let scale = [1.0, 1.0, 1.0, 100.0, 100.0, 100.0];
+        let rows: [[f64; 6]; 6] = std::array::from_fn(|_| {
+            std::array::from_fn(|c| scale[(c + k) % 6] * rand::Rng::random_range(&mut r, -1.0..1.0))
+        });
+        let m = Mat6::from_fn(|i, c| rows[i][c]);
+        let want = m
+            .try_inverse()
+            .expect("a random matrix is regular")
+            .norm_squared();
+        let got = inverse_frobenius2(&rows).expect("regular");
+        let kappa_f = (m.norm_squared() * want).sqrt();
+        assert!(
+            (got / want - 1.0).abs() < 1e-14 * kappa_f,
+            "matrix {k}: {got:e} vs {want:e}, kappa_F {kappa_f:e}"
+        );
+    }
+    let mut rows = [[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]; 6];
+    for (i, row) in rows.iter_mut().enumerate() {
+        row[i] += 10.0;
+        row[2] = 0.0;
+    }
+    assert_eq!(inverse_frobenius2(&rows), None);
+}

@@ -96,10 +96,14 @@ pub mod code {
     pub const SINGULAR: u64 = 2;
     /// Some slider outside [0, lambda_max].
     pub const OUT_OF_STROKE: u64 = 4;
-    /// The division-free determinant cannot be trusted (a singular matrix, in practice), or the
-    /// condition-number bounds cannot decide the singularity verdict: the lane must be recomputed by [`super::super::eval_pose_pivoting`]. Never in a finished
+    /// The division-free determinant cannot be trusted (a singular matrix, in practice): the
+    /// lane must be recomputed by [`super::super::eval_pose_pivoting`]. Never in a finished
     /// result.
     pub const RECOMPUTE: u64 = 8;
+    /// The determinant is trusted but its condition-number bounds cannot decide the
+    /// singularity verdict: the second tier ([`super::super::svd_singular`]) must decide it on
+    /// the lane's rows of G. Never in a finished result.
+    pub const UNDECIDED: u64 = 16;
 }
 
 /// One lane's result.
@@ -114,6 +118,13 @@ pub struct Lane {
 }
 
 /// One chain of [`eval_lane`]: inverse kinematics and row `I` of G.
+///
+/// The slim form of the pose arithmetic: with |a_i| = 1 and n_i = (d - lambda a_i) / l, the
+/// cosine c_i = a_i . n_i is (a_i . d - lambda) / l = sqrt(disc) / l, so c_i^2 + 3 is
+/// disc / l^2 + 3 and the Type I test is on sqrt(disc) (no product with a_i, no |c_i|); and
+/// |n_i| = l / l = 1, so the force block's squared Frobenius norm is 6 (no sum). Both are
+/// exact up to the rounding of |a_i| and of n_i, relative ~1e-16, far inside the margins of the
+/// verdicts ([`crate::error_model::BOUND_MARGIN`]).
 #[inline(always)]
 fn chain<const I: usize>(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS], s: &mut LaneState) {
     let a = &g.a[I];
@@ -127,7 +138,8 @@ fn chain<const I: usize>(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS], s: &mut L
     let disc = ad * ad - (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) + g.l * g.l;
     let real = disc >= 0.0;
     s.reachable &= real;
-    let lambda = ad - sel(real, disc, 0.0).sqrt();
+    let root = sel(real, disc, 0.0).sqrt();
+    let lambda = ad - root;
     let e = sel(-lambda > s.excess, -lambda, s.excess);
     let over = lambda - g.lambda_max;
     s.excess = sel(over > e, over, e);
@@ -137,17 +149,15 @@ fn chain<const I: usize>(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS], s: &mut L
         (d[1] - lambda * a[1]) * inv_l,
         (d[2] - lambda * a[2]) * inv_l,
     ];
-    let c = a[0] * n[0] + a[1] * n[1] + a[2] * n[2];
-    let ac = c.abs();
-    s.min_c = sel(ac < s.min_c, ac, s.min_c);
-    s.num *= c * c + 3.0;
+    // c_i = root / l >= 0
+    s.min_root = sel(root < s.min_root, root, s.min_root);
+    s.num *= disc * (inv_l * inv_l) + 3.0;
     // n x (OC - B_i) = (R B'_i) x n
     let w = [
         b[1] * n[2] - b[2] * n[1],
         b[2] * n[0] - b[0] * n[2],
         b[0] * n[1] - b[1] * n[0],
     ];
-    s.nn += n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
     s.ww += w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
     s.m[I] = [n[0], n[1], n[2], w[0], w[1], w[2]];
 }
@@ -157,11 +167,10 @@ struct LaneState {
     m: [[f64; 6]; 6],
     reachable: bool,
     num: f64,
-    /// Sum of |n_i|^2 (the force block of G, squared Frobenius norm).
-    nn: f64,
     /// Sum of |n_i x B_iC|^2 (the moment block, mm^2).
     ww: f64,
-    min_c: f64,
+    /// Smallest sqrt(disc_i) = l |c_i|.
+    min_root: f64,
     excess: f64,
 }
 
@@ -173,9 +182,8 @@ pub fn eval_lane(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> Lane {
         m: [[0.0; 6]; 6],
         reachable: true,
         num: 1.0,
-        nn: 0.0,
         ww: 0.0,
-        min_c: f64::INFINITY,
+        min_root: f64::INFINITY,
         excess: 0.0,
     };
     chain::<0>(g, oc, rb, &mut s);
@@ -186,14 +194,16 @@ pub fn eval_lane(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> Lane {
     chain::<5>(g, oc, rb, &mut s);
     let (inv_det, trusted) = abs_inv_det6(&mut s.m);
     // The unit-free verdict on G with its moment columns divided by the platform length L:
-    // F^2 = sum |n_i|^2 + sum |w_i|^2 / L^2, 1/|det| scaled by L^3. Type I, or the lower bound
+    // F^2 = sum |n_i|^2 + sum |w_i|^2 / L^2 = 6 + sum |w_i|^2 / L^2, 1/|det| scaled by L^3. Type I, or the lower bound
     // on kappa far above the threshold: singular; the upper bound below it: regular; neither
     // (a pose with kappa near the threshold, rare): the lane is recomputed by the scalar path,
     // whose verdict takes an SVD there.
     let len = g.platform_length;
-    let (bound_regular, bound_singular) =
-        bound_flags(s.nn + s.ww / (len * len), inv_det * (len * len * len));
-    let type1 = !(s.min_c >= SINGULAR_COS);
+    let (bound_regular, bound_singular) = bound_flags(
+        CHAINS as f64 + s.ww / (len * len),
+        inv_det * (len * len * len),
+    );
+    let type1 = !(s.min_root >= SINGULAR_COS * g.l);
     let singular = type1 || bound_singular;
     let undecided = !type1 && !bound_regular && !bound_singular;
     let e = s.num.sqrt() * inv_det;
@@ -202,7 +212,8 @@ pub fn eval_lane(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> Lane {
     let code = (!s.reachable as u64) * code::UNREACHABLE
         + (singular as u64) * code::SINGULAR
         + (!in_stroke as u64) * code::OUT_OF_STROKE
-        + ((!trusted || undecided) as u64) * code::RECOMPUTE;
+        + (!trusted as u64) * code::RECOMPUTE
+        + (undecided as u64) * code::UNDECIDED;
     Lane {
         code,
         eaf,
@@ -291,19 +302,29 @@ pub fn eval_batch<const N: usize>(g: &FlatGeometry, b: &Batch<N>) -> LaneOut<N> 
         out.eaf[j] = r.eaf;
         out.excess[j] = r.excess;
     }
-    // The rare lanes the division-free determinant cannot handle (reachable ones only: the
-    // others are unreachable whatever the determinant).
+    // The rare lanes the kernel cannot finish (reachable ones only: the others are unreachable
+    // whatever the determinant): an untrusted division-free determinant, recomputed by the
+    // pivoting elimination, or an open verdict, decided by the second tier.
     for j in 0..N {
-        if out.code[j] & (code::RECOMPUTE | code::UNREACHABLE) == code::RECOMPUTE {
-            let oc = [b.oc[0][j], b.oc[1][j], b.oc[2][j]];
-            let mut rb = [[0.0; 3]; CHAINS];
-            for (r, src) in rb.iter_mut().zip(&b.rb) {
-                *r = [src[0][j], src[1][j], src[2][j]];
-            }
+        let c = out.code[j];
+        if c & code::UNREACHABLE != 0 || c & (code::RECOMPUTE | code::UNDECIDED) == 0 {
+            continue;
+        }
+        let oc = [b.oc[0][j], b.oc[1][j], b.oc[2][j]];
+        let mut rb = [[0.0; 3]; CHAINS];
+        for (r, src) in rb.iter_mut().zip(&b.rb) {
+            *r = [src[0][j], src[1][j], src[2][j]];
+        }
+        if c & code::RECOMPUTE != 0 {
             let r = Lane::from_pose_eval(&super::eval_pose_pivoting(g, &oc, &rb));
             out.code[j] = r.code;
             out.eaf[j] = r.eaf;
             out.excess[j] = r.excess;
+        } else {
+            let rows = super::chains(g, &oc, &rb).expect("a reachable lane").rows;
+            let singular = super::svd_singular(&rows, g.platform_length);
+            out.code[j] = (c & !code::UNDECIDED) | ((singular as u64) * code::SINGULAR);
+            out.eaf[j] = sel(singular, f64::INFINITY, out.eaf[j]);
         }
     }
     out

@@ -8,7 +8,8 @@
 //! 9 region points) into reusable tables, and runs the kernel over them. [`eval_pose`] is the
 //! kernel's arithmetic on a single pose (used for `eaf_pairs`); [`eval_pose_pivoting`] is the
 //! ordinary elimination with partial pivoting and divisions ([`det6`]), the kernel's fallback
-//! where its division-free determinant cannot be trusted or its singularity bounds cannot decide.
+//! where its division-free determinant cannot be trusted; where only its singularity bounds
+//! cannot decide, the lane's rows ([`chains`]) go to the second tier ([`svd_singular`]).
 //!
 //! The singularity verdict ([`singular_verdict`]) is the reference's
 //! ([`crate::error_model::is_singular`]): Type I when some |c_i| < SINGULAR_COS, Type II when the
@@ -118,34 +119,115 @@ pub fn platform_length(bp: &[V3; CHAINS]) -> f64 {
     (sum / CHAINS as f64).sqrt()
 }
 
-/// The exact Type II verdict where the bounds cannot decide: the SVD condition number of the
-/// rows of G (`[n_i, w_i]`) with the moment columns divided by `length`, as the reference does.
+/// The exact Type II verdict where the bounds cannot decide: the condition number of the rows
+/// of G (`[n_i, w_i]`) with the moment columns divided by `length`, as the reference takes it
+/// ([`scaled_plucker_matrix`]): by [`inverse_bound_verdict`] where it decides, else by the SVD.
 pub fn svd_singular(rows: &[[f64; 6]; 6], length: f64) -> bool {
-    let g = crate::math::Mat6::from_fn(|i, k| rows[i][k]);
-    let scaled = scaled_plucker_matrix(&g, length);
-    match inverse_bound_verdict(&scaled) {
+    let scaled = rows.map(|r| {
+        [
+            r[0],
+            r[1],
+            r[2],
+            r[3] / length,
+            r[4] / length,
+            r[5] / length,
+        ]
+    });
+    match inverse_bound_verdict_of(&scaled) {
         BoundVerdict::Regular => false,
         BoundVerdict::Singular => true,
-        BoundVerdict::Undecided => !(condition_number(&scaled) <= KAPPA_SINGULAR),
+        BoundVerdict::Undecided => {
+            let g = crate::math::Mat6::from_fn(|i, k| rows[i][k]);
+            !(condition_number(&scaled_plucker_matrix(&g, length)) <= KAPPA_SINGULAR)
+        }
     }
 }
 
 /// Largest Frobenius condition number [`inverse_bound_verdict`] trusts on the singular side:
-/// there the LU inverse's relative error, ~kappa * 1e-16, is still below 1e-3.
+/// there the inverse's relative error, ~kappa * 1e-16, is still below 1e-3.
 const INVERSE_TRUSTED_KAPPA: f64 = 1e13;
 
+/// One Gauss-Jordan step of [`inverse_frobenius2`] at column `K` on `m` and the inverse being
+/// built, `inv`: partial pivoting, the pivot row scaled to a unit pivot, column `K` cleared in
+/// every other row. False where the pivot is zero or not finite.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // rows r and K side by side, as in the maths
+fn gauss_jordan_step<const K: usize>(m: &mut [[f64; 6]; 6], inv: &mut [[f64; 6]; 6]) -> bool {
+    let mut p = K;
+    for r in K + 1..6 {
+        if m[r][K].abs() > m[p][K].abs() {
+            p = r;
+        }
+    }
+    let pivot = m[p][K];
+    if !(pivot != 0.0 && pivot.is_finite()) {
+        return false;
+    }
+    m.swap(p, K);
+    inv.swap(p, K);
+    let ip = 1.0 / pivot;
+    for c in K + 1..6 {
+        m[K][c] *= ip;
+    }
+    for c in 0..6 {
+        inv[K][c] *= ip;
+    }
+    let (mk, ik) = (m[K], inv[K]);
+    for r in 0..6 {
+        if r == K {
+            continue;
+        }
+        let f = m[r][K];
+        for c in K + 1..6 {
+            m[r][c] -= f * mk[c];
+        }
+        for c in 0..6 {
+            inv[r][c] -= f * ik[c];
+        }
+    }
+    true
+}
+
+/// ||A^-1||_F^2 of a 6x6 matrix (rows), by Gauss-Jordan elimination with partial pivoting
+/// (unrolled on arrays: a fraction of the time of the library's LU inverse, which the kernel's
+/// rare open verdicts used to take); None where a pivot is zero or not finite.
+pub fn inverse_frobenius2(a: &[[f64; 6]; 6]) -> Option<f64> {
+    let mut m = *a;
+    let mut inv = [[0.0f64; 6]; 6];
+    for (k, row) in inv.iter_mut().enumerate() {
+        row[k] = 1.0;
+    }
+    let ok = gauss_jordan_step::<0>(&mut m, &mut inv)
+        && gauss_jordan_step::<1>(&mut m, &mut inv)
+        && gauss_jordan_step::<2>(&mut m, &mut inv)
+        && gauss_jordan_step::<3>(&mut m, &mut inv)
+        && gauss_jordan_step::<4>(&mut m, &mut inv)
+        && gauss_jordan_step::<5>(&mut m, &mut inv);
+    let s: f64 = inv.iter().flatten().map(|x| x * x).sum();
+    (ok && s.is_finite()).then_some(s)
+}
+
 /// The second tier of the verdict, for the poses the determinant bounds leave open: kappa_F =
-/// ||G|| ||G^-1|| in the Frobenius norm, G^-1 by LU with partial pivoting (about a tenth of an
-/// SVD). Since ||A||_2 <= ||A||_F <= sqrt(6) ||A||_2 for a 6 x 6 matrix,
+/// ||G|| ||G^-1|| in the Frobenius norm, G^-1 by Gauss-Jordan elimination with partial
+/// pivoting ([`inverse_frobenius2`], a small fraction of an SVD). Since
+/// ||A||_2 <= ||A||_F <= sqrt(6) ||A||_2 for a 6 x 6 matrix,
 /// `kappa_F / 6 <= kappa <= kappa_F`: regular when kappa_F clears [`KAPPA_SINGULAR`] by
 /// [`BOUND_MARGIN`], singular when kappa_F / 6 exceeds it by the margin (and kappa_F is small
-/// enough for the LU inverse to be accurate), else undecided (the SVD decides). The margin
+/// enough for the inverse to be accurate), else undecided (the SVD decides). The margin
 /// absorbs the inverse's rounding (relative ~kappa * eps, at most ~1e-10 near the threshold).
 pub fn inverse_bound_verdict(scaled: &crate::math::Mat6) -> BoundVerdict {
-    let Some(inv) = scaled.try_inverse() else {
+    inverse_bound_verdict_of(&std::array::from_fn(|i| {
+        std::array::from_fn(|k| scaled[(i, k)])
+    }))
+}
+
+/// [`inverse_bound_verdict`] of a matrix given by its rows.
+pub fn inverse_bound_verdict_of(scaled: &[[f64; 6]; 6]) -> BoundVerdict {
+    let Some(inv2) = inverse_frobenius2(scaled) else {
         return BoundVerdict::Undecided;
     };
-    let kappa_f = scaled.norm() * inv.norm();
+    let norm2: f64 = scaled.iter().flatten().map(|x| x * x).sum();
+    let kappa_f = (norm2 * inv2).sqrt();
     if !kappa_f.is_finite() {
         BoundVerdict::Undecided
     } else if kappa_f * BOUND_MARGIN <= KAPPA_SINGULAR {
@@ -243,16 +325,34 @@ pub fn eval_pose(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> PoseEval {
     kernel::eval_batch(g, &b).lane(0).pose_eval()
 }
 
-/// EAF at a pose given OC and the rotated platform joints R B'_i, by the ordinary elimination
-/// with partial pivoting and divisions ([`det6`]): the kernel's fallback for the lanes its
-/// division-free determinant cannot handle, and its yardstick in the tests.
-pub fn eval_pose_pivoting(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> PoseEval {
-    let mut m = [[0.0f64; 6]; 6];
-    let mut num = 1.0;
-    let mut nn = 0.0;
-    let mut ww = 0.0;
-    let mut min_c = f64::INFINITY;
-    let mut excess = 0.0f64;
+/// The inverse kinematics of one pose in scalar form, as the fallbacks need it.
+#[derive(Debug, Clone, Copy)]
+pub struct Chains {
+    /// Rows `[n_i, w_i]` of G.
+    pub rows: [[f64; 6]; 6],
+    /// prod (c_i^2 + 3).
+    pub num: f64,
+    /// Sums of |n_i|^2 and of |w_i|^2.
+    pub nn: f64,
+    pub ww: f64,
+    /// Smallest |c_i|.
+    pub min_c: f64,
+    /// Largest slider travel beyond [0, lambda_max] (negative or 0 when none).
+    pub excess: f64,
+}
+
+/// The inverse kinematics and rows of G at a pose given OC and the rotated platform joints
+/// R B'_i (None: some chain has no real root).
+#[allow(clippy::needless_range_loop)] // chain i of every table, as in the maths
+pub fn chains(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> Option<Chains> {
+    let mut out = Chains {
+        rows: [[0.0; 6]; 6],
+        num: 1.0,
+        nn: 0.0,
+        ww: 0.0,
+        min_c: f64::INFINITY,
+        excess: 0.0,
+    };
     let l2 = g.l * g.l;
     let inv_l = 1.0 / g.l;
     for i in 0..CHAINS {
@@ -265,32 +365,42 @@ pub fn eval_pose_pivoting(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> PoseE
         let ad = dot(a, &d);
         let disc = ad * ad - dot(&d, &d) + l2;
         if disc.is_nan() || disc < 0.0 {
-            return UNREACHABLE;
+            return None;
         }
         let lambda = ad - disc.sqrt();
-        excess = excess.max(-lambda).max(lambda - g.lambda_max);
+        out.excess = out.excess.max(-lambda).max(lambda - g.lambda_max);
         let n = [
             (d[0] - lambda * a[0]) * inv_l,
             (d[1] - lambda * a[1]) * inv_l,
             (d[2] - lambda * a[2]) * inv_l,
         ];
         let c = dot(a, &n);
-        min_c = min_c.min(c.abs());
-        num *= c * c + 3.0;
+        out.min_c = out.min_c.min(c.abs());
+        out.num *= c * c + 3.0;
         let w = cross(&rb[i], &n); // n x (OC - B_i) = (R B'_i) x n
-        nn += dot(&n, &n);
-        ww += dot(&w, &w);
-        m[i] = [n[0], n[1], n[2], w[0], w[1], w[2]];
+        out.nn += dot(&n, &n);
+        out.ww += dot(&w, &w);
+        out.rows[i] = [n[0], n[1], n[2], w[0], w[1], w[2]];
     }
-    let rows = m;
+    Some(out)
+}
+
+/// EAF at a pose given OC and the rotated platform joints R B'_i, by the ordinary elimination
+/// with partial pivoting and divisions ([`det6`]): the kernel's fallback for the lanes its
+/// division-free determinant cannot handle, and its yardstick in the tests.
+pub fn eval_pose_pivoting(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> PoseEval {
+    let Some(c) = chains(g, oc, rb) else {
+        return UNREACHABLE;
+    };
+    let mut m = c.rows;
     let det = det6(&mut m).abs();
-    let in_stroke = excess <= 0.0;
-    let singular = singular_verdict(g, min_c, &rows, 1.0 / det, nn, ww);
+    let in_stroke = c.excess <= 0.0;
+    let singular = singular_verdict(g, c.min_c, &c.rows, 1.0 / det, c.nn, c.ww);
     let status = PoseStatus::of_reachable(singular, in_stroke);
     let eaf = if singular {
         f64::INFINITY
     } else {
-        let e = num.sqrt() / det;
+        let e = c.num.sqrt() / det;
         if e.is_finite() {
             e
         } else {
@@ -301,7 +411,7 @@ pub fn eval_pose_pivoting(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> PoseE
         status,
         in_stroke,
         eaf,
-        stroke_excess: excess.max(0.0),
+        stroke_excess: c.excess.max(0.0),
     }
 }
 
