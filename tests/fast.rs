@@ -368,10 +368,10 @@ fn every_kernel_build_equals_the_portable_one_and_the_scalar_path() {
 }
 
 /// A degenerate geometry, every chain in the yz plane, so that column 0 of G is zero: the
-/// division-free determinant cannot be trusted and every kernel falls back to the pivoting
-/// elimination, which finds the pose singular.
+/// force block of the Schur determinant is singular, so it cannot be trusted, and every kernel
+/// falls back to the pivoting elimination, which finds the pose singular.
 #[test]
-fn kernels_fall_back_to_pivoting_where_the_division_free_determinant_fails() {
+fn kernels_fall_back_to_pivoting_where_the_schur_determinant_fails() {
     let s = (0.3f64).hypot(0.95);
     let bp = [-150.0, -90.0, -30.0, 30.0, 90.0, 150.0].map(|y| [0.0, y, 0.0]);
     let g = FlatGeometry {

@@ -1,18 +1,20 @@
 //! The batched pose kernel: [`LANES`] poses of one design at a time, one pose per SIMD lane, and
 //! its runtime-selected builds ([`Kernel`]).
 //!
-//! The scalar [`super::eval_pose`] spends most of its time in the 6x6 elimination, a chain of
-//! dependent divisions and pivot choices; a single pose leaves the core idle waiting on them.
-//! Here the pose arithmetic is written once, branch-free ([`eval_lane`]: pivots chosen and rows
-//! swapped by selects, unreachable chains computed on with a clamped discriminant and masked),
-//! and applied to [`LANES`] independent poses in a loop over structure-of-arrays inputs, which
-//! LLVM's loop vectoriser turns into one vector instruction per operation for all lanes.
+//! The pose arithmetic is written once, branch-free ([`eval_lane`]: unreachable chains computed
+//! on with a clamped discriminant and masked), and applied to [`LANES`] independent poses in a
+//! loop over structure-of-arrays inputs read in place from the region tables, which LLVM's loop
+//! vectoriser turns into one vector instruction per operation for all lanes. The determinant is
+//! the Schur complement of the force block of three chains ([`abs_inv_det6`]): straight-line
+//! code with no pivot choice, so the 8-lane build keeps it in registers; the rare lanes whose
+//! block is ill-conditioned go to the pivoting elimination ([`super::det6`]).
 //!
 //! The same code is compiled three times: portable (the baseline target, SSE2 on x86-64), and
 //! with AVX2+FMA or AVX-512 enabled through `#[target_feature]`, chosen at run time by
 //! [`Kernel::detect`]. Rust never contracts `a * b + c` into a fused multiply-add or reorders
-//! floating-point operations, so all builds give bit-identical results, and they equal the
-//! scalar [`super::eval_pose`] except where two pivot candidates tie exactly.
+//! floating-point operations, so all builds give bit-identical results, equal to the scalar
+//! [`super::eval_pose`]. (Fused multiply-adds in this kernel would make the AVX-512 build about
+//! 6-10 % faster, measured, at the price of results that depend on the CPU.)
 
 use super::{FlatGeometry, PoseEval, V3};
 use crate::accuracy::{GeafResult, PoseStatus};
@@ -33,59 +35,132 @@ fn sel(c: bool, a: f64, b: f64) -> f64 {
     }
 }
 
-/// One division-free elimination step at column `K`. The pivot is the first row (from `K`
-/// on) of largest |m[r][K]|, as in partial pivoting, brought to row `K` by a tournament of
-/// conditional swaps (selects, not branches; the order of the other rows may differ from a
-/// single swap's, which changes at most the sign of the determinant). Each row below is then
-/// replaced by `p row_r - m[r][K] row_K` instead of `row_r - (m[r][K] / p) row_K`: no division,
-/// but the determinant is multiplied by `p^(5 - K)` (see [`abs_inv_det6`]). Returns the pivot.
+/// Smallest |det [n_0; n_2; n_4]| (the force rows of chains 0, 2 and 4, unit vectors) that
+/// [`abs_inv_det6`] trusts. Its error grows like the inverse of this block's condition; at
+/// 0.03 the Schur determinant stays within a few 1e-11 of the exact one on every one of
+/// 4e5 poses of the benchmark designs tried (the pivoting elimination: the same order), and
+/// about 0.1 % of the reachable poses fall back to [`super::det6`].
+pub const PIVOT_BLOCK_MIN: f64 = 0.03;
+
 #[inline(always)]
-#[allow(clippy::needless_range_loop)] // m[r][c] and m[K][c] side by side, as in the maths
-fn elim_step<const K: usize>(m: &mut [[f64; 6]; 6]) -> f64 {
-    for r in K + 1..6 {
-        let swap = m[r][K].abs() > m[K][K].abs();
-        for c in K..6 {
-            let (top, row) = (m[K][c], m[r][c]);
-            m[K][c] = sel(swap, row, top);
-            m[r][c] = sel(swap, top, row);
-        }
-    }
-    let p = m[K][K];
-    for r in K + 1..6 {
-        let f = m[r][K];
-        for c in K + 1..6 {
-            m[r][c] = p * m[r][c] - f * m[K][c];
-        }
-    }
-    p
+fn cross3(a: &V3, b: &V3) -> V3 {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 
-/// Smallest and largest |p0^4 p1^3 p2^2 p3| that [`abs_inv_det6`] trusts. The scaled rows of
-/// the division-free elimination grow like products of the pivots; inside these bounds no
-/// intermediate value can have under- or overflowed for matrices with entries of sensible
-/// size, outside them (a zero pivot, or pivots so small that the matrix is singular) the lane
-/// is recomputed by the ordinary pivoting elimination ([`super::det6`]).
-pub const SCALE_RANGE: (f64, f64) = (1e-200, 1e200);
-
-/// 1/|det| of a 6x6 matrix by division-free Gaussian elimination with partial pivoting, branch
-/// free, and whether it can be trusted (see [`SCALE_RANGE`]).
-///
-/// With pivots p0..p4 and last entry u5, the steps scale the determinant by
-/// p0^5 p1^4 p2^3 p3^2 p4 and the result is triangular, so
-/// `det = p0 p1 p2 p3 p4 u5 / (p0^5 p1^4 p2^3 p3^2 p4) = u5 / (p0^4 p1^3 p2^2 p3)`, and one
-/// division gives 1/|det| (instead of one per pivot and one for EAF).
 #[inline(always)]
-pub fn abs_inv_det6(m: &mut [[f64; 6]; 6]) -> (f64, bool) {
-    let p0 = elim_step::<0>(m);
-    let p1 = elim_step::<1>(m);
-    let p2 = elim_step::<2>(m);
-    let p3 = elim_step::<3>(m);
-    elim_step::<4>(m);
-    let s2 = p0 * p1;
-    let s3 = s2 * p2;
-    let scale = (p0 * s2 * s3 * (s3 * p3)).abs();
-    let trusted = scale >= SCALE_RANGE.0 && scale <= SCALE_RANGE.1;
-    ((scale / m[5][5]).abs(), trusted)
+fn dot3(a: &V3, b: &V3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// The top block of [`abs_inv_det6`]'s Schur complement, from the rows of chains 0, 2 and 4.
+#[derive(Debug, Clone, Copy)]
+pub struct SchurTop {
+    /// det A (A: the force parts n_0, n_2, n_4).
+    pub d: f64,
+    /// The columns of adj(A): n_2 x n_4, n_4 x n_0, n_0 x n_2.
+    pub adj: [V3; 3],
+    /// X = adj(A) B (B: the moment parts of the three rows): X[j][c] = sum_k adj_k[j] B[k][c].
+    pub x: [[f64; 3]; 3],
+}
+
+/// [`SchurTop`] of the rows `r0`, `r2`, `r4` (chains 0, 2, 4).
+#[inline(always)]
+pub fn schur_top(r0: &[f64; 6], r2: &[f64; 6], r4: &[f64; 6]) -> SchurTop {
+    let (a0, a1, a2) = (
+        [r0[0], r0[1], r0[2]],
+        [r2[0], r2[1], r2[2]],
+        [r4[0], r4[1], r4[2]],
+    );
+    let adj = [cross3(&a1, &a2), cross3(&a2, &a0), cross3(&a0, &a1)];
+    let d = dot3(&a0, &adj[0]);
+    let x = std::array::from_fn(|j| {
+        std::array::from_fn(|c| {
+            adj[0][j] * r0[3 + c] + adj[1][j] * r2[3 + c] + adj[2][j] * r4[3 + c]
+        })
+    });
+    SchurTop { d, adj, x }
+}
+
+/// One row of the scaled Schur complement S = d D - C X for the row `r` of chain 1, 3 or 5.
+#[inline(always)]
+pub fn schur_row(d: f64, x: &[[f64; 3]; 3], r: &[f64; 6]) -> V3 {
+    std::array::from_fn(|c| d * r[3 + c] - (r[0] * x[0][c] + r[1] * x[1][c] + r[2] * x[2][c]))
+}
+
+/// 1/|det G| of the rows of G by the Schur complement of the force block of chains 0, 2 and
+/// 4, and whether it can be trusted (|d| >= [`PIVOT_BLOCK_MIN`]): with the rows reordered
+/// (0, 2, 4 | 1, 3, 5), G = [A B; C D] and det G = det A det(D - C A^-1 B). With
+/// S = d D - C adj(A) B = d (D - C A^-1 B), det S = d^3 det(D - C A^-1 B), so
+/// |det G| = |det S| / d^2, and one division gives 1/|det G|.
+///
+/// Straight-line code with no pivot choice, no select and no dynamic index, about 160
+/// operations (the pivoting elimination it replaced took about 350 with its selects), and few
+/// enough values live at once that the 8-lane build keeps them in registers. A near-singular
+/// block A (three link directions nearly coplanar) would amplify rounding, so such lanes are
+/// not trusted and go to the pivoting elimination.
+#[inline(always)]
+pub fn abs_inv_det6(m: &[[f64; 6]; 6]) -> (f64, bool) {
+    let SchurTop { d, x, .. } = schur_top(&m[0], &m[2], &m[4]);
+    let s = [
+        schur_row(d, &x, &m[1]),
+        schur_row(d, &x, &m[3]),
+        schur_row(d, &x, &m[5]),
+    ];
+    schur_finish(d, &s)
+}
+
+/// ||G^-1||_F^2 from the blocks of [`abs_inv_det6`]'s Schur complement, where that is trusted
+/// (else None): with P = A^-1 B = X / d, Q = C A^-1 = C adj(A) / d and
+/// R = (D - C A^-1 B)^-1 = d S^-1, the inverse of the reordered G is
+/// `[A^-1 + P R Q, -P R; -R Q, R]`, and reordering G's rows only permutes the columns of its
+/// inverse. About a third of the arithmetic of [`super::inverse_frobenius2`], and as accurate
+/// as the determinant (relative ~kappa eps / |d|), which the verdict's margin absorbs.
+#[allow(clippy::needless_range_loop)] // the 3x3 blocks indexed as in the maths
+pub fn schur_inverse_frobenius2(m: &[[f64; 6]; 6]) -> Option<f64> {
+    let SchurTop { d, adj, x } = schur_top(&m[0], &m[2], &m[4]);
+    let s = [1, 3, 5].map(|i| schur_row(d, &x, &m[i]));
+    let cs = [
+        cross3(&s[1], &s[2]),
+        cross3(&s[2], &s[0]),
+        cross3(&s[0], &s[1]),
+    ];
+    let det_s = dot3(&s[0], &cs[0]);
+    if !(d.abs() >= PIVOT_BLOCK_MIN && det_s != 0.0 && det_s.is_finite()) {
+        return None;
+    }
+    // S^-1 has the columns cs_k / det S, so R[j][k] = d cs_k[j] / det S.
+    let r: [[f64; 3]; 3] = std::array::from_fn(|j| std::array::from_fn(|k| d * cs[k][j] / det_s));
+    let p: [[f64; 3]; 3] = x.map(|row| row.map(|v| v / d));
+    let q: [[f64; 3]; 3] = [1, 3, 5].map(|i| {
+        let n = [m[i][0], m[i][1], m[i][2]];
+        std::array::from_fn(|k| dot3(&n, &adj[k]) / d)
+    });
+    let mul = |a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]| -> [[f64; 3]; 3] {
+        std::array::from_fn(|i| std::array::from_fn(|k| (0..3).map(|j| a[i][j] * b[j][k]).sum()))
+    };
+    let pr = mul(&p, &r);
+    let rq = mul(&r, &q);
+    let prq = mul(&pr, &q);
+    let mut sum = 0.0;
+    for i in 0..3 {
+        for k in 0..3 {
+            let top_left = adj[k][i] / d + prq[i][k];
+            sum +=
+                top_left * top_left + pr[i][k] * pr[i][k] + rq[i][k] * rq[i][k] + r[i][k] * r[i][k];
+        }
+    }
+    sum.is_finite().then_some(sum)
+}
+
+/// 1/|det G| = d^2 / |det S| from the rows of S, and whether it is trusted.
+#[inline(always)]
+fn schur_finish(d: f64, s: &[V3; 3]) -> (f64, bool) {
+    let det_s = dot3(&s[0], &cross3(&s[1], &s[2]));
+    ((d * d / det_s).abs(), d.abs() >= PIVOT_BLOCK_MIN)
 }
 
 /// Status bits of a lane in [`LaneOut::code`].
@@ -96,7 +171,7 @@ pub mod code {
     pub const SINGULAR: u64 = 2;
     /// Some slider outside [0, lambda_max].
     pub const OUT_OF_STROKE: u64 = 4;
-    /// The division-free determinant cannot be trusted (a singular matrix, in practice): the
+    /// The Schur determinant cannot be trusted (a near-singular force block): the
     /// lane must be recomputed by [`super::super::eval_pose_pivoting`]. Never in a finished
     /// result.
     pub const RECOMPUTE: u64 = 8;
@@ -186,13 +261,19 @@ pub fn eval_lane(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> Lane {
         min_root: f64::INFINITY,
         excess: 0.0,
     };
+    // [`abs_inv_det6`] in the order that keeps the fewest values live: the top block's chains,
+    // then each bottom chain folded into its row of S as soon as it is solved.
     chain::<0>(g, oc, rb, &mut s);
-    chain::<1>(g, oc, rb, &mut s);
     chain::<2>(g, oc, rb, &mut s);
-    chain::<3>(g, oc, rb, &mut s);
     chain::<4>(g, oc, rb, &mut s);
+    let SchurTop { d, x, .. } = schur_top(&s.m[0], &s.m[2], &s.m[4]);
+    chain::<1>(g, oc, rb, &mut s);
+    let s1 = schur_row(d, &x, &s.m[1]);
+    chain::<3>(g, oc, rb, &mut s);
+    let s3 = schur_row(d, &x, &s.m[3]);
     chain::<5>(g, oc, rb, &mut s);
-    let (inv_det, trusted) = abs_inv_det6(&mut s.m);
+    let s5 = schur_row(d, &x, &s.m[5]);
+    let (inv_det, trusted) = schur_finish(d, &[s1, s3, s5]);
     // The unit-free verdict on G with its moment columns divided by the platform length L:
     // F^2 = sum |n_i|^2 + sum |w_i|^2 / L^2 = 6 + sum |w_i|^2 / L^2, 1/|det| scaled by L^3. Type I, or the lower bound
     // on kappa far above the threshold: singular; the upper bound below it: regular; neither
@@ -263,6 +344,25 @@ pub struct Batch<const N: usize> {
     pub rb: [[[f64; N]; 3]; CHAINS],
 }
 
+/// N poses in structure-of-arrays form, each run of N lane values by reference: the kernel reads
+/// the region tables in place (no copy of a batch onto the stack) through these.
+#[derive(Debug, Clone, Copy)]
+pub struct BatchRef<'a, const N: usize> {
+    pub oc: [&'a [f64; N]; 3],
+    pub rb: [[&'a [f64; N]; 3]; CHAINS],
+}
+
+impl<const N: usize> Batch<N> {
+    /// The batch by reference.
+    #[inline(always)]
+    pub fn lanes(&self) -> BatchRef<'_, N> {
+        BatchRef {
+            oc: self.oc.each_ref(),
+            rb: self.rb.each_ref().map(|r| r.each_ref()),
+        }
+    }
+}
+
 /// N lane results in structure-of-arrays form.
 #[derive(Debug, Clone, Copy)]
 pub struct LaneOut<const N: usize> {
@@ -285,7 +385,7 @@ impl<const N: usize> LaneOut<N> {
 
 /// [`eval_lane`] on every lane of a batch (the loop the vectoriser turns into SIMD).
 #[inline(always)]
-pub fn eval_batch<const N: usize>(g: &FlatGeometry, b: &Batch<N>) -> LaneOut<N> {
+pub fn eval_batch<const N: usize>(g: &FlatGeometry, b: &BatchRef<'_, N>) -> LaneOut<N> {
     let mut out = LaneOut {
         code: [0; N],
         eaf: [0.0; N],
@@ -303,7 +403,7 @@ pub fn eval_batch<const N: usize>(g: &FlatGeometry, b: &Batch<N>) -> LaneOut<N> 
         out.excess[j] = r.excess;
     }
     // The rare lanes the kernel cannot finish (reachable ones only: the others are unreachable
-    // whatever the determinant): an untrusted division-free determinant, recomputed by the
+    // whatever the determinant): an untrusted Schur determinant, recomputed by the
     // pivoting elimination, or an open verdict, decided by the second tier.
     for j in 0..N {
         let c = out.code[j];
@@ -330,18 +430,10 @@ pub fn eval_batch<const N: usize>(g: &FlatGeometry, b: &Batch<N>) -> LaneOut<N> 
     out
 }
 
-/// N consecutive values from `s[at..]`.
+/// The N values of `s` from `at` on.
 #[inline(always)]
-fn load<const N: usize>(s: &[f64], at: usize) -> [f64; N] {
-    let mut r = [0.0; N];
-    r.copy_from_slice(&s[at..at + N]);
-    r
-}
-
-/// Three rows of N values from `s`, `stride` apart, starting at `at`.
-#[inline(always)]
-fn load3<const N: usize>(s: &[f64], at: usize, stride: usize) -> [[f64; N]; 3] {
-    [load(s, at), load(s, at + stride), load(s, at + 2 * stride)]
+fn run<const N: usize>(s: &[f64], at: usize) -> &[f64; N] {
+    s[at..at + N].try_into().expect("N values")
 }
 
 /// The region poses of one design laid out for the kernel: OC per pose and R B'_i per
@@ -431,13 +523,12 @@ fn census_generic<const N: usize>(
     let mut p = 0;
     while p < t.npose {
         let s = p % t.nrot;
-        let mut b = Batch {
-            oc: load3::<N>(&t.oc, p, t.opad),
-            rb: [[[0.0; N]; 3]; CHAINS],
+        let b = BatchRef::<N> {
+            oc: std::array::from_fn(|c| run::<N>(&t.oc, c * t.opad + p)),
+            rb: std::array::from_fn(|i| {
+                std::array::from_fn(|c| run::<N>(&t.rb, (3 * i + c) * t.stride + s))
+            }),
         };
-        for (i, r) in b.rb.iter_mut().enumerate() {
-            *r = load3(&t.rb, 3 * i * t.stride + s, t.stride);
-        }
         let e = eval_batch(g, &b);
         for j in 0..N.min(t.npose - p) {
             let code = e.code[j];
@@ -475,7 +566,7 @@ fn poses_generic<const N: usize>(g: &FlatGeometry, poses: &[(V3, [V3; 3])], out:
                 }
             }
         }
-        let e = eval_batch(g, &b);
+        let e = eval_batch(g, &b.lanes());
         for (j, o) in os.iter_mut().enumerate() {
             *o = e.lane(j).pose_eval();
         }
@@ -600,42 +691,94 @@ mod tests {
     use rand::{Rng, SeedableRng};
     use rand_xoshiro::Xoshiro256PlusPlus;
 
-    fn random_matrix(rng: &mut Xoshiro256PlusPlus, scale: [f64; 6]) -> [[f64; 6]; 6] {
-        let mut m = [[0.0; 6]; 6];
-        for row in m.iter_mut() {
-            for (x, s) in row.iter_mut().zip(scale) {
-                *x = rng.random_range(-1.0..1.0) * s;
-            }
-        }
-        m
+    /// Rows like G's: unit force parts n_i in random directions, moment parts b_i x n_i with
+    /// |b_i| up to `reach`.
+    fn random_plucker(rng: &mut Xoshiro256PlusPlus, reach: f64) -> [[f64; 6]; 6] {
+        std::array::from_fn(|_| {
+            let v: V3 = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+            let n = v.map(|x| x / dot3(&v, &v).sqrt());
+            let b: V3 = std::array::from_fn(|_| rng.random_range(-reach..reach));
+            let w = cross3(&b, &n);
+            [n[0], n[1], n[2], w[0], w[1], w[2]]
+        })
     }
 
+    /// The Schur determinant equals the pivoting elimination's wherever it is trusted, to
+    /// 1e-11 relative or 1e-15 kappa_F (the rounding both carry on ill-conditioned matrices),
+    /// on G-like matrices with random link directions, and is trusted on most of them.
     #[test]
-    fn division_free_determinant_equals_the_pivoting_one() {
+    fn schur_determinant_equals_the_pivoting_one() {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+        let mut trusted_count = 0;
         for k in 0..10_000 {
-            let scale = [1.0, 1.0, 1.0, 700.0, 700.0, 700.0];
-            let m = random_matrix(&mut rng, scale);
+            let m = random_plucker(&mut rng, 700.0);
             let det = super::super::det6(&mut m.clone()).abs();
-            let (inv, trusted) = abs_inv_det6(&mut m.clone());
-            assert!(trusted, "matrix {k}");
+            let (inv, trusted) = abs_inv_det6(&m);
+            if !trusted {
+                continue;
+            }
+            trusted_count += 1;
+            let kappa_f = (m.iter().flatten().map(|x| x * x).sum::<f64>()
+                * super::super::inverse_frobenius2(&m).expect("regular"))
+            .sqrt();
             let err = (inv * det - 1.0).abs();
             assert!(
-                err < 1e-11,
-                "matrix {k}: 1/|det| {inv:e} vs |det| {det:e}, {err:e}"
+                err < 1e-11f64.max(1e-15 * kappa_f),
+                "matrix {k}: 1/|det| {inv:e} vs |det| {det:e}, {err:e}, kappa_F {kappa_f:e}"
             );
         }
+        assert!(trusted_count > 9_000, "{trusted_count} trusted of 10000");
+    }
+
+    /// The block inverse's Frobenius norm equals Gauss-Jordan's (to 1e-14 kappa_F relative, the
+    /// rounding both carry) wherever the Schur determinant is trusted, and is None elsewhere.
+    #[test]
+    fn schur_inverse_norm_equals_gauss_jordan() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+        let mut some = 0;
+        for k in 0..10_000 {
+            let m = random_plucker(&mut rng, 700.0);
+            let want = super::super::inverse_frobenius2(&m).expect("regular");
+            match schur_inverse_frobenius2(&m) {
+                Some(got) => {
+                    some += 1;
+                    let kappa_f = (m.iter().flatten().map(|x| x * x).sum::<f64>() * want).sqrt();
+                    assert!(
+                        (got / want - 1.0).abs() < 1e-14 * kappa_f.max(100.0),
+                        "matrix {k}: {got:e} vs {want:e}, kappa_F {kappa_f:e}"
+                    );
+                }
+                None => assert!(
+                    !abs_inv_det6(&m).1,
+                    "matrix {k}: trusted but no block inverse"
+                ),
+            }
+        }
+        assert!(some > 9_000, "{some} block inverses of 10000");
     }
 
     #[test]
-    fn untrusted_scales_are_flagged() {
+    fn near_singular_force_blocks_are_not_trusted() {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
-        // A zero column: a zero pivot.
-        let mut m = random_matrix(&mut rng, [1.0, 0.0, 1.0, 1.0, 1.0, 1.0]);
-        assert!(!abs_inv_det6(&mut m).1);
-        // Pivots so small that their powers underflow.
-        let mut m = random_matrix(&mut rng, [1e-30, 1e-30, 1e-30, 1.0, 1.0, 1.0]);
-        assert!(!abs_inv_det6(&mut m).1);
+        // A zero column: det A = 0.
+        let mut m = random_plucker(&mut rng, 100.0);
+        for r in m.iter_mut() {
+            r[1] = 0.0;
+        }
+        assert!(!abs_inv_det6(&m).1);
+        // n_4 nearly in the plane of n_0 and n_2.
+        let mut m = random_plucker(&mut rng, 100.0);
+        let (r0, r2) = (m[0], m[2]);
+        for (c, x) in m[4][..3].iter_mut().enumerate() {
+            *x = 0.6 * r0[c] - 0.8 * r2[c] + 1e-3;
+        }
+        let (_, trusted) = abs_inv_det6(&m);
+        let (a0, a1, a2) = (
+            [m[0][0], m[0][1], m[0][2]],
+            [m[2][0], m[2][1], m[2][2]],
+            [m[4][0], m[4][1], m[4][2]],
+        );
+        assert!(dot3(&a0, &cross3(&a1, &a2)).abs() < PIVOT_BLOCK_MIN && !trusted);
     }
 
     #[test]

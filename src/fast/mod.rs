@@ -8,7 +8,7 @@
 //! 9 region points) into reusable tables, and runs the kernel over them. [`eval_pose`] is the
 //! kernel's arithmetic on a single pose (used for `eaf_pairs`); [`eval_pose_pivoting`] is the
 //! ordinary elimination with partial pivoting and divisions ([`det6`]), the kernel's fallback
-//! where its division-free determinant cannot be trusted; where only its singularity bounds
+//! where its Schur determinant cannot be trusted; where only its singularity bounds
 //! cannot decide, the lane's rows ([`chains`]) go to the second tier ([`svd_singular`]).
 //!
 //! The singularity verdict ([`singular_verdict`]) is the reference's
@@ -208,8 +208,10 @@ pub fn inverse_frobenius2(a: &[[f64; 6]; 6]) -> Option<f64> {
 }
 
 /// The second tier of the verdict, for the poses the determinant bounds leave open: kappa_F =
-/// ||G|| ||G^-1|| in the Frobenius norm, G^-1 by Gauss-Jordan elimination with partial
-/// pivoting ([`inverse_frobenius2`], a small fraction of an SVD). Since
+/// ||G|| ||G^-1|| in the Frobenius norm, G^-1 from the blocks of the kernel's Schur complement
+/// ([`kernel::schur_inverse_frobenius2`]) where its force block is well conditioned, else by
+/// Gauss-Jordan elimination with partial pivoting ([`inverse_frobenius2`]); either is a small
+/// fraction of an SVD. Since
 /// ||A||_2 <= ||A||_F <= sqrt(6) ||A||_2 for a 6 x 6 matrix,
 /// `kappa_F / 6 <= kappa <= kappa_F`: regular when kappa_F clears [`KAPPA_SINGULAR`] by
 /// [`BOUND_MARGIN`], singular when kappa_F / 6 exceeds it by the margin (and kappa_F is small
@@ -223,7 +225,8 @@ pub fn inverse_bound_verdict(scaled: &crate::math::Mat6) -> BoundVerdict {
 
 /// [`inverse_bound_verdict`] of a matrix given by its rows.
 pub fn inverse_bound_verdict_of(scaled: &[[f64; 6]; 6]) -> BoundVerdict {
-    let Some(inv2) = inverse_frobenius2(scaled) else {
+    let inv2 = kernel::schur_inverse_frobenius2(scaled).or_else(|| inverse_frobenius2(scaled));
+    let Some(inv2) = inv2 else {
         return BoundVerdict::Undecided;
     };
     let norm2: f64 = scaled.iter().flatten().map(|x| x * x).sum();
@@ -316,13 +319,13 @@ pub fn det6(m: &mut [[f64; 6]; 6]) -> f64 {
 }
 
 /// EAF at a pose given OC and the rotated platform joints R B'_i: the kernel's arithmetic
-/// ([`kernel::eval_lane`], division-free elimination) on one pose.
+/// ([`kernel::eval_lane`], the Schur determinant) on one pose.
 pub fn eval_pose(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> PoseEval {
     let b = kernel::Batch::<1> {
         oc: oc.map(|x| [x]),
         rb: rb.map(|v| v.map(|x| [x])),
     };
-    kernel::eval_batch(g, &b).lane(0).pose_eval()
+    kernel::eval_batch(g, &b.lanes()).lane(0).pose_eval()
 }
 
 /// The inverse kinematics of one pose in scalar form, as the fallbacks need it.
@@ -387,7 +390,7 @@ pub fn chains(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> Option<Chains> {
 
 /// EAF at a pose given OC and the rotated platform joints R B'_i, by the ordinary elimination
 /// with partial pivoting and divisions ([`det6`]): the kernel's fallback for the lanes its
-/// division-free determinant cannot handle, and its yardstick in the tests.
+/// Schur determinant cannot be trusted with, and its yardstick in the tests.
 pub fn eval_pose_pivoting(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> PoseEval {
     let Some(c) = chains(g, oc, rb) else {
         return UNREACHABLE;
