@@ -27,21 +27,7 @@ use crate::montecarlo::draw_errors;
 /// Chord steps before the full Newton takes over.
 pub const CHORD_ITERATIONS: u32 = 60;
 
-type V3 = [f64; 3];
-
-#[inline(always)]
-fn cross(a: &V3, b: &V3) -> V3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-#[inline(always)]
-fn dot(a: &V3, b: &V3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
+use super::{cross, dot, V3};
 
 /// A region pose's nominal quantities as flat arrays.
 #[derive(Debug, Clone, Copy)]

@@ -16,7 +16,7 @@
 //! [`super::eval_pose`]. (Fused multiply-adds in this kernel would make the AVX-512 build about
 //! 6-10 % faster, measured, at the price of results that depend on the CPU.)
 
-use super::{FlatGeometry, PoseEval, V3};
+use super::{cross, dot, FlatGeometry, PoseEval, V3};
 use crate::accuracy::{GeafResult, PoseStatus};
 use crate::error_model::{bound_flags, SINGULAR_COS};
 use crate::math::CHAINS;
@@ -42,20 +42,6 @@ fn sel(c: bool, a: f64, b: f64) -> f64 {
 /// about 0.1 % of the reachable poses fall back to [`super::det6`].
 pub const PIVOT_BLOCK_MIN: f64 = 0.03;
 
-#[inline(always)]
-fn cross3(a: &V3, b: &V3) -> V3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-#[inline(always)]
-fn dot3(a: &V3, b: &V3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
 /// The top block of [`abs_inv_det6`]'s Schur complement, from the rows of chains 0, 2 and 4.
 #[derive(Debug, Clone, Copy)]
 pub struct SchurTop {
@@ -75,8 +61,8 @@ pub fn schur_top(r0: &[f64; 6], r2: &[f64; 6], r4: &[f64; 6]) -> SchurTop {
         [r2[0], r2[1], r2[2]],
         [r4[0], r4[1], r4[2]],
     );
-    let adj = [cross3(&a1, &a2), cross3(&a2, &a0), cross3(&a0, &a1)];
-    let d = dot3(&a0, &adj[0]);
+    let adj = [cross(&a1, &a2), cross(&a2, &a0), cross(&a0, &a1)];
+    let d = dot(&a0, &adj[0]);
     let x = std::array::from_fn(|j| {
         std::array::from_fn(|c| {
             adj[0][j] * r0[3 + c] + adj[1][j] * r2[3 + c] + adj[2][j] * r4[3 + c]
@@ -124,11 +110,11 @@ pub fn schur_inverse_frobenius2(m: &[[f64; 6]; 6]) -> Option<f64> {
     let SchurTop { d, adj, x } = schur_top(&m[0], &m[2], &m[4]);
     let s = [1, 3, 5].map(|i| schur_row(d, &x, &m[i]));
     let cs = [
-        cross3(&s[1], &s[2]),
-        cross3(&s[2], &s[0]),
-        cross3(&s[0], &s[1]),
+        cross(&s[1], &s[2]),
+        cross(&s[2], &s[0]),
+        cross(&s[0], &s[1]),
     ];
-    let det_s = dot3(&s[0], &cs[0]);
+    let det_s = dot(&s[0], &cs[0]);
     if !(d.abs() >= PIVOT_BLOCK_MIN && det_s != 0.0 && det_s.is_finite()) {
         return None;
     }
@@ -137,7 +123,7 @@ pub fn schur_inverse_frobenius2(m: &[[f64; 6]; 6]) -> Option<f64> {
     let p: [[f64; 3]; 3] = x.map(|row| row.map(|v| v / d));
     let q: [[f64; 3]; 3] = [1, 3, 5].map(|i| {
         let n = [m[i][0], m[i][1], m[i][2]];
-        std::array::from_fn(|k| dot3(&n, &adj[k]) / d)
+        std::array::from_fn(|k| dot(&n, &adj[k]) / d)
     });
     let mul = |a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]| -> [[f64; 3]; 3] {
         std::array::from_fn(|i| std::array::from_fn(|k| (0..3).map(|j| a[i][j] * b[j][k]).sum()))
@@ -159,7 +145,7 @@ pub fn schur_inverse_frobenius2(m: &[[f64; 6]; 6]) -> Option<f64> {
 /// 1/|det G| = d^2 / |det S| from the rows of S, and whether it is trusted.
 #[inline(always)]
 fn schur_finish(d: f64, s: &[V3; 3]) -> (f64, bool) {
-    let det_s = dot3(&s[0], &cross3(&s[1], &s[2]));
+    let det_s = dot(&s[0], &cross(&s[1], &s[2]));
     ((d * d / det_s).abs(), d.abs() >= PIVOT_BLOCK_MIN)
 }
 
@@ -696,11 +682,17 @@ mod tests {
     fn random_plucker(rng: &mut Xoshiro256PlusPlus, reach: f64) -> [[f64; 6]; 6] {
         std::array::from_fn(|_| {
             let v: V3 = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
-            let n = v.map(|x| x / dot3(&v, &v).sqrt());
+            let n = v.map(|x| x / dot(&v, &v).sqrt());
             let b: V3 = std::array::from_fn(|_| rng.random_range(-reach..reach));
-            let w = cross3(&b, &n);
+            let w = cross(&b, &n);
             [n[0], n[1], n[2], w[0], w[1], w[2]]
         })
+    }
+
+    /// ||m||_F ||m^-1||_F (Gauss-Jordan).
+    fn kappa_f(m: &[[f64; 6]; 6]) -> f64 {
+        let inv2 = super::super::inverse_frobenius2(m).expect("regular");
+        (m.iter().flatten().map(|x| x * x).sum::<f64>() * inv2).sqrt()
     }
 
     /// The Schur determinant equals the pivoting elimination's wherever it is trusted, to
@@ -718,9 +710,7 @@ mod tests {
                 continue;
             }
             trusted_count += 1;
-            let kappa_f = (m.iter().flatten().map(|x| x * x).sum::<f64>()
-                * super::super::inverse_frobenius2(&m).expect("regular"))
-            .sqrt();
+            let kappa_f = kappa_f(&m);
             let err = (inv * det - 1.0).abs();
             assert!(
                 err < 1e-11f64.max(1e-15 * kappa_f),
@@ -742,7 +732,7 @@ mod tests {
             match schur_inverse_frobenius2(&m) {
                 Some(got) => {
                     some += 1;
-                    let kappa_f = (m.iter().flatten().map(|x| x * x).sum::<f64>() * want).sqrt();
+                    let kappa_f = kappa_f(&m);
                     assert!(
                         (got / want - 1.0).abs() < 1e-14 * kappa_f.max(100.0),
                         "matrix {k}: {got:e} vs {want:e}, kappa_F {kappa_f:e}"
@@ -778,7 +768,7 @@ mod tests {
             [m[2][0], m[2][1], m[2][2]],
             [m[4][0], m[4][1], m[4][2]],
         );
-        assert!(dot3(&a0, &cross3(&a1, &a2)).abs() < PIVOT_BLOCK_MIN && !trusted);
+        assert!(dot(&a0, &cross(&a1, &a2)).abs() < PIVOT_BLOCK_MIN && !trusted);
     }
 
     #[test]
