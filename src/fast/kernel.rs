@@ -90,13 +90,16 @@ pub fn schur_row(d: f64, x: &[[f64; 3]; 3], r: &[f64; 6]) -> V3 {
 /// not trusted and go to the pivoting elimination.
 #[inline(always)]
 pub fn abs_inv_det6(m: &[[f64; 6]; 6]) -> (f64, bool) {
-    let SchurTop { d, x, .. } = schur_top(&m[0], &m[2], &m[4]);
-    let s = [
-        schur_row(d, &x, &m[1]),
-        schur_row(d, &x, &m[3]),
-        schur_row(d, &x, &m[5]),
-    ];
-    schur_finish(d, &s)
+    let (top, s) = schur_blocks(m);
+    schur_finish(top.d, &s)
+}
+
+/// The top block and the rows of S of the rows of G.
+#[inline(always)]
+fn schur_blocks(m: &[[f64; 6]; 6]) -> (SchurTop, [V3; 3]) {
+    let top = schur_top(&m[0], &m[2], &m[4]);
+    let s = [1, 3, 5].map(|i| schur_row(top.d, &top.x, &m[i]));
+    (top, s)
 }
 
 /// ||G^-1||_F^2 from the blocks of [`abs_inv_det6`]'s Schur complement, where that is trusted
@@ -107,8 +110,7 @@ pub fn abs_inv_det6(m: &[[f64; 6]; 6]) -> (f64, bool) {
 /// as the determinant (relative ~kappa eps / |d|), which the verdict's margin absorbs.
 #[allow(clippy::needless_range_loop)] // the 3x3 blocks indexed as in the maths
 pub fn schur_inverse_frobenius2(m: &[[f64; 6]; 6]) -> Option<f64> {
-    let SchurTop { d, adj, x } = schur_top(&m[0], &m[2], &m[4]);
-    let s = [1, 3, 5].map(|i| schur_row(d, &x, &m[i]));
+    let (SchurTop { d, adj, x }, s) = schur_blocks(m);
     let cs = [
         cross(&s[1], &s[2]),
         cross(&s[2], &s[0]),
@@ -261,10 +263,10 @@ pub fn eval_lane(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> Lane {
     let s5 = schur_row(d, &x, &s.m[5]);
     let (inv_det, trusted) = schur_finish(d, &[s1, s3, s5]);
     // The unit-free verdict on G with its moment columns divided by the platform length L:
-    // F^2 = sum |n_i|^2 + sum |w_i|^2 / L^2 = 6 + sum |w_i|^2 / L^2, 1/|det| scaled by L^3. Type I, or the lower bound
-    // on kappa far above the threshold: singular; the upper bound below it: regular; neither
-    // (a pose with kappa near the threshold, rare): the lane is recomputed by the scalar path,
-    // whose verdict takes an SVD there.
+    // F^2 = sum |n_i|^2 + sum |w_i|^2 / L^2 = 6 + sum |w_i|^2 / L^2, 1/|det| scaled by L^3.
+    // Type I, or the lower bound on kappa far above the threshold: singular; the upper bound
+    // below it: regular; neither (a pose with kappa near the threshold, rare): the lane's rows
+    // go to the verdict's second tier (`eval_batch`).
     let len = g.platform_length;
     let (bound_regular, bound_singular) = bound_flags(
         CHAINS as f64 + s.ww / (len * len),
@@ -401,16 +403,22 @@ pub fn eval_batch<const N: usize>(g: &FlatGeometry, b: &BatchRef<'_, N>) -> Lane
         for (r, src) in rb.iter_mut().zip(&b.rb) {
             *r = [src[0][j], src[1][j], src[2][j]];
         }
-        if c & code::RECOMPUTE != 0 {
-            let r = Lane::from_pose_eval(&super::eval_pose_pivoting(g, &oc, &rb));
-            out.code[j] = r.code;
-            out.eaf[j] = r.eaf;
-            out.excess[j] = r.excess;
-        } else {
-            let rows = super::chains(g, &oc, &rb).expect("a reachable lane").rows;
-            let singular = super::svd_singular(&rows, g.platform_length);
-            out.code[j] = (c & !code::UNDECIDED) | ((singular as u64) * code::SINGULAR);
-            out.eaf[j] = sel(singular, f64::INFINITY, out.eaf[j]);
+        // An open verdict needs only the lane's rows (a reachable lane always has them).
+        match (c & code::RECOMPUTE == 0)
+            .then(|| super::chains(g, &oc, &rb))
+            .flatten()
+        {
+            Some(chains) => {
+                let singular = super::svd_singular(&chains.rows, g.platform_length);
+                out.code[j] = (c & !code::UNDECIDED) | ((singular as u64) * code::SINGULAR);
+                out.eaf[j] = sel(singular, f64::INFINITY, out.eaf[j]);
+            }
+            None => {
+                let r = Lane::from_pose_eval(&super::eval_pose_pivoting(g, &oc, &rb));
+                out.code[j] = r.code;
+                out.eaf[j] = r.eaf;
+                out.excess[j] = r.excess;
+            }
         }
     }
     out

@@ -123,23 +123,12 @@ pub fn platform_length(bp: &[V3; CHAINS]) -> f64 {
 /// of G (`[n_i, w_i]`) with the moment columns divided by `length`, as the reference takes it
 /// ([`scaled_plucker_matrix`]): by [`inverse_bound_verdict`] where it decides, else by the SVD.
 pub fn svd_singular(rows: &[[f64; 6]; 6], length: f64) -> bool {
-    let scaled = rows.map(|r| {
-        [
-            r[0],
-            r[1],
-            r[2],
-            r[3] / length,
-            r[4] / length,
-            r[5] / length,
-        ]
-    });
-    match inverse_bound_verdict_of(&scaled) {
+    let g = crate::math::Mat6::from_fn(|i, k| rows[i][k]);
+    let scaled = scaled_plucker_matrix(&g, length);
+    match inverse_bound_verdict(&scaled) {
         BoundVerdict::Regular => false,
         BoundVerdict::Singular => true,
-        BoundVerdict::Undecided => {
-            let g = crate::math::Mat6::from_fn(|i, k| rows[i][k]);
-            !(condition_number(&scaled_plucker_matrix(&g, length)) <= KAPPA_SINGULAR)
-        }
+        BoundVerdict::Undecided => !(condition_number(&scaled) <= KAPPA_SINGULAR),
     }
 }
 
