@@ -8,24 +8,6 @@
 // checked per level on the host). A verdict within GEN_BAND_* of its limit is left to the host
 // (GEN_STATIC_HOST, GEN_REGION_UNSURE), which recomputes the design in f64.
 
-struct GenParams {
-    // Designs in this chunk.
-    n: u32,
-    // 1: list indexing; 0: grid.
-    list: u32,
-    // Grid axes (variables with more than one level or named by the grid).
-    n_axes: u32,
-    // List: index of the chunk's first design.
-    first: u32,
-    // Per variable (src/design Var::ALL order, [v / 4][v % 4]): its first entry in `levels`,
-    // its level count, and (grid) the level of the chunk's first design.
-    offset: array<vec4<u32>, 2>,
-    count: array<vec4<u32>, 2>,
-    start: array<vec4<u32>, 2>,
-    // Grid: the variable at each digit position, fastest first.
-    axis: array<vec4<u32>, 2>,
-}
-
 // One level of one variable, prepared on the host in f64.
 struct GenLevel {
     // The value in model units (mm; rad for angles).
@@ -44,31 +26,6 @@ struct GenLevel {
     phi_s: array<real, 6>,
 }
 
-// What every design of the table shares.
-struct GenConsts {
-    r_a: real,
-    lambda_max: real,
-    joint_spacing: real,
-    actuator_width: real,
-    height_fraction: real,
-    pad0: real,
-    // cos and sin of theta_k = 120 deg * k.
-    theta_c: array<real, 3>,
-    theta_s: array<real, 3>,
-}
-
-// The static constraints of one design: values, the closest rails, and GEN_* flags.
-struct GenStatics {
-    r0: real,
-    pair: real,
-    between: real,
-    gap: real,
-    gap_first: u32,
-    gap_second: u32,
-    flags: u32,
-    pad0: u32,
-}
-
 @group(0) @binding(0) var<uniform> gp: GenParams;
 @group(0) @binding(1) var<storage, read> consts: GenConsts;
 @group(0) @binding(2) var<storage, read> levels: array<GenLevel>;
@@ -76,11 +33,11 @@ struct GenStatics {
 @group(0) @binding(4) var<storage, read_write> gen_statics: array<GenStatics>;
 
 fn var_offset(v: u32) -> u32 {
-    return gp.offset[v / 4u][v % 4u];
+    return table_offset(gp, v);
 }
 
 fn var_count(v: u32) -> u32 {
-    return gp.count[v / 4u][v % 4u];
+    return table_count(gp, v);
 }
 
 // The level entry of variable `v` for design `k` of the chunk.
@@ -149,25 +106,7 @@ fn design_gen(
     if (k >= gp.n) {
         return;
     }
-    // Level of each variable.
-    var lv = array<u32, 6>(0u, 0u, 0u, 0u, 0u, 0u);
-    if (gp.list == 1u) {
-        for (var v = 0u; v < 6u; v++) {
-            // A variable without levels has one entry (the base's); a list of one design too.
-            lv[v] = select(0u, gp.first + k, var_count(v) > 1u);
-        }
-    } else {
-        var rest = k;
-        var carry = 0u;
-        for (var p = 0u; p < gp.n_axes; p++) {
-            let v = gp.axis[p / 4u][p % 4u];
-            let n = var_count(v);
-            let digit = gp.start[v / 4u][v % 4u] + rest % n + carry;
-            rest = rest / n;
-            lv[v] = digit % n;
-            carry = digit / n;
-        }
-    }
+    let lv = design_levels(gp, k);
     let lh = level_of(0u, lv[0]);
     let lbeta = level_of(1u, lv[1]);
     let lpsi = level_of(2u, lv[2]);

@@ -28,7 +28,7 @@ struct ExactParams {
     platform_joint: f32,
     base_joint: f32,
     rail_alignment: f32,
-    pad0: u32,
+    last_chunk: u32,
     pad1: u32,
     pad2: u32,
 }

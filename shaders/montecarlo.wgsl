@@ -5,9 +5,14 @@
 // mc_rows: workgroup (x = block of MC_BLOCK trials, y = group of MC_ROWS_WG rows of E);
 // invocation (pose, j) computes dX_j = E_j eps for each trial of the block in trial order and
 // writes the block partial (sum, sum of squares, max |dX|).
-// mc_merge: invocation (pose, q) folds the chunk's block partials into the running
-// accumulator in block order (compensated sums), so the result does not depend on how the
-// trials were cut into chunks.
+// mc_group: invocation (group, pose, q) sums the blocks of one group of MC_GROUP blocks in
+// block order (compensated), the groups of a chunk in parallel; a group begun in the previous
+// chunk starts from the accumulator's carry.
+// mc_merge: invocation (pose, q) folds the chunk's complete groups into the running
+// accumulator in group order and keeps an unfinished last group as the carry.
+// Every sum is thus the same fixed sequence of operations (blocks in order within a group,
+// groups in order), so the result does not depend on how the trials were cut into chunks,
+// and the serial depth of a chunk of B blocks is MC_GROUP + B / MC_GROUP, not B.
 
 struct McParams {
     first_lo: u32,
@@ -23,7 +28,8 @@ struct McParams {
     platform_joint: f32,
     base_joint: f32,
     rail_alignment: f32,
-    pad0: u32,
+    // 1 when the chunk holds the last block of the run (its last group is complete).
+    last_chunk: u32,
     pad1: u32,
     pad2: u32,
 }
@@ -32,9 +38,11 @@ struct McParams {
 // [pose][row j][column k], POSE_COMPONENTS x ERROR_SOURCES (E_ENTRIES) per pose.
 @group(0) @binding(1) var<storage, read> emat: array<f32>;
 // [block][pose][MC_PARTIAL_STRIDE]: sum at MC_SUM, sum_sq at MC_SUM_SQ, max_abs at MC_MAX_ABS
-// (POSE_COMPONENTS each).
+// (POSE_COMPONENTS each); then as many again: the compensations of the group sums, which
+// mc_group writes at its group's first block (the value in the first half).
 @group(0) @binding(2) var<storage, read_write> partials: array<f32>;
-// [pose][MC_ACC_STRIDE]: running value[MC_PARTIAL_STRIDE], then compensation[MC_PARTIAL_STRIDE].
+// [pose][MC_ACC_STRIDE]: running value[MC_PARTIAL_STRIDE], compensation[MC_PARTIAL_STRIDE],
+// then the carry (value, compensation) of a group the chunk left unfinished.
 @group(0) @binding(3) var<storage, read_write> acc: array<f32>;
 // [trial in chunk][ERROR_SOURCES]: the error vectors of the chunk, in the column order of E.
 @group(0) @binding(4) var<storage, read_write> eps: array<f32>;
@@ -127,6 +135,66 @@ fn mc_rows(
     partials[o + MC_MAX_ABS + j] = mx;
 }
 
+// Neumaier's compensated step: (hi, lo) + v.
+fn neumaier(hl: vec2<f32>, v: f32) -> vec2<f32> {
+    let s = hl.x + v;
+    if (abs(hl.x) >= abs(v)) {
+        return vec2<f32>(s, hl.y + ((hl.x - s) + v));
+    }
+    return vec2<f32>(s, hl.y + ((v - s) + hl.x));
+}
+
+// Block phase of the chunk in its group (the chunk's first block is first / MC_BLOCK).
+fn group_phase() -> u32 {
+    return (mp.first_lo / MC_BLOCK) % MC_GROUP;
+}
+
+// Groups the chunk touches.
+fn chunk_groups() -> u32 {
+    return (group_phase() + mp.n_blocks + MC_GROUP - 1u) / MC_GROUP;
+}
+
+// The chunk-local first block of local group g.
+fn group_start(g: u32) -> u32 {
+    return max(g * MC_GROUP, group_phase()) - group_phase();
+}
+
+@compute @workgroup_size(MC_GROUP_WG)
+fn mc_group(
+    @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+) {
+    let i = (wid.y * nwg.x + wid.x) * MC_GROUP_WG + lid;
+    let per_group = mp.n_poses * MC_PARTIAL_STRIDE;
+    let g = i / per_group;
+    if (g >= chunk_groups()) {
+        return;
+    }
+    let pq = i - g * per_group;
+    let p = pq / MC_PARTIAL_STRIDE;
+    let q = pq - p * MC_PARTIAL_STRIDE;
+    let start = group_start(g);
+    let end = min(group_start(g + 1u), mp.n_blocks);
+    var hl = vec2<f32>(0.0, 0.0);
+    if (g == 0u && group_phase() != 0u) {
+        // The group began in the previous chunk.
+        let a = p * MC_ACC_STRIDE + 2u * MC_PARTIAL_STRIDE + q;
+        hl = vec2<f32>(acc[a], acc[a + MC_PARTIAL_STRIDE]);
+    }
+    for (var b = start; b < end; b++) {
+        let v = partials[(b * mp.n_poses + p) * MC_PARTIAL_STRIDE + q];
+        if (q < MC_MAX_ABS) {
+            hl = neumaier(hl, v);
+        } else {
+            hl.x = max(hl.x, v);
+        }
+    }
+    let o = (start * mp.n_poses + p) * MC_PARTIAL_STRIDE + q;
+    partials[o] = hl.x;
+    partials[mp.n_blocks * per_group + o] = hl.y;
+}
+
 @compute @workgroup_size(MC_MERGE_WG)
 fn mc_merge(
     @builtin(workgroup_id) wid: vec3<u32>,
@@ -134,29 +202,32 @@ fn mc_merge(
     @builtin(local_invocation_index) lid: u32,
 ) {
     let i = (wid.y * nwg.x + wid.x) * MC_MERGE_WG + lid;
-    if (i >= mp.n_poses * MC_PARTIAL_STRIDE) {
+    let per_group = mp.n_poses * MC_PARTIAL_STRIDE;
+    if (i >= per_group) {
         return;
     }
     let p = i / MC_PARTIAL_STRIDE;
     let q = i - p * MC_PARTIAL_STRIDE;
     let a = p * MC_ACC_STRIDE + q;
-    var hi = acc[a];
-    var lo = acc[a + MC_PARTIAL_STRIDE];
-    for (var b = 0u; b < mp.n_blocks; b++) {
-        let v = partials[(b * mp.n_poses + p) * MC_PARTIAL_STRIDE + q];
-        if (q < MC_MAX_ABS) {
-            // sum and sum_sq: Neumaier's compensated sum.
-            let s = hi + v;
-            if (abs(hi) >= abs(v)) {
-                lo += (hi - s) + v;
-            } else {
-                lo += (v - s) + hi;
-            }
-            hi = s;
+    var hl = vec2<f32>(acc[a], acc[a + MC_PARTIAL_STRIDE]);
+    let groups = chunk_groups();
+    // The last group is unfinished when the chunk ends inside it, before the last block.
+    let open_last = mp.last_chunk == 0u && (group_phase() + mp.n_blocks) % MC_GROUP != 0u;
+    for (var g = 0u; g < groups; g++) {
+        let o = (group_start(g) * mp.n_poses + p) * MC_PARTIAL_STRIDE + q;
+        let v = partials[o];
+        let c = partials[mp.n_blocks * per_group + o];
+        if (g + 1u == groups && open_last) {
+            let k = a + 2u * MC_PARTIAL_STRIDE;
+            acc[k] = v;
+            acc[k + MC_PARTIAL_STRIDE] = c;
+        } else if (q < MC_MAX_ABS) {
+            hl = neumaier(hl, v);
+            hl.y += c;
         } else {
-            hi = max(hi, v);
+            hl.x = max(hl.x, v);
         }
     }
-    acc[a] = hi;
-    acc[a + MC_PARTIAL_STRIDE] = lo;
+    acc[a] = hl.x;
+    acc[a + MC_PARTIAL_STRIDE] = hl.y;
 }

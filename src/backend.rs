@@ -189,6 +189,15 @@ impl Engine for Fallback {
     ) -> Result<Vec<Assessment>, EngineError> {
         self.call(|e| e.assess_levels(base, table, range.clone()))
     }
+    fn summarise_levels(
+        &self,
+        base: &Problem,
+        table: &crate::engine::LevelTable,
+        range: std::ops::Range<u64>,
+        top_k: usize,
+    ) -> Result<crate::engine::LevelSummary, EngineError> {
+        self.call(|e| e.summarise_levels(base, table, range.clone(), top_k))
+    }
     fn montecarlo(
         &self,
         problem: &Problem,

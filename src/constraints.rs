@@ -588,6 +588,11 @@ pub fn link_interference_violation(c: &RegionLinkClearance, min: Real) -> Option
     })
 }
 
+/// The violated constraints of `v` as bits: bit [`ConstraintKind::code`] of each.
+pub fn violation_bits(v: &[Violation]) -> u16 {
+    v.iter().fold(0, |bits, x| bits | 1 << x.kind().code())
+}
+
 /// Sum of the violation amounts (0 for a feasible design).
 pub fn total_violation(v: &[Violation]) -> Real {
     v.iter().map(Violation::amount).sum()

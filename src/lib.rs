@@ -21,6 +21,7 @@ pub mod error;
 pub mod error_groups;
 pub mod error_model;
 pub mod exact;
+pub mod exact_sum;
 pub mod fast;
 pub mod geometry;
 pub mod gpu;

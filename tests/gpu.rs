@@ -77,6 +77,14 @@ fn montecarlo_does_not_depend_on_the_chunk_size() {
     let (_, sa) = a.montecarlo_sums(&p, trials, 99, &|_| {}).unwrap();
     let (_, sb) = b.montecarlo_sums(&p, trials, 99, &|_| {}).unwrap();
     assert_eq!(sa, sb, "same seed, different chunk sizes");
+    // Chunks of 100 blocks cut the merge's groups of 64 (469 blocks: 8 groups, 5 chunks).
+    let Some(m) = gpu_mid_chunks() else { return };
+    let many = 30_001;
+    let (_, ma) = a.montecarlo_sums(&p, many, 7, &|_| {}).unwrap();
+    let (_, mb) = m.montecarlo_sums(&p, many, 7, &|_| {}).unwrap();
+    assert_eq!(ma, mb, "groups cut by chunk boundaries");
+    let (_, mc) = b.montecarlo_sums(&p, many, 7, &|_| {}).unwrap();
+    assert_eq!(ma, mc, "one block per chunk");
     let (_, sc) = a.montecarlo_sums(&p, trials, 99, &|_| {}).unwrap();
     assert_eq!(sa, sc, "same seed, same engine");
     let (_, sd) = a.montecarlo_sums(&p, trials, 100, &|_| {}).unwrap();
@@ -598,6 +606,83 @@ fn generated_designs_equal_host_built_ones() {
 /// A level table assessed in small chunks (the grid digits carried across chunk boundaries)
 /// gives what one chunk gives, and what `assess` gives on the same designs up to the f32
 /// rounding of the device-built geometry.
+/// A full grid reduced on the device (`summarise_levels`) against the same engine's
+/// per-design path folded on the host: every count, per-level minimum and best design bit for
+/// bit, the level sums within the device's rounding; from a tile-aligned start and from one
+/// inside a tile, and on the engine forced to small bindings.
+fn full_grid_reduced_on_the_device_matches_the_per_design_path() {
+    use hsm_gpu::engine::summarise_assessed;
+    let engines: Vec<(&'static hsm_gpu::gpu::GpuEngine, f64)> = [
+        (gpu_f32(), 2e-6),
+        (gpu_f64(), 1e-12),
+        (gpu_small_chunks(), 2e-6),
+    ]
+    .into_iter()
+    .filter_map(|(e, tol)| e.map(|e| (e, tol)))
+    .collect();
+    let mut base = Problem::new(Design::paper_optimum());
+    let levels = hsm_gpu::sweep::full_levels(&base, 3);
+    let table = hsm_gpu::sweep::grid::full_table(&base.design, &levels);
+    for (e, tol) in engines {
+        for (range, top, clearance) in [
+            (0..729u64, 20usize, 50.0),
+            (100..650, 7, 50.0),
+            (5..6, 3, 50.0),
+            // A clearance limit that many of the grid's designs violate.
+            (0..729, 5, 150.0),
+        ] {
+            base.limits.link_clearance = clearance;
+            let before = hsm_gpu::gpu::host_resolved();
+            let dev = e
+                .summarise_levels(&base, &table, range.clone(), top)
+                .unwrap();
+            let after = hsm_gpu::gpu::host_resolved();
+            let host = summarise_assessed(e, &base, &table, range.clone(), top).unwrap();
+            let what = format!("{} {:?} {range:?}", e.device(), e.precision());
+            eprintln!("{what}: violations {:?}", host.violations);
+            assert_eq!(dev.evaluated, range.end - range.start, "{what}");
+            assert_eq!(
+                (dev.evaluated, dev.feasible, dev.violations),
+                (host.evaluated, host.feasible, host.violations),
+                "{what}"
+            );
+            assert_eq!(dev.best(), host.best(), "{what}: best designs");
+            for v in 0..6 {
+                for (l, (a, b)) in dev.levels[v].iter().zip(&host.levels[v]).enumerate() {
+                    assert_eq!(
+                        (a.evaluated, a.feasible, a.min.to_bits()),
+                        (b.evaluated, b.feasible, b.min.to_bits()),
+                        "{what}: variable {v} level {l}"
+                    );
+                    let (x, y) = (a.sum.to_f64(), b.sum.to_f64());
+                    assert!(
+                        x == y || rel_err(x, y) <= tol,
+                        "{what}: variable {v} level {l} sum {x} against {y}"
+                    );
+                }
+            }
+            if range.end - range.start > 500 {
+                assert!(
+                    dev.feasible > 10 && dev.feasible < dev.evaluated,
+                    "{what}: a mix"
+                );
+            }
+            // The device reduced (on the small-binding engine the tiles may not fit: it folds
+            // assessments, which the comparison above covers too).
+            let tiles = after.reduced_tiles - before.reduced_tiles;
+            let left = after.reduce_host_designs - before.reduce_host_designs;
+            eprintln!("{what}: {tiles} tiles reduced, {left} designs left to the host");
+            if !std::ptr::eq(e, gpu_small_chunks().unwrap()) {
+                assert_eq!(
+                    tiles as u64,
+                    (range.end - range.start).div_ceil(256),
+                    "{what}"
+                );
+            }
+        }
+    }
+}
+
 fn level_tables_in_small_chunks_match_one_chunk() {
     let (Some(a), Some(b)) = (gpu_f32(), gpu_small_chunks()) else {
         return;
@@ -837,6 +922,12 @@ fn main() -> std::process::ExitCode {
         (
             "generated_designs_equal_host_built_ones",
             generated_designs_equal_host_built_ones,
+            Needs::F32,
+            false,
+        ),
+        (
+            "full_grid_reduced_on_the_device_matches_the_per_design_path",
+            full_grid_reduced_on_the_device_matches_the_per_design_path,
             Needs::F32,
             false,
         ),

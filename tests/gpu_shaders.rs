@@ -147,14 +147,14 @@ fn host_structs_match_the_wgsl_layouts() {
         F32,
         "McParams",
         host!(layout::McParams; first_lo, first_hi, trials_lo, trials_hi, n_poses, n_blocks, seed_lo, seed_hi,
-              actuator, link, platform_joint, base_joint, rail_alignment, pad0, pad1, pad2),
+              actuator, link, platform_joint, base_joint, rail_alignment, last_chunk, pad1, pad2),
     );
     check(
         Kernel::Exact,
         F32,
         "ExactParams",
         host!(layout::ExactParams; first_lo, first_hi, trials_lo, trials_hi, n_poses, n_blocks, seed_lo, seed_hi,
-              actuator, link, platform_joint, base_joint, rail_alignment, pad0, pad1, pad2),
+              actuator, link, platform_joint, base_joint, rail_alignment, last_chunk, pad1, pad2),
     );
     check(
         Kernel::Exact,
@@ -193,14 +193,14 @@ fn host_structs_match_the_wgsl_layouts() {
         F32,
         "GenConsts",
         host!(f32_layout::GenConsts; r_a, lambda_max, joint_spacing, actuator_width,
-              height_fraction, pad0, theta_c, theta_s),
+              height_fraction, link_limit, theta_c, theta_s),
     );
     check(
         Kernel::DesignGen,
         F64,
         "GenConsts",
         host!(f64_layout::GenConsts; r_a, lambda_max, joint_spacing, actuator_width,
-              height_fraction, pad0, theta_c, theta_s),
+              height_fraction, link_limit, theta_c, theta_s),
     );
     check(
         Kernel::DesignGen,
@@ -213,6 +213,35 @@ fn host_structs_match_the_wgsl_layouts() {
         F64,
         "GenStatics",
         host!(f64_layout::GenStatics; r0, pair, between, gap, gap_first, gap_second, flags, pad0),
+    );
+    for p in [F32, F64] {
+        check(
+            Kernel::Reduce,
+            p,
+            "ReduceParams",
+            host!(layout::ReduceParams; n_poses, top, n_stats, pad0),
+        );
+        check(
+            Kernel::Reduce,
+            p,
+            "GenParams",
+            host!(layout::GenParams; n, list, n_axes, first, offset, count, start, axis),
+        );
+    }
+    check(
+        Kernel::Reduce,
+        F32,
+        "Census",
+        host!(f32_layout::GpuCensus; sum, stroke_excess, link_rail, link_link, unreachable,
+              out_of_stroke, singular, undecided, link_rail_pose, link_rail_first,
+              link_rail_second, link_link_pose, link_link_first, link_link_second),
+    );
+    check(
+        Kernel::Reduce,
+        F64,
+        "GenConsts",
+        host!(f64_layout::GenConsts; r_a, lambda_max, joint_spacing, actuator_width,
+              height_fraction, link_limit, theta_c, theta_s),
     );
     for p in [F32, F64] {
         check(
@@ -286,7 +315,7 @@ fn header_constants_are_the_rust_values() {
         ("MC_SUM_SQ", POSE_COMPONENTS),
         ("MC_MAX_ABS", 2 * POSE_COMPONENTS),
         ("MC_PARTIAL_STRIDE", 3 * POSE_COMPONENTS),
-        ("MC_ACC_STRIDE", 6 * POSE_COMPONENTS),
+        ("MC_ACC_STRIDE", 12 * POSE_COMPONENTS),
         ("DRAWS_PER_TRIAL", DRAWS_PER_TRIAL),
         ("DRAW_BLOCKS", DRAWS_PER_TRIAL.div_ceil(4)),
         ("STATUS_OK", PoseStatus::Ok.code() as usize),
@@ -536,6 +565,7 @@ fn every_buffer_struct_has_a_checked_host_mirror() {
         "GenStatics",
         "WsParams",
         "WsDesign",
+        "ReduceParams",
     ];
     for k in Kernel::ALL {
         let m = parse(k, Precision::F32);

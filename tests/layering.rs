@@ -12,6 +12,7 @@ const LAYERS: &[(&str, &[&str])] = &[
         "model",
         &[
             "math",
+            "exact_sum",
             "error",
             "philox",
             "design",

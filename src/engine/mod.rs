@@ -1,6 +1,7 @@
 //! The engine interface: the [`Engine`] trait and the values it returns ([`EafValue`],
 //! [`Assessment`], [`Precision`]), the compact description of a batch of designs
-//! ([`LevelTable`], `levels.rs`), with the f64 [`ReferenceEngine`] beside it (`reference.rs`).
+//! ([`LevelTable`], `levels.rs`) and what a full sweep keeps of one ([`LevelSummary`],
+//! `summary.rs`), with the f64 [`ReferenceEngine`] beside it (`reference.rs`).
 //!
 //! The throughput engines ([`crate::fast`], [`crate::gpu`]) implement the trait from their own
 //! modules; choosing between them, and falling back at run time, is [`crate::backend`]'s job,
@@ -8,9 +9,11 @@
 
 mod levels;
 mod reference;
+mod summary;
 
 pub use levels::{Indexing, LevelTable};
 pub use reference::{assess_reference, ReferenceEngine};
+pub use summary::{LevelStat, LevelSummary};
 
 use crate::accuracy::{GeafResult, PoseStatus};
 use crate::collision::RegionLinkClearance;
@@ -170,6 +173,19 @@ pub trait Engine: Send + Sync {
         let designs = table.designs(range)?;
         self.assess(base, &designs)
     }
+    /// The statistics of designs `range` of `table` that a full sweep keeps
+    /// ([`LevelSummary`]: counts, designs per violated constraint, per-level statistics and the
+    /// best `top_k`). The default assesses every design ([`Engine::assess_levels`]) and folds
+    /// them on the host; the GPU reduces them on the device.
+    fn summarise_levels(
+        &self,
+        base: &Problem,
+        table: &LevelTable,
+        range: std::ops::Range<u64>,
+        top_k: usize,
+    ) -> Result<LevelSummary, EngineError> {
+        summarise_assessed(self, base, table, range, top_k)
+    }
     /// Monte Carlo of one problem; `progress` receives the trials done so far.
     fn montecarlo(
         &self,
@@ -254,6 +270,19 @@ pub trait Engine: Send + Sync {
             problem, trials, seed, scale, progress,
         )?)
     }
+}
+
+/// [`Engine::summarise_levels`] by assessing every design and folding on the host (the
+/// trait's default, and the GPU's where its reduction does not apply).
+pub fn summarise_assessed<E: Engine + ?Sized>(
+    e: &E,
+    base: &Problem,
+    table: &LevelTable,
+    range: std::ops::Range<u64>,
+    top_k: usize,
+) -> Result<LevelSummary, EngineError> {
+    let a = e.assess_levels(base, table, range.clone())?;
+    LevelSummary::of_assessments(table, range, top_k, &a)
 }
 
 pub(crate) fn check_pairs(designs: &[Design], poses: &[Pose]) -> Result<(), EngineError> {

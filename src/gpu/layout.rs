@@ -7,6 +7,7 @@
 //! `tests/gpu_shaders.rs` reflects the shaders with naga and checks all three against this file.
 
 use crate::accuracy::PoseStatus;
+use crate::constraints::ConstraintKind;
 use crate::engine::Precision;
 use crate::error_model::{columns, BOUND_MARGIN, KAPPA_SINGULAR, SINGULAR_COS};
 use crate::math::{CHAINS, ERROR_SOURCES, POSE_COMPONENTS};
@@ -19,8 +20,15 @@ pub const EAF_WG: u32 = 64;
 /// Invocations per workgroup of the GEAF census (one workgroup per design; a power of two).
 pub const GEAF_WG: u32 = 64;
 /// Trials per Monte Carlo block: the unit of the fixed-order reduction (each block partial is
-/// summed in trial order, blocks are folded in block order).
+/// summed in trial order, blocks in block order within a group of [`MC_GROUP`], groups in
+/// group order).
 pub const MC_BLOCK: u32 = 64;
+/// Blocks per Monte Carlo merge group: `mc_group` sums the groups of a chunk in parallel and
+/// `mc_merge` folds them in order, so a chunk of B blocks has a serial depth of MC_GROUP + B /
+/// MC_GROUP instead of B.
+pub const MC_GROUP: u32 = 64;
+/// Invocations per workgroup of the Monte Carlo group sums.
+pub const MC_GROUP_WG: u32 = 64;
 /// Invocations per workgroup of the Monte Carlo draw (one trial each).
 pub const MC_DRAW_WG: u32 = 64;
 /// Rows of E (pose, component) per workgroup of the Monte Carlo propagation.
@@ -47,6 +55,23 @@ pub const GEN_PAIR: u32 = 16;
 pub const GEN_BETWEEN: u32 = 32;
 /// Two neighbouring rails are closer than the actuator width.
 pub const GEN_GAP: u32 = 64;
+/// Designs per tile of the full sweep's reduction (`full_reduce`, one workgroup per tile).
+pub const RED_WG: u32 = 256;
+/// Words of a tile's mask of designs left to the host.
+pub const RED_MASK_WORDS: u32 = RED_WG / 32;
+/// Offsets of a tile's counts (`tile_counts`): the host mask, the designs violating each
+/// constraint kind ([`ConstraintKind::code`] order), the feasible count, then (evaluated,
+/// feasible) per level entry and the best designs' tile-local indices.
+pub const RED_MASK: u32 = 0;
+pub const RED_VIOLATIONS: u32 = RED_MASK + RED_MASK_WORDS;
+pub const RED_FEASIBLE: u32 = RED_VIOLATIONS + ConstraintKind::COUNT as u32;
+pub const RED_LEVELS: u32 = RED_FEASIBLE + 1;
+/// A best-design slot of a tile with fewer feasible designs.
+pub const RED_EMPTY: u32 = 0xFFFF_FFFF;
+/// State bits of a design in the reduction (above the constraint bits): the device decided
+/// it; it is feasible.
+pub const RED_CERTAIN: u32 = 1 << 16;
+pub const RED_FEASIBLE_BIT: u32 = 1 << 17;
 /// Offset of `sum[6]` (sum of dX per component) in a Monte Carlo (block, pose) partial.
 pub const MC_SUM: u32 = 0;
 /// Offset of `sum_sq[6]` (sum of dX^2) in a partial.
@@ -55,8 +80,9 @@ pub const MC_SUM_SQ: u32 = MC_SUM + POSE_COMPONENTS as u32;
 pub const MC_MAX_ABS: u32 = MC_SUM_SQ + POSE_COMPONENTS as u32;
 /// Floats per (block, pose) partial: `sum[6]`, `sum_sq[6]`, `max_abs[6]`.
 pub const MC_PARTIAL_STRIDE: u32 = MC_MAX_ABS + POSE_COMPONENTS as u32;
-/// Floats per pose of the Monte Carlo accumulator: `value[18]` then `compensation[18]`.
-pub const MC_ACC_STRIDE: u32 = 2 * MC_PARTIAL_STRIDE;
+/// Floats per pose of the Monte Carlo accumulator: `value[18]`, `compensation[18]`, then the
+/// carry of a group left unfinished by a chunk (`value[18]`, `compensation[18]`).
+pub const MC_ACC_STRIDE: u32 = 4 * MC_PARTIAL_STRIDE;
 /// Trials per exact Monte Carlo block: one `exact_solve` invocation runs a block at one pose in
 /// trial order and writes one partial; the host folds the partials in block order.
 pub const EXACT_BLOCK: u32 = 64;
@@ -283,6 +309,8 @@ pub const MC_EPS_BLOCK_BYTES: u64 =
 // Compile-time checks of the constants' relations.
 const _: () = {
     assert!(GEAF_WG.is_power_of_two());
+    // The reduction: whole mask words, constraint bits below its state bits.
+    assert!(RED_WG.is_multiple_of(32) && ConstraintKind::COUNT <= 16);
     // The undecided code is none of PoseStatus's.
     assert!(STATUS_UNDECIDED > 3);
     // The workspace kernel's codes: whole points per word, the bits apart, the open code
@@ -291,7 +319,7 @@ const _: () = {
     assert!(WS_ACCURATE & WS_STATUS_MASK == 0);
     assert!(WS_ACCURACY_OPEN & (WS_STATUS_MASK | WS_ACCURATE) == 0);
     assert!(WS_OPEN < 1 << WS_BITS && WS_OPEN > WS_STATUS_MASK);
-    assert!(MC_ACC_STRIDE == 2 * MC_PARTIAL_STRIDE);
+    assert!(MC_ACC_STRIDE == 4 * MC_PARTIAL_STRIDE);
     assert!(E_ENTRIES == CHAINS * ERROR_SOURCES);
     assert!(DRAW_BLOCKS as usize * 4 >= DRAWS_PER_TRIAL);
     // `mc_rows` holds a row of E as 12 vec4 registers, written out (no dynamic indexing):
@@ -313,7 +341,7 @@ const _: () = {
 
 /// The `u32` constants of the generated shader header, by WGSL name (the one list the header
 /// is written from and the shader tests check).
-pub fn header_u32_constants() -> [(&'static str, u32); 54] {
+pub fn header_u32_constants() -> [(&'static str, u32); 71] {
     [
         ("EAF_WG", EAF_WG),
         ("GEAF_WG", GEAF_WG),
@@ -321,6 +349,35 @@ pub fn header_u32_constants() -> [(&'static str, u32); 54] {
         ("MC_DRAW_WG", MC_DRAW_WG),
         ("MC_ROWS_WG", MC_ROWS_WG),
         ("MC_MERGE_WG", MC_MERGE_WG),
+        ("MC_GROUP", MC_GROUP),
+        ("MC_GROUP_WG", MC_GROUP_WG),
+        ("RED_WG", RED_WG),
+        ("RED_MASK_WORDS", RED_MASK_WORDS),
+        ("RED_MASK", RED_MASK),
+        ("RED_VIOLATIONS", RED_VIOLATIONS),
+        ("RED_FEASIBLE", RED_FEASIBLE),
+        ("RED_LEVELS", RED_LEVELS),
+        ("RED_EMPTY", RED_EMPTY),
+        ("RED_CERTAIN", RED_CERTAIN),
+        ("RED_FEASIBLE_BIT", RED_FEASIBLE_BIT),
+        ("KIND_COUNT", ConstraintKind::COUNT as u32),
+        ("KIND_WORKSPACE", ConstraintKind::Workspace.code() as u32),
+        (
+            "KIND_ARCHITECTURE",
+            ConstraintKind::ArchitectureSingularity.code() as u32,
+        ),
+        (
+            "KIND_JOINT_SPACING",
+            ConstraintKind::JointSpacing.code() as u32,
+        ),
+        (
+            "KIND_ACTUATOR_SPACING",
+            ConstraintKind::ActuatorSpacing.code() as u32,
+        ),
+        (
+            "KIND_LINK_INTERFERENCE",
+            ConstraintKind::LinkInterference.code() as u32,
+        ),
         ("PHILOX_WG", PHILOX_WG),
         ("CHAINS", CHAINS as u32),
         ("POSE_COMPONENTS", POSE_COMPONENTS as u32),
@@ -458,7 +515,7 @@ pub enum Kernel {
     Eaf,
     /// `geaf_census`.
     Geaf,
-    /// `mc_draw`, `mc_rows` and `mc_merge` (always f32).
+    /// `mc_draw`, `mc_rows`, `mc_group` and `mc_merge` (always f32).
     MonteCarlo,
     /// `philox_blocks` (always f32).
     Philox,
@@ -468,11 +525,13 @@ pub enum Kernel {
     DesignGen,
     /// `workspace_points`: the constant-orientation workspace's status and accuracy census.
     Workspace,
+    /// `full_reduce`: a full sweep's chunk reduced on the device.
+    Reduce,
 }
 
 impl Kernel {
     /// Every kernel.
-    pub const ALL: [Kernel; 7] = [
+    pub const ALL: [Kernel; 8] = [
         Kernel::Eaf,
         Kernel::Geaf,
         Kernel::MonteCarlo,
@@ -480,13 +539,14 @@ impl Kernel {
         Kernel::Exact,
         Kernel::DesignGen,
         Kernel::Workspace,
+        Kernel::Reduce,
     ];
 
     /// Whether the kernel has an f64 variant.
     pub fn has_f64(self) -> bool {
         matches!(
             self,
-            Kernel::Eaf | Kernel::Geaf | Kernel::DesignGen | Kernel::Workspace
+            Kernel::Eaf | Kernel::Geaf | Kernel::DesignGen | Kernel::Workspace | Kernel::Reduce
         )
     }
 
@@ -495,11 +555,12 @@ impl Kernel {
         match self {
             Kernel::Eaf => &["eaf_grid", "eaf_pairs"],
             Kernel::Geaf => &["geaf_census"],
-            Kernel::MonteCarlo => &["mc_draw", "mc_rows", "mc_merge"],
+            Kernel::MonteCarlo => &["mc_draw", "mc_rows", "mc_group", "mc_merge"],
             Kernel::Philox => &["philox_blocks"],
             Kernel::Exact => &["exact_draw", "exact_solve"],
             Kernel::DesignGen => &["design_gen"],
             Kernel::Workspace => &["workspace_points"],
+            Kernel::Reduce => &["full_reduce"],
         }
     }
 
@@ -555,6 +616,15 @@ impl Kernel {
             b(3, "gen_designs", ReadWrite),
             b(4, "gen_statics", ReadWrite),
         ];
+        const REDUCE: [Binding; 7] = [
+            b(0, "gp", Uniform(size_of::<GenParams>() as u64)),
+            b(1, "rp", Uniform(size_of::<ReduceParams>() as u64)),
+            b(2, "consts", ReadOnly),
+            b(3, "census", ReadOnly),
+            b(4, "gen_statics", ReadOnly),
+            b(5, "tile_counts", ReadWrite),
+            b(6, "tile_sums", ReadWrite),
+        ];
         const WORKSPACE: [Binding; 3] = [
             b(0, "wp", Uniform(size_of::<WsParams>() as u64)),
             b(1, "wd", ReadOnly),
@@ -568,6 +638,7 @@ impl Kernel {
             Kernel::Exact => &EXACT,
             Kernel::DesignGen => &DESIGN_GEN,
             Kernel::Workspace => &WORKSPACE,
+            Kernel::Reduce => &REDUCE,
         }
     }
 
@@ -581,12 +652,13 @@ impl Kernel {
         };
         let parts: &[&str] = match self {
             Kernel::Eaf => &[MODEL_WGSL, EAF_WGSL],
-            Kernel::Geaf => &[MODEL_WGSL, COLLISION_WGSL, GEAF_WGSL],
+            Kernel::Geaf => &[MODEL_WGSL, COLLISION_WGSL, CENSUS_WGSL, GEAF_WGSL],
             Kernel::MonteCarlo => &[PHILOX_WGSL, ERROR_DRAWS_WGSL, MONTECARLO_WGSL],
             Kernel::Philox => &[PHILOX_WGSL, PHILOX_TEST_WGSL],
             Kernel::Exact => &[PHILOX_WGSL, ERROR_DRAWS_WGSL, EXACT_WGSL],
-            Kernel::DesignGen => &[MODEL_WGSL, DESIGN_GEN_WGSL],
+            Kernel::DesignGen => &[MODEL_WGSL, DESIGN_TABLE_WGSL, DESIGN_GEN_WGSL],
             Kernel::Workspace => &[WORKSPACE_WGSL],
+            Kernel::Reduce => &[DESIGN_TABLE_WGSL, CENSUS_WGSL, REDUCE_WGSL],
         };
         let mut s = header(p);
         for part in parts {
@@ -626,6 +698,9 @@ const ERROR_DRAWS_WGSL: &str = include_str!("../../shaders/error_draws.wgsl");
 const MONTECARLO_WGSL: &str = include_str!("../../shaders/montecarlo.wgsl");
 const EXACT_WGSL: &str = include_str!("../../shaders/exact.wgsl");
 const DESIGN_GEN_WGSL: &str = include_str!("../../shaders/design_gen.wgsl");
+const DESIGN_TABLE_WGSL: &str = include_str!("../../shaders/design_table.wgsl");
+const CENSUS_WGSL: &str = include_str!("../../shaders/census.wgsl");
+const REDUCE_WGSL: &str = include_str!("../../shaders/reduce.wgsl");
 const WORKSPACE_WGSL: &str = include_str!("../../shaders/workspace.wgsl");
 
 /// Uniform parameters of `eaf_grid` / `eaf_pairs` (WGSL `EafParams`).
@@ -669,6 +744,19 @@ pub struct GenParams {
     pub axis: [[u32; 4]; 2],
 }
 
+/// Uniform parameters of the full sweep's reduction (WGSL `ReduceParams`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
+pub struct ReduceParams {
+    /// Region poses.
+    pub n_poses: u32,
+    /// Best designs kept per tile (at most [`RED_WG`]).
+    pub top: u32,
+    /// Level entries of the table.
+    pub n_stats: u32,
+    pub pad0: u32,
+}
+
 /// Uniform parameters of the Monte Carlo kernels (WGSL `McParams`).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
@@ -686,7 +774,8 @@ pub struct McParams {
     pub platform_joint: f32,
     pub base_joint: f32,
     pub rail_alignment: f32,
-    pub pad0: u32,
+    /// 1 when the chunk holds the run's last block (the linear Monte Carlo's merge).
+    pub last_chunk: u32,
     pub pad1: u32,
     pub pad2: u32,
 }
@@ -853,7 +942,8 @@ macro_rules! real_structs {
                 pub joint_spacing: Real,
                 pub actuator_width: Real,
                 pub height_fraction: Real,
-                pub pad0: Real,
+                /// The link clearance limit rounded up to `Real` (the reduction's link rule).
+                pub link_limit: Real,
                 /// cos and sin of theta_k = 120 deg k.
                 pub theta_c: [Real; 3],
                 pub theta_s: [Real; 3],

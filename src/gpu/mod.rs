@@ -66,7 +66,8 @@ use crate::collision::RegionLinkClearance;
 use crate::constraints::static_violations;
 use crate::design::{Design, ErrorBudget, Problem};
 use crate::engine::{
-    check_pairs, Assessment, EafValue, Engine, LevelTable, PositionGrid, Precision,
+    check_pairs, summarise_assessed, Assessment, EafValue, Engine, LevelSummary, LevelTable,
+    PositionGrid, Precision,
 };
 use crate::error::{AnalysisError, EngineError};
 use crate::geometry::Geometry;
@@ -310,6 +311,10 @@ pub struct HostResolved {
     pub workspace_points: usize,
     /// Inside workspace points whose accuracy verdict was decided on the host.
     pub workspace_accuracy: usize,
+    /// Tiles of full-sweep designs reduced on the device.
+    pub reduced_tiles: usize,
+    /// Designs of those tiles the reduction left to the host.
+    pub reduce_host_designs: usize,
 }
 
 /// The [`HostResolved`] counts so far.
@@ -317,12 +322,15 @@ pub struct HostResolved {
 pub fn host_resolved() -> HostResolved {
     let (census_poses, census_designs) = kernels::geaf::host_counts();
     let (workspace_points, workspace_accuracy) = kernels::workspace::host_counts();
+    let (reduced_tiles, reduce_host_designs) = kernels::reduce::counts();
     HostResolved {
         eaf_samples: kernels::eaf::host_resolved(),
         census_poses,
         census_designs,
         workspace_points,
         workspace_accuracy,
+        reduced_tiles,
+        reduce_host_designs,
     }
 }
 
@@ -430,6 +438,7 @@ impl Engine for GpuEngine {
                 table,
                 range,
                 &host_built,
+                false,
             ),
             Precision::F64 => kernels::generate::assess::<V64>(
                 &self.ctx,
@@ -438,8 +447,49 @@ impl Engine for GpuEngine {
                 table,
                 range,
                 &host_built,
+                false,
             ),
         }
+    }
+
+    /// A grid is generated, measured and reduced on the device ([`kernels::reduce`]); the
+    /// host reads back per-tile aggregates and assesses only the designs the device leaves
+    /// open.
+    fn summarise_levels(
+        &self,
+        base: &Problem,
+        table: &LevelTable,
+        range: std::ops::Range<u64>,
+        top_k: usize,
+    ) -> Result<LevelSummary, EngineError> {
+        table.check_range(&range)?;
+        if kernels::generate::supported(table, &range) {
+            let host_built = |ds: &[Design]| self.assess(base, ds);
+            let reduced = match self.options.precision {
+                Precision::F32 => kernels::reduce::summarise::<V32>(
+                    &self.ctx,
+                    &self.pipes,
+                    base,
+                    table,
+                    range.clone(),
+                    top_k,
+                    &host_built,
+                ),
+                Precision::F64 => kernels::reduce::summarise::<V64>(
+                    &self.ctx,
+                    &self.pipes,
+                    base,
+                    table,
+                    range.clone(),
+                    top_k,
+                    &host_built,
+                ),
+            }?;
+            if let Some(s) = reduced {
+                return Ok(s);
+            }
+        }
+        summarise_assessed(self, base, table, range, top_k)
     }
 
     fn montecarlo(

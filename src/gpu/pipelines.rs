@@ -23,12 +23,14 @@ pub(super) struct Pipelines {
     pub geaf: Pipeline,
     pub mc_draw: Pipeline,
     pub mc_rows: Pipeline,
+    pub mc_group: Pipeline,
     pub mc_merge: Pipeline,
     pub philox: Pipeline,
     pub exact_draw: Pipeline,
     pub exact_solve: Pipeline,
     pub design_gen: Pipeline,
     pub workspace: Pipeline,
+    pub full_reduce: Pipeline,
 }
 
 fn layout_entry(b: &Binding) -> wgpu::BindGroupLayoutEntry {
@@ -103,18 +105,21 @@ impl Pipelines {
         let exact = program(Kernel::Exact);
         let gen = program(Kernel::DesignGen);
         let workspace = program(Kernel::Workspace);
+        let reduce = program(Kernel::Reduce);
         let pipes = Pipelines {
             eaf_grid: pipe(&eaf, "eaf_grid"),
             eaf_pairs: pipe(&eaf, "eaf_pairs"),
             geaf: pipe(&geaf, "geaf_census"),
             mc_draw: pipe(&mc, "mc_draw"),
             mc_rows: pipe(&mc, "mc_rows"),
+            mc_group: pipe(&mc, "mc_group"),
             mc_merge: pipe(&mc, "mc_merge"),
             philox: pipe(&philox, "philox_blocks"),
             exact_draw: pipe(&exact, "exact_draw"),
             exact_solve: pipe(&exact, "exact_solve"),
             design_gen: pipe(&gen, "design_gen"),
             workspace: pipe(&workspace, "workspace_points"),
+            full_reduce: pipe(&reduce, "full_reduce"),
         };
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(device_err("cannot build the compute pipelines", e));

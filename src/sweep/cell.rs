@@ -21,10 +21,7 @@ impl Cell {
 
     /// Compress an assessment.
     pub fn from_assessment(a: &Assessment) -> Cell {
-        let mut violations = 0u16;
-        for v in &a.violations {
-            violations |= 1 << v.kind().code();
-        }
+        let violations = crate::constraints::violation_bits(&a.violations);
         let first = a
             .violations
             .first()

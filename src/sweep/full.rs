@@ -3,12 +3,11 @@
 //! names and fingerprint.
 
 use super::args::{check_full_levels, DEFAULT_CHUNK};
-use super::cell::Cell;
 use super::checkpoint::{checkpoint_file, resume_point, write_checkpoint, Start};
 use super::error::{input, io_err, SweepError};
 use super::files::{write_file, write_json};
 use super::fingerprint::{fingerprint, EngineTag};
-use super::full_state::{FullState, TopKey};
+use super::full_state::FullState;
 use super::grid::{decode_index, full_design, full_levels, full_table};
 use super::shard::Shard;
 use super::tables::{marginals_csv, top_csv};
@@ -16,6 +15,7 @@ use crate::constraints::ConstraintKind;
 use crate::design::{Design, DesignValues, Problem, Var};
 use crate::engine::Engine;
 use crate::error::EngineError;
+use crate::exact_sum::ExactSum;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -45,9 +45,12 @@ pub struct LevelStats {
     pub feasible: u64,
     /// Least GEAF over the feasible ones (null when none).
     pub min_geaf: Option<f64>,
-    /// Mean GEAF over the feasible ones (null when none).
+    /// Mean GEAF over the feasible ones (null when none): the exact sum over `feasible`, and
+    /// never below `min_geaf` ([`level_mean`]).
     pub mean_geaf: Option<f64>,
-    /// The exact sum of their GEAF, `HEXpE` = HEX x 2^E (for merging shards bit-exactly).
+    /// The exact sum of their GEAF, `HEXpE` = HEX x 2^E (for merging shards bit-exactly). On
+    /// the GPU it is the exact sum of the device's per-tile level sums (each rounded once, in
+    /// the device's precision): the same for a given engine and chunk, whatever the sharding.
     pub sum_geaf_exact: String,
 }
 
@@ -169,15 +172,15 @@ pub(super) struct FullHeader {
 impl FullHeader {
     pub(super) fn result(&self, s: &FullState, shard: Shard, done: u64) -> FullResult {
         let lv = &self.levels;
-        let mut keys: Vec<TopKey> = s.top.iter().copied().collect();
-        keys.sort();
-        let best = keys
-            .iter()
-            .map(|k| TopDesign {
-                index: k.index,
-                levels: decode_index(k.index, self.grid),
-                design: DesignValues::from(&full_design(&self.base, lv, k.index)),
-                geaf: f64::from_bits(k.geaf_bits),
+        let s = &s.summary;
+        let best = s
+            .best()
+            .into_iter()
+            .map(|(geaf, index)| TopDesign {
+                index,
+                levels: decode_index(index, self.grid),
+                design: DesignValues::from(&full_design(&self.base, lv, index)),
+                geaf,
             })
             .collect();
         let marginals = Var::ALL
@@ -186,7 +189,7 @@ impl FullHeader {
             .map(|(v, var)| VarMarginal {
                 var: var.name().into(),
                 unit: var.unit().into(),
-                levels: s.acc[v]
+                levels: s.levels[v]
                     .iter()
                     .enumerate()
                     .map(|(l, a)| LevelStats {
@@ -195,7 +198,7 @@ impl FullHeader {
                         evaluated: a.evaluated,
                         feasible: a.feasible,
                         min_geaf: (a.feasible > 0).then_some(a.min),
-                        mean_geaf: (a.feasible > 0).then(|| a.sum.to_f64() / a.feasible as f64),
+                        mean_geaf: (a.feasible > 0).then(|| level_mean(&a.sum, a.feasible, a.min)),
                         sum_geaf_exact: a.sum.to_hex(),
                     })
                     .collect(),
@@ -228,6 +231,13 @@ impl FullHeader {
             marginals,
         }
     }
+}
+
+/// The mean of a level: its sum over its `feasible` designs, raised to their least GEAF `min`
+/// where the rounding of device partial sums puts it below (it never does for an exact sum of
+/// the designs' values: that sum is at least `feasible` x `min`).
+pub fn level_mean(sum: &ExactSum, feasible: u64, min: f64) -> f64 {
+    (sum.to_f64() / feasible as f64).max(min)
 }
 
 /// Designs of this shard (for a progress bar).
@@ -336,18 +346,16 @@ pub fn run_full(
         let c = shard.chunk(done);
         let start = c * opts.chunk;
         let end = (start + opts.chunk).min(designs_total);
-        let results = engine.assess_levels(base, &table, start..end)?;
-        if results.len() as u64 != end - start {
+        let summary = engine.summarise_levels(base, &table, start..end, opts.top)?;
+        if summary.evaluated != end - start {
             return Err(SweepError::Engine(EngineError::Device(format!(
-                "the {} engine returned {} assessments for {} designs",
+                "the {} engine summarised {} of {} designs",
                 engine.name(),
-                results.len(),
+                summary.evaluated,
                 end - start
             ))));
         }
-        for (k, a) in (start..end).zip(&results) {
-            state.add(k, &Cell::from_assessment(a));
-        }
+        state.absorb(&summary);
         evaluated += end - start;
         progress(end - start);
         done += 1;

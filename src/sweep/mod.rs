@@ -24,7 +24,8 @@
 //! * [`render`]: the trait through which the map sweep draws its images (implemented by
 //!   `crate::plot`, so that this job does not depend on the rendering layer);
 //! * [`tables`]: the CSV tables (map cells, best designs, marginals);
-//! * [`exact_sum`]: the order-independent exact sum; `full_state`: the full grid's
+//! * [`exact_sum`] (re-exported from the crate root): the order-independent exact sum;
+//!   `full_state`: the full grid's
 //!   accumulated state; [`full`]: the full-grid job; [`checkpoint`]: its checkpoint and resume;
 //! * [`merge`]: combining shard results; [`result_check`]: the invariants of a full result or
 //!   checkpoint, checked whenever one is read;
@@ -35,7 +36,7 @@ pub mod args;
 pub mod cell;
 pub mod checkpoint;
 pub mod error;
-pub mod exact_sum;
+pub use crate::exact_sum;
 mod files;
 pub mod fingerprint;
 pub mod full;

@@ -3,11 +3,12 @@
 //! it breaks, never used.
 
 use super::args::check_full_levels;
-use super::exact_sum::ExactSum;
+use super::full::level_mean;
 use super::full::FullResult;
 use super::grid::decode_index;
 use crate::constraints::ConstraintKind;
 use crate::design::Var;
+use crate::exact_sum::ExactSum;
 
 /// The format (version) every result and checkpoint of this program carries.
 pub const FORMAT: &str = "hsm-gpu sweep full 1";
@@ -173,7 +174,10 @@ pub fn check_result(r: &FullResult) -> Result<(), String> {
                     if !(lo.is_finite() && lo > 0.0) {
                         return fail(format!("{}: min_geaf {lo}", at()));
                     }
-                    if mean != sum.to_f64() / n as f64 || mean < lo {
+                    // The sum may fall below n x min only by the rounding of device partial
+                    // sums (f32: about 1e-7 each); the mean is then raised to the minimum.
+                    let raw = sum.to_f64() / n as f64;
+                    if mean != level_mean(&sum, n, lo) || raw < lo * (1.0 - 1e-5) {
                         return fail(format!(
                             "{}: mean_geaf {mean} does not match its exact sum over {n} \
                              designs (or lies below min_geaf {lo})",

@@ -172,6 +172,24 @@ pub fn gpu_small_chunks() -> Option<&'static GpuEngine> {
     e
 }
 
+/// A shared f32 engine whose Monte Carlo chunks (100 blocks of 64 trials) begin and end inside
+/// the merge's groups of 64 blocks, several groups to a chunk.
+pub fn gpu_mid_chunks() -> Option<&'static GpuEngine> {
+    static E: OnceLock<Option<GpuEngine>> = OnceLock::new();
+    let e = E
+        .get_or_init(|| {
+            make(GpuOptions {
+                mc_trials_per_chunk: Some(100 * hsm_gpu::gpu::layout::MC_BLOCK as u64),
+                ..options(Precision::F32)
+            })
+        })
+        .as_ref();
+    if e.is_none() {
+        eprintln!("skipped: no GPU adapter");
+    }
+    e
+}
+
 /// A reachable pose of `d` near its region centre where det G changes sign along a rotation
 /// phi about z, bisected to the sign change: a genuinely rank-deficient G.
 pub fn type2_singular_pose(d: &Design) -> Option<Pose> {

@@ -66,7 +66,7 @@ pub(in crate::gpu) fn host_counts() -> (usize, usize) {
 
 /// The region poses of `spec` relative to the region centre (centre at the origin): the
 /// shader adds the design's centre height, as [`crate::region::Region::new`] does.
-fn relative_region(spec: &RegionSpec) -> Vec<Pose> {
+pub(in crate::gpu) fn relative_region(spec: &RegionSpec) -> Vec<Pose> {
     crate::region::poses_around(Vec3::zeros(), spec).collect()
 }
 
@@ -121,6 +121,12 @@ pub(in crate::gpu) trait CensusDesigns: Sync {
     /// The f64 geometry and centre height of design `i` (the host's evaluation of undecided
     /// poses); only asked for designs the census measured.
     fn host(&self, i: usize) -> (Geometry, f64);
+    /// Whether the designs are ones with many undecided poses (those a reduction left to the
+    /// host): the undecided list then has room for every pose, so that no design is recomputed
+    /// entirely on the host for want of it.
+    fn dense_undecided(&self) -> bool {
+        false
+    }
 }
 
 /// Designs built on the host: (geometry, centre height) uploaded per chunk.
@@ -167,6 +173,64 @@ pub(in crate::gpu) fn run<V: Variant>(
     let gd: Vec<V::Design> = items.par_iter().map(|(g, z)| V::design(g, *z)).collect();
     let mut src = HostDesigns::<V> { ctx, items, gd };
     census::<V>(ctx, pipes, &mut src, spec)
+}
+
+/// The output buffers of one census pass.
+pub(in crate::gpu) struct CensusOut {
+    pub census: wgpu::Buffer,
+    pub census_bytes: u64,
+    /// The undecided list's counter and entries.
+    pub count: wgpu::Buffer,
+    pub list: wgpu::Buffer,
+    pub list_bytes: u64,
+}
+
+/// Encode the census of `designs` (buffer, count) over `poses` (buffer, count) into `enc`, with
+/// an undecided list of `capacity` entries (`first`: the pass opens the timed span).
+pub(in crate::gpu) fn encode_census<V: Variant>(
+    ctx: &GpuContext,
+    pipes: &Pipelines,
+    enc: &mut wgpu::CommandEncoder,
+    designs: (&wgpu::Buffer, usize),
+    poses: (&wgpu::Buffer, usize),
+    capacity: u64,
+    first: bool,
+) -> Result<CensusOut, EngineError> {
+    let (dbuf, ndc) = designs;
+    let (posebuf, npc) = poses;
+    let params = GeafParams {
+        n_designs: ndc as u32,
+        n_poses: npc as u32,
+        undecided_capacity: capacity as u32,
+        ..Zeroable::zeroed()
+    };
+    let pbuf = ctx.uniform("geaf params", &params)?;
+    let census_bytes = bytes_of_n::<V::Census>(ndc);
+    let cbuf = ctx.storage("census", census_bytes)?;
+    let count_bytes = bytes_of_n::<u32>(1);
+    let nbuf = ctx.upload("undecided count", bytemuck::bytes_of(&0u32))?;
+    let list_bytes = capacity * bytes_of_n::<[u32; 2]>(1);
+    let lbuf = ctx.storage("undecided", list_bytes)?;
+    let pipe = &pipes.geaf;
+    let bg = pipe.bind_group(
+        &ctx.device,
+        &[
+            (&pbuf, bytes_of_n::<GeafParams>(1)),
+            (dbuf, bytes_of_n::<V::Design>(ndc)),
+            (posebuf, bytes_of_n::<V::Pose>(npc)),
+            (&cbuf, census_bytes),
+            (&nbuf, count_bytes),
+            (&lbuf, list_bytes),
+        ],
+    );
+    ctx.pass(enc, &pipe.pipeline, &bg, ndc as u64, first, true)?;
+    Ok(CensusOut {
+        census: cbuf,
+        census_bytes,
+        count: nbuf,
+        list: lbuf,
+        list_bytes,
+    })
 }
 
 /// Staging roles of the two read-backs in flight.
@@ -320,7 +384,6 @@ pub(in crate::gpu) fn census<V: Variant>(
         }
         return Ok(finish(state.acc, state.links));
     }
-    let pipe = &pipes.geaf;
     ctx.op(|| {
         for p0 in (0..rel.len()).step_by(np) {
             let npc = np.min(rel.len() - p0);
@@ -332,39 +395,28 @@ pub(in crate::gpu) fn census<V: Variant>(
                 let ndc = nd.min(n_items - d0);
                 let mut enc = ctx.encoder();
                 let (dbuf, generated, extra) = src.encode(&mut enc, d0, ndc, p0 == 0)?;
-                let capacity = ((ndc * npc) as u64 / UNDECIDED_PER_POSE)
+                let per_pose = if src.dense_undecided() {
+                    1
+                } else {
+                    UNDECIDED_PER_POSE
+                };
+                let capacity = ((ndc * npc) as u64 / per_pose)
                     .max(UNDECIDED_MIN_CAPACITY)
                     .min(lim / entry)
                     .min(u32::MAX as u64);
-                let params = GeafParams {
-                    n_designs: ndc as u32,
-                    n_poses: npc as u32,
-                    undecided_capacity: capacity as u32,
-                    ..Zeroable::zeroed()
-                };
-                let pbuf = ctx.uniform("geaf params", &params)?;
-                let census_bytes = ndc as u64 * csize;
-                let cbuf = ctx.storage("census", census_bytes)?;
-                let count_bytes = bytes_of_n::<u32>(1);
-                let nbuf = ctx.upload("undecided count", bytemuck::bytes_of(&0u32))?;
-                let list_bytes = capacity * entry;
-                let lbuf = ctx.storage("undecided", list_bytes)?;
-                let bg = pipe.bind_group(
-                    &ctx.device,
-                    &[
-                        (&pbuf, bytes_of_n::<GeafParams>(1)),
-                        (&dbuf, ndc as u64 * dsize),
-                        (&posebuf, npc as u64 * psize),
-                        (&cbuf, census_bytes),
-                        (&nbuf, count_bytes),
-                        (&lbuf, list_bytes),
-                    ],
-                );
-                ctx.pass(&mut enc, &pipe.pipeline, &bg, ndc as u64, !generated, true)?;
+                let out = encode_census::<V>(
+                    ctx,
+                    pipes,
+                    &mut enc,
+                    (&dbuf, ndc),
+                    (&posebuf, npc),
+                    capacity,
+                    !generated,
+                )?;
                 let mut reads = vec![
-                    (&cbuf, census_bytes),
-                    (&nbuf, count_bytes),
-                    (&lbuf, list_bytes),
+                    (&out.census, out.census_bytes),
+                    (&out.count, bytes_of_n::<u32>(1)),
+                    (&out.list, out.list_bytes),
                 ];
                 reads.extend(extra.iter().map(|(b, n)| (b, *n)));
                 let read = ctx.submit_read(enc, &reads, STAGING[ci % 2])?;

@@ -54,6 +54,8 @@ pub(in crate::gpu) struct ConstValues {
     pub joint_spacing: f64,
     pub actuator_width: f64,
     pub height_fraction: f64,
+    /// The link clearance limit (mm).
+    pub link_limit: f64,
     pub theta_c: [f64; 3],
     pub theta_s: [f64; 3],
 }
@@ -199,6 +201,7 @@ fn consts(p: &Problem, base: &Design) -> ConstValues {
         joint_spacing: p.limits.joint_spacing,
         actuator_width: p.limits.actuator_width,
         height_fraction: p.region.height_fraction,
+        link_limit: p.limits.link_clearance,
         theta_c: [0, 1, 2].map(|k| theta(k).1),
         theta_s: [0, 1, 2].map(|k| theta(k).0),
     }
@@ -221,14 +224,14 @@ pub(in crate::gpu) fn supported(table: &LevelTable, range: &Range<u64>) -> bool 
 
 /// The generating source of the census: the table on the device, one generator pass per
 /// chunk before the census pass; the static verdicts read back with the census.
-struct Generated<'a, V: Variant> {
+pub(super) struct Generated<'a, V: Variant> {
     ctx: &'a GpuContext,
     pipes: &'a Pipelines,
     p: &'a Problem,
     table: &'a LevelTable,
     first: u64,
     n: usize,
-    consts: wgpu::Buffer,
+    pub(super) consts: wgpu::Buffer,
     levels: wgpu::Buffer,
     levels_bytes: u64,
     offset: [u32; 6],
@@ -237,11 +240,15 @@ struct Generated<'a, V: Variant> {
     n_axes: u32,
     statics: Vec<DeviceStatics>,
     designs: Option<Vec<DeviceDesign>>,
+    /// The last chunk's generator uniform and static verdicts (the reduction binds both).
+    pub(super) last: Option<(wgpu::Buffer, wgpu::Buffer)>,
+    /// [`CensusDesigns::dense_undecided`].
+    dense: bool,
     _v: PhantomData<fn() -> V>,
 }
 
 impl<'a, V: Variant> Generated<'a, V> {
-    fn new(
+    pub(super) fn new(
         ctx: &'a GpuContext,
         pipes: &'a Pipelines,
         p: &'a Problem,
@@ -310,6 +317,8 @@ impl<'a, V: Variant> Generated<'a, V> {
                 n
             ],
             designs: keep_designs.then(Vec::new),
+            last: None,
+            dense: false,
             _v: PhantomData,
         })
     }
@@ -377,6 +386,7 @@ impl<V: Variant> CensusDesigns for Generated<'_, V> {
             true,
             false,
         )?;
+        self.last = Some((pbuf, sbuf.clone()));
         let mut reads = Vec::new();
         if first {
             reads.push((sbuf, sbytes));
@@ -399,6 +409,10 @@ impl<V: Variant> CensusDesigns for Generated<'_, V> {
             ds.extend(d.iter().map(V::design_back));
         }
         Ok(())
+    }
+
+    fn dense_undecided(&self) -> bool {
+        self.dense
     }
 
     fn host(&self, i: usize) -> (Geometry, f64) {
@@ -432,7 +446,8 @@ pub(in crate::gpu) type HostBuilt<'a> =
     dyn Fn(&[Design]) -> Result<Vec<Assessment>, EngineError> + 'a;
 
 /// The assessments of designs `range` of `table`, generated on the device; `host_built`
-/// assesses designs on the host-built path (those whose region the device leaves open).
+/// assesses designs on the host-built path (those whose region the device leaves open);
+/// `dense`: [`CensusDesigns::dense_undecided`].
 pub(in crate::gpu) fn assess<V: Variant>(
     ctx: &GpuContext,
     pipes: &Pipelines,
@@ -440,8 +455,10 @@ pub(in crate::gpu) fn assess<V: Variant>(
     table: &LevelTable,
     range: Range<u64>,
     host_built: &HostBuilt,
+    dense: bool,
 ) -> Result<Vec<Assessment>, EngineError> {
     let mut src = Generated::<V>::new(ctx, pipes, p, table, &range, false)?;
+    src.dense = dense;
     let measured = census::<V>(ctx, pipes, &mut src, &p.region)?;
     let first = range.start;
     let statics = &src.statics;

@@ -8,6 +8,7 @@
 //! * [`philox`]: the Philox test kernel (bit-identity with [`crate::philox`]).
 //! * [`exact`]: the exact-kinematics Monte Carlo (draw, f32 Newton, block partials).
 //! * [`generate`]: the designs of a level table built on the device, and their census.
+//! * [`reduce`]: a full sweep's chunk generated, measured and reduced on the device.
 //! * [`workspace`]: the constant-orientation workspace's status and accuracy census, points
 //!   generated on the device.
 
@@ -17,6 +18,7 @@ pub(super) mod geaf;
 pub(super) mod generate;
 pub(super) mod montecarlo;
 pub(super) mod philox;
+pub(super) mod reduce;
 pub(super) mod workspace;
 
 use super::layout::{f32_layout, f64_layout, NO_POSE};
@@ -50,8 +52,22 @@ pub(super) struct V32;
 /// The f64 kernels.
 pub(super) struct V64;
 
+/// The least f32 at or above `x`: an f32 d is below `x` exactly when it is below this.
+fn up_f32(x: f64) -> f32 {
+    let y = x as f32;
+    if (y as f64) < x {
+        y.next_up()
+    } else {
+        y
+    }
+}
+
+fn up_f64(x: f64) -> f64 {
+    x
+}
+
 macro_rules! variant {
-    ($v:ty, $m:ident) => {
+    ($v:ty, $m:ident, $up:ident) => {
         impl Variant for $v {
             type Design = $m::GpuDesign;
             type Pose = $m::GpuPose;
@@ -103,7 +119,7 @@ macro_rules! variant {
                     joint_spacing: c.joint_spacing as $m::Real,
                     actuator_width: c.actuator_width as $m::Real,
                     height_fraction: c.height_fraction as $m::Real,
-                    pad0: 0.0,
+                    link_limit: $up(c.link_limit),
                     theta_c: c.theta_c.map(|x| x as $m::Real),
                     theta_s: c.theta_s.map(|x| x as $m::Real),
                 }
@@ -144,5 +160,5 @@ macro_rules! variant {
         }
     };
 }
-variant!(V32, f32_layout);
-variant!(V64, f64_layout);
+variant!(V32, f32_layout, up_f32);
+variant!(V64, f64_layout, up_f64);

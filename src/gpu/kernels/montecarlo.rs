@@ -1,19 +1,23 @@
 //! Driver of the Monte Carlo kernels (`shaders/montecarlo.wgsl`, always f32): per chunk of
 //! region poses and per chunk of trials, `mc_draw` draws the error vectors of the trials,
 //! `mc_rows` propagates them through E and reduces each block of [`MC_BLOCK`] trials to a
-//! partial, `mc_merge` folds the partials into the running per-pose accumulator in block
-//! order; the accumulator is read back once per pose chunk. The three passes share one bind
-//! group (one layout for the kernel).
+//! partial, `mc_group` sums the blocks of each group of [`MC_GROUP`] blocks (the groups of a
+//! chunk in parallel) and `mc_merge` folds the chunk's complete groups into the running
+//! per-pose accumulator in group order; the accumulator is read back once per pose chunk. The
+//! four passes share one bind group (one layout for the kernel).
 //!
-//! The merge is a serial walk over the blocks of a chunk per (pose, quantity) invocation: it
-//! keeps the result independent of the chunk size (a tree merge is issue 14's). Chunks are
-//! double-buffered: chunk k is submitted before chunk k - 1 is waited for.
+//! Every sum is one fixed sequence of compensated additions: blocks in order within a group
+//! (a group cut by a chunk boundary goes on from the accumulator's carry), groups in order.
+//! So the result does not depend on the chunk size, and a chunk of B blocks has a serial
+//! depth of MC_GROUP + B / MC_GROUP additions instead of B (64 + 64 for the default 4096
+//! blocks). Chunks are double-buffered: chunk k is submitted before chunk k - 1 is waited for.
 
 use super::super::buffers::{bytes_of_n, PendingRead};
 use super::super::context::GpuContext;
 use super::super::layout::{
     McParams, E_ENTRIES, MAX_WORKGROUPS_PER_DIM, MC_ACC_STRIDE, MC_BLOCK, MC_DRAW_WG,
-    MC_EPS_BLOCK_BYTES, MC_MAX_ABS, MC_MERGE_WG, MC_PARTIAL_STRIDE, MC_ROWS_WG, MC_SUM, MC_SUM_SQ,
+    MC_EPS_BLOCK_BYTES, MC_GROUP, MC_GROUP_WG, MC_MAX_ABS, MC_MERGE_WG, MC_PARTIAL_STRIDE,
+    MC_ROWS_WG, MC_SUM, MC_SUM_SQ,
 };
 use super::super::options::DEFAULT_MC_TRIALS_PER_CHUNK;
 use super::super::pipelines::Pipelines;
@@ -90,7 +94,8 @@ pub(in crate::gpu) fn run(
     let e32 = pack_e(es);
     let e_bytes = bytes_of_n::<f32>(E_ENTRIES);
     let acc_bytes = bytes_of_n::<f32>(MC_ACC_STRIDE as usize);
-    let part_bytes = bytes_of_n::<f32>(MC_PARTIAL_STRIDE as usize);
+    // A block's partial and, at a group's first block, the group's compensation.
+    let part_bytes = 2 * bytes_of_n::<f32>(MC_PARTIAL_STRIDE as usize);
     let pc = ((lim / e_bytes).min(lim / acc_bytes).min(lim / part_bytes) as usize)
         .min(MAX_WORKGROUPS_PER_DIM as usize * MC_ROWS_WG as usize / POSE_COMPONENTS)
         .min(n)
@@ -126,7 +131,8 @@ pub(in crate::gpu) fn run(
         while b0 < blocks_total {
             let nb = nb_max.min(blocks_total - b0);
             let first = b0 * MC_BLOCK as u64;
-            let p = params(first, trials, pcn, nb, seed, &problem.budget);
+            let mut p = params(first, trials, pcn, nb, seed, &problem.budget);
+            p.last_chunk = u32::from(b0 + nb == blocks_total);
             let pbuf = ctx.uniform("mc params", &p)?;
             let part_total = nb * pcn as u64 * part_bytes;
             let eps_total = nb * MC_EPS_BLOCK_BYTES;
@@ -161,6 +167,16 @@ pub(in crate::gpu) fn run(
                 false,
                 false,
             );
+            // Groups the chunk touches (it may begin and end inside one).
+            let groups = ((b0 % MC_GROUP as u64) + nb).div_ceil(MC_GROUP as u64);
+            ctx.pass(
+                &mut enc,
+                &pipes.mc_group.pipeline,
+                &bg,
+                (groups * pcn as u64 * MC_PARTIAL_STRIDE as u64).div_ceil(MC_GROUP_WG as u64),
+                false,
+                false,
+            )?;
             ctx.pass(
                 &mut enc,
                 &pipes.mc_merge.pipeline,
