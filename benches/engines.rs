@@ -94,6 +94,21 @@ fn assess_gpu(c: &mut Criterion) {
     group.bench_function(name, |b| {
         b.iter(|| black_box(gpu.assess(&base, black_box(&designs)).unwrap()))
     });
+    // A full 4^6 grid of the paper's optimum: reduced on the device (`summarise_levels`)
+    // against the per-design path folded on the host.
+    let opt = Problem::new(Design::paper_optimum());
+    let table =
+        hsm_gpu::sweep::grid::full_table(&opt.design, &hsm_gpu::sweep::full_levels(&opt, 4));
+    let n = table.len();
+    group.throughput(Throughput::Elements(n * poses));
+    group.bench_function("gpu/full 4^6 reduced on the device", |b| {
+        b.iter(|| black_box(gpu.summarise_levels(&opt, &table, 0..n, 20).unwrap()))
+    });
+    group.bench_function("gpu/full 4^6 per design, folded on the host", |b| {
+        b.iter(|| {
+            black_box(hsm_gpu::engine::summarise_assessed(&gpu, &opt, &table, 0..n, 20).unwrap())
+        })
+    });
     group.finish();
 }
 

@@ -322,7 +322,8 @@ fn eval_pose(d: Design, pos: vec3<real>, r: array<real, 9>) -> Eval {
     out.in_stroke = true;
     var g: array<real, 36>;
     var num: real = 1.0;
-    var frob2: real = 0.0;
+    // The force rows' share of the squared Frobenius norm: six unit rows.
+    var frob2 = real(CHAINS);
     var cos_low = false;
     var cos_ok = true;
     let len = d.platform_length;
@@ -345,11 +346,14 @@ fn eval_pose(d: Design, pos: vec3<real>, r: array<real, 9>) -> Eval {
             out.in_stroke = false;
             return out;
         }
-        let lambda = ad - sqrt(disc);
+        let root = sqrt(disc);
+        let lambda = ad - root;
         out.lambda[i] = lambda;
         out.b[i] = b;
         let n = (dd - lambda * a) / l;
-        let c = dot(a, n);
+        // With |a| = 1: a . n = (a . d - lambda) / l = sqrt(disc) / l, and |n| = 1 (the slim
+        // inverse kinematics of src/fast/kernel.rs: no product with a, no cancellation).
+        let c = root / l;
         if (!(lambda >= 0.0 && lambda <= d.lambda_max)) {
             out.in_stroke = false;
         }
@@ -363,10 +367,9 @@ fn eval_pose(d: Design, pos: vec3<real>, r: array<real, 9>) -> Eval {
         g[6u * i + 4u] = m.y;
         g[6u * i + 5u] = m.z;
         num = num * sqrt(c * c + 3.0);
-        frob2 = frob2 + dot(n, n) + dot(m, m);
-        let ac = abs(c);
-        cos_low = cos_low || !(ac >= COS_SINGULAR);
-        cos_ok = cos_ok && ac >= COS_REGULAR;
+        frob2 = frob2 + dot(m, m);
+        cos_low = cos_low || !(c >= COS_SINGULAR);
+        cos_ok = cos_ok && c >= COS_REGULAR;
     }
     // |det Gs|; |det G| = |det Gs| L^3.
     let det_s = abs(det6(g));

@@ -4,7 +4,8 @@
 // of src/engine/mod.rs Assessment::from_parts (the workspace rule, the static constraints,
 // then the link rule only where all else holds), then the tile is reduced to:
 // * a mask of the designs the host must assess (a verdict within the device's rounding, a
-//   pose left undecided, a GEAF sum out of range): they are in none of the counts below;
+//   pose left undecided in a design whose region is otherwise in the workspace, a GEAF sum out
+//   of range): they are in none of the counts below;
 // * designs per violated constraint (bit KIND_* of the verdict) and the feasible count;
 // * per level entry j of the table (variable v, level l): designs evaluated and feasible, the
 //   least EAF sum and the compensated sum of the EAF sums of the feasible ones, in design order
@@ -77,9 +78,12 @@ fn full_reduce(
         var link = CLEARANCE_NONE;
         if (has_region) {
             let c = census[k];
-            host = host || c.undecided != 0u;
             if (rp.n_poses == 0u || c.unreachable + c.out_of_stroke + c.singular != 0u) {
                 bits |= bit(KIND_WORKSPACE);
+            } else {
+                // Undecided poses matter only where the workspace rule holds so far: the host's
+                // counts only add to the device's, so a violation found here stands.
+                host = host || c.undecided != 0u;
             }
             sum = c.sum;
             link = min(c.link_rail, c.link_link);

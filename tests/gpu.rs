@@ -91,6 +91,27 @@ fn montecarlo_does_not_depend_on_the_chunk_size() {
     assert_ne!(sa, sd, "another seed");
 }
 
+/// The exact Monte Carlo's double-buffered chunks (6400 trials each) fold to the same report
+/// as one chunk.
+fn exact_montecarlo_does_not_depend_on_the_chunk_size() {
+    let (Some(a), Some(m)) = (gpu_f32(), gpu_mid_chunks()) else {
+        return;
+    };
+    let mut p = Problem::new(Design::paper_optimum());
+    // One orientation: the 9 positions of the region.
+    p.region.levels = 1;
+    let trials = 13_001;
+    let ra = a.montecarlo_exact(&p, trials, 3, 1.0, &|_| {}).unwrap();
+    let rm = m.montecarlo_exact(&p, trials, 3, 1.0, &|_| {}).unwrap();
+    assert_eq!(
+        format!("{ra:?}"),
+        format!("{rm:?}"),
+        "three chunks against one"
+    );
+    let rs = a.montecarlo_exact(&p, trials, 4, 1.0, &|_| {}).unwrap();
+    assert_ne!(format!("{ra:?}"), format!("{rs:?}"), "another seed");
+}
+
 fn philox_words_are_bit_identical_to_the_cpu() {
     let Some(e) = gpu_f32() else { return };
     let seed = 0xDEAD_BEEF_1234_5678u64;
@@ -946,6 +967,12 @@ fn main() -> std::process::ExitCode {
         (
             "montecarlo_does_not_depend_on_the_chunk_size",
             montecarlo_does_not_depend_on_the_chunk_size,
+            Needs::F32,
+            false,
+        ),
+        (
+            "exact_montecarlo_does_not_depend_on_the_chunk_size",
+            exact_montecarlo_does_not_depend_on_the_chunk_size,
             Needs::F32,
             false,
         ),

@@ -2,9 +2,10 @@
 //! chunk of trials, `exact_draw` draws the error vectors (the stream of `mc_draw`) and
 //! `exact_solve` runs, per (block of [`EXACT_BLOCK`] trials, region pose), the f32 Newton in the
 //! difference formulation and writes a block partial; the partials are read back and folded in
-//! f64 in block order, so the result does not depend on the chunk size.
+//! f64 in block order, so the result does not depend on the chunk size. Chunks are
+//! double-buffered: chunk k is submitted before chunk k - 1 is read back.
 
-use super::super::buffers::bytes_of_n;
+use super::super::buffers::{bytes_of_n, PendingRead};
 use super::super::context::GpuContext;
 use super::super::layout::{
     ExactParams, ExactPose, EXACT_BLOCK, EXACT_DRAW_WG, EXACT_HIST, EXACT_PARTIAL_STRIDE,
@@ -18,6 +19,9 @@ use crate::design::ErrorBudget;
 use crate::error::EngineError;
 use crate::exact::{ExactSums, NominalPose};
 use crate::math::{ERROR_SOURCES, POSE_COMPONENTS};
+
+/// Staging roles of the two read-backs in flight.
+const STAGING: [&str; 2] = ["exact staging a", "exact staging b"];
 
 /// Fold the partial of one (block, pose) into the sums (f64).
 fn fold(sums: &mut ExactSums, p: usize, part: &[f32]) {
@@ -78,7 +82,18 @@ pub(in crate::gpu) fn run(
         )
         .min(MAX_WORKGROUPS_PER_DIM as u64)
         .max(1);
+    let stride = EXACT_PARTIAL_STRIDE as usize;
+    let absorb = |sums: &mut ExactSums, bytes: &[Vec<u8>]| {
+        let v: Vec<f32> = bytemuck::pod_collect_to_vec(&bytes[0]);
+        for (i, chunk) in v.chunks_exact(stride).enumerate() {
+            fold(sums, i % n, chunk);
+        }
+    };
+    // Double-buffered: chunk k is submitted before chunk k - 1 is read back and folded (in
+    // chunk order, so the sums do not change).
+    let mut pending: Option<(PendingRead, u64)> = None;
     let mut b0 = 0u64;
+    let mut ci = 0usize;
     while b0 < blocks_total {
         let nb = nb_max.min(blocks_total - b0);
         let p = params(b0 * EXACT_BLOCK as u64, trials, n, nb, seed, budget);
@@ -115,14 +130,17 @@ pub(in crate::gpu) fn run(
             false,
             true,
         )?;
-        let bytes = ctx.read_back(enc, &[(&part, part_total)])?;
-        let v: Vec<f32> = bytemuck::pod_collect_to_vec(&bytes[0]);
-        let stride = EXACT_PARTIAL_STRIDE as usize;
-        for (i, chunk) in v.chunks_exact(stride).enumerate() {
-            fold(&mut sums, i % n, chunk);
-        }
+        let read = ctx.submit_read(enc, &[(&part, part_total)], STAGING[ci % 2])?;
+        ci += 1;
         b0 += nb;
-        progress((b0 * EXACT_BLOCK as u64).min(trials));
+        if let Some((r, done)) = pending.replace((read, b0)) {
+            absorb(&mut sums, &ctx.finish_read(r)?);
+            progress((done * EXACT_BLOCK as u64).min(trials));
+        }
+    }
+    if let Some((r, done)) = pending.take() {
+        absorb(&mut sums, &ctx.finish_read(r)?);
+        progress((done * EXACT_BLOCK as u64).min(trials));
     }
     Ok(sums)
 }
