@@ -4,7 +4,9 @@
 # present, checks the GPU engines against the fast CPU engine on the same designs (relative GEAF
 # error, verdict mismatches) and each Monte Carlo against the analytic 3 sigma, then times a
 # large workload (warm-up, median of 5) and prints kernel (timestamp) and end-to-end EAF/s,
-# trial-poses/s and the host share. Exits nonzero on any failure.
+# trial-poses/s and the host share; then a full N^6 grid reduced on the device (`sweep --full`),
+# checked against the fast CPU engine at a small N (feasible count, designs per violated
+# constraint, the best GEAF) and timed at a large N. Exits nonzero on any failure.
 #
 # Build the binary on a development machine and strip it (the release profile keeps line
 # tables: ~75 MB; stripped ~11 MB, under the 64 MiB the script accepts):
@@ -15,7 +17,7 @@
 #   --quick            small sizes (checking the script itself, e.g. on lavapipe)
 #   --allow-software   accept a software adapter (lavapipe/llvmpipe); also HSM_GPU_ALLOW_SOFTWARE=1
 # Env: HSM_GPU_BIN=PATH (default target/release/hsm-gpu), OUT=DIR (also writes the JSON there),
-#      DESIGNS, MC_TRIALS, CHECK_DESIGNS, CHECK_MC_TRIALS override the sizes.
+#      DESIGNS, MC_TRIALS, CHECK_DESIGNS, CHECK_MC_TRIALS, FULL_CHECK_N, FULL_N override the sizes.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -40,9 +42,11 @@ size=$(stat -c %s "$bin")
 if [[ "$quick" == 1 ]]; then
     designs="${DESIGNS:-200}" mc_trials="${MC_TRIALS:-2000}"
     check_designs="${CHECK_DESIGNS:-100}" check_mc="${CHECK_MC_TRIALS:-2000}" repeats=2
+    full_check_n="${FULL_CHECK_N:-3}" full_n="${FULL_N:-3}"
 else
     designs="${DESIGNS:-1000000}" mc_trials="${MC_TRIALS:-10000000}"
     check_designs="${CHECK_DESIGNS:-5000}" check_mc="${CHECK_MC_TRIALS:-100000}" repeats=5
+    full_check_n="${FULL_CHECK_N:-5}" full_n="${FULL_N:-10}"
 fi
 
 log "nvidia-smi:"
@@ -109,4 +113,35 @@ awk '
             name, prec, e2e, kern, host, mc, mck, mcva
     }
 ' "$tmp/bench.json"
+# 3. A full grid reduced on the device: against the fast CPU at full_check_n (the verdicts are
+#    the host's, so the counts must be equal; the best GEAF within f32's 1e-3), then timed at
+#    full_n.
+full() { # backend n dir
+    "$bin" sweep --full "$2" --design data/paper_optimum.toml --out "$3" --backend "$1" \
+        --json --force 2>/dev/null
+}
+counts() { # full.json: the feasible count and the violations block
+    grep -E '"(evaluated|feasible)":' "$1"
+    sed -n '/"violations": {/,/}/p' "$1"
+}
+first_geaf() { grep -m1 '"geaf":' "$1" | tr -d ' ",' | cut -d: -f2; }
+log "full grid: ${full_check_n}^6 designs on the GPU against the fast CPU"
+full gpu "$full_check_n" "$tmp/full-gpu" >"$tmp/full-gpu.json" || fail "sweep --full (gpu) failed"
+full cpu "$full_check_n" "$tmp/full-cpu" >"$tmp/full-cpu.json" || fail "sweep --full (cpu) failed"
+diff <(counts "$tmp/full-gpu/full.json") <(counts "$tmp/full-cpu/full.json") >&2 ||
+    fail "the full grid's counts differ between the GPU and the fast CPU"
+g=$(first_geaf "$tmp/full-gpu/full.json") c=$(first_geaf "$tmp/full-cpu/full.json")
+awk -v g="$g" -v c="$c" 'BEGIN { d = (g - c) / c; if (d < 0) d = -d;
+    printf "best GEAF gpu %s cpu %s, relative difference %.2e\n", g, c, d; exit !(d <= 1e-3) }' ||
+    fail "the full grid's best GEAF differs by more than 1e-3"
+log "full grid: timing ${full_n}^6 designs on the GPU (reduced on the device)"
+full gpu "$full_n" "$tmp/full-time" >"$tmp/full-time.json" || fail "sweep --full (gpu) failed"
+[[ -n "$out_dir" ]] && cp "$tmp/full-time.json" "$out_dir/"
+awk '
+    function val() { v = $2; gsub(/[",]/, "", v); return v }
+    /"designs":/ { n = val() }
+    /"eaf_per_second":/ { e = val() }
+    /"seconds":/ { t = val() }
+    END { printf "full grid: %s designs in %s s, %s EAF/s end to end\n", n, t, e }
+' "$tmp/full-time.json"
 log "OK"

@@ -112,22 +112,25 @@ fn host_structs_match_the_wgsl_layouts() {
     );
     check(Kernel::Eaf, F32, "Pose", host!(f32_layout::GpuPose; p, r));
     check(Kernel::Eaf, F64, "Pose", host!(f64_layout::GpuPose; p, r));
-    check(
-        Kernel::Geaf,
-        F32,
-        "Census",
-        host!(f32_layout::GpuCensus; sum, stroke_excess, link_rail, link_link, unreachable,
-              out_of_stroke, singular, undecided, link_rail_pose, link_rail_first,
-              link_rail_second, link_link_pose, link_link_first, link_link_second),
-    );
-    check(
-        Kernel::Geaf,
-        F64,
-        "Census",
-        host!(f64_layout::GpuCensus; sum, stroke_excess, link_rail, link_link, unreachable,
-              out_of_stroke, singular, undecided, link_rail_pose, link_rail_first,
-              link_rail_second, link_link_pose, link_link_first, link_link_second),
-    );
+    // The census record is written by one kernel and read by the other.
+    for k in [Kernel::Geaf, Kernel::Reduce] {
+        check(
+            k,
+            F32,
+            "Census",
+            host!(f32_layout::GpuCensus; sum, stroke_excess, link_rail, link_link, unreachable,
+                  out_of_stroke, singular, undecided, link_rail_pose, link_rail_first,
+                  link_rail_second, link_link_pose, link_link_first, link_link_second),
+        );
+        check(
+            k,
+            F64,
+            "Census",
+            host!(f64_layout::GpuCensus; sum, stroke_excess, link_rail, link_link, unreachable,
+                  out_of_stroke, singular, undecided, link_rail_pose, link_rail_first,
+                  link_rail_second, link_link_pose, link_link_first, link_link_second),
+        );
+    }
     for p in [F32, F64] {
         check(
             Kernel::Eaf,
@@ -188,20 +191,22 @@ fn host_structs_match_the_wgsl_layouts() {
         "GenLevel",
         host!(f64_layout::GenLevel; value, c, s, extra, bound_fail, pad0, phi_c, phi_s),
     );
-    check(
-        Kernel::DesignGen,
-        F32,
-        "GenConsts",
-        host!(f32_layout::GenConsts; r_a, lambda_max, joint_spacing, actuator_width,
-              height_fraction, link_limit, theta_c, theta_s),
-    );
-    check(
-        Kernel::DesignGen,
-        F64,
-        "GenConsts",
-        host!(f64_layout::GenConsts; r_a, lambda_max, joint_spacing, actuator_width,
-              height_fraction, link_limit, theta_c, theta_s),
-    );
+    for k in [Kernel::DesignGen, Kernel::Reduce] {
+        check(
+            k,
+            F32,
+            "GenConsts",
+            host!(f32_layout::GenConsts; r_a, lambda_max, joint_spacing, actuator_width,
+                  height_fraction, link_limit, theta_c, theta_s),
+        );
+        check(
+            k,
+            F64,
+            "GenConsts",
+            host!(f64_layout::GenConsts; r_a, lambda_max, joint_spacing, actuator_width,
+                  height_fraction, link_limit, theta_c, theta_s),
+        );
+    }
     check(
         Kernel::DesignGen,
         F32,
@@ -228,21 +233,6 @@ fn host_structs_match_the_wgsl_layouts() {
             host!(layout::GenParams; n, list, n_axes, first, offset, count, start, axis),
         );
     }
-    check(
-        Kernel::Reduce,
-        F32,
-        "Census",
-        host!(f32_layout::GpuCensus; sum, stroke_excess, link_rail, link_link, unreachable,
-              out_of_stroke, singular, undecided, link_rail_pose, link_rail_first,
-              link_rail_second, link_link_pose, link_link_first, link_link_second),
-    );
-    check(
-        Kernel::Reduce,
-        F64,
-        "GenConsts",
-        host!(f64_layout::GenConsts; r_a, lambda_max, joint_spacing, actuator_width,
-              height_fraction, link_limit, theta_c, theta_s),
-    );
     for p in [F32, F64] {
         check(
             Kernel::Workspace,

@@ -82,6 +82,17 @@ use pipelines::Pipelines;
 use rayon::prelude::*;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
+/// `f::<V32>(args)` or `f::<V64>(args)` by the precision `p`: a kernel driver at the engine's
+/// precision.
+macro_rules! by_precision {
+    ($p:expr, $($f:ident)::+ ($($arg:expr),* $(,)?)) => {
+        match $p {
+            Precision::F32 => $($f)::+::<V32>($($arg),*),
+            Precision::F64 => $($f)::+::<V64>($($arg),*),
+        }
+    };
+}
+
 /// The smallest binding cap [`GpuOptions::max_binding_bytes`] can force: one Monte Carlo block
 /// of error vectors (the largest unit that cannot be split).
 pub const MIN_BINDING_BYTES: u64 = layout::MC_EPS_BLOCK_BYTES + 4096;
@@ -243,14 +254,10 @@ impl GpuEngine {
         range: std::ops::Range<u64>,
     ) -> Result<Vec<(DeviceDesign, DeviceStatics)>, EngineError> {
         table.check_range(&range)?;
-        match self.options.precision {
-            Precision::F32 => {
-                kernels::generate::generate::<V32>(&self.ctx, &self.pipes, base, table, range)
-            }
-            Precision::F64 => {
-                kernels::generate::generate::<V64>(&self.ctx, &self.pipes, base, table, range)
-            }
-        }
+        by_precision!(
+            self.options.precision,
+            kernels::generate::generate(&self.ctx, &self.pipes, base, table, range)
+        )
     }
 
     fn eaf(
@@ -259,14 +266,10 @@ impl GpuEngine {
         poses: &[Pose],
         grid: bool,
     ) -> Result<Vec<EafValue>, EngineError> {
-        match self.options.precision {
-            Precision::F32 => {
-                kernels::eaf::run::<V32>(&self.ctx, &self.pipes, designs, poses, grid)
-            }
-            Precision::F64 => {
-                kernels::eaf::run::<V64>(&self.ctx, &self.pipes, designs, poses, grid)
-            }
-        }
+        by_precision!(
+            self.options.precision,
+            kernels::eaf::run(&self.ctx, &self.pipes, designs, poses, grid)
+        )
     }
 
     fn workspace(
@@ -276,12 +279,10 @@ impl GpuEngine {
         grid: &PositionGrid,
         accuracy: Option<(&PositionAccuracy, f64)>,
     ) -> Result<Vec<(PoseStatus, bool)>, EngineError> {
-        use kernels::workspace::run;
-        let (ctx, pipes) = (&self.ctx, &self.pipes);
-        match self.options.precision {
-            Precision::F32 => run::<V32>(ctx, pipes, design, angles, grid, accuracy),
-            Precision::F64 => run::<V64>(ctx, pipes, design, angles, grid, accuracy),
-        }
+        by_precision!(
+            self.options.precision,
+            kernels::workspace::run(&self.ctx, &self.pipes, design, angles, grid, accuracy)
+        )
     }
 
     fn census(
@@ -289,10 +290,10 @@ impl GpuEngine {
         items: &[(Geometry, f64)],
         spec: &crate::design::RegionSpec,
     ) -> Result<Vec<(GeafResult, RegionLinkClearance)>, EngineError> {
-        match self.options.precision {
-            Precision::F32 => kernels::geaf::run::<V32>(&self.ctx, &self.pipes, items, spec),
-            Precision::F64 => kernels::geaf::run::<V64>(&self.ctx, &self.pipes, items, spec),
-        }
+        by_precision!(
+            self.options.precision,
+            kernels::geaf::run(&self.ctx, &self.pipes, items, spec)
+        )
     }
 }
 
@@ -430,8 +431,9 @@ impl Engine for GpuEngine {
             return self.assess(base, &designs);
         }
         let host_built = |ds: &[Design]| self.assess(base, ds);
-        match self.options.precision {
-            Precision::F32 => kernels::generate::assess::<V32>(
+        by_precision!(
+            self.options.precision,
+            kernels::generate::assess(
                 &self.ctx,
                 &self.pipes,
                 base,
@@ -439,17 +441,8 @@ impl Engine for GpuEngine {
                 range,
                 &host_built,
                 false,
-            ),
-            Precision::F64 => kernels::generate::assess::<V64>(
-                &self.ctx,
-                &self.pipes,
-                base,
-                table,
-                range,
-                &host_built,
-                false,
-            ),
-        }
+            )
+        )
     }
 
     /// A grid is generated, measured and reduced on the device ([`kernels::reduce`]); the
@@ -465,8 +458,9 @@ impl Engine for GpuEngine {
         table.check_range(&range)?;
         if kernels::generate::supported(table, &range) {
             let host_built = |ds: &[Design]| self.assess(base, ds);
-            let reduced = match self.options.precision {
-                Precision::F32 => kernels::reduce::summarise::<V32>(
+            let reduced = by_precision!(
+                self.options.precision,
+                kernels::reduce::summarise(
                     &self.ctx,
                     &self.pipes,
                     base,
@@ -474,17 +468,8 @@ impl Engine for GpuEngine {
                     range.clone(),
                     top_k,
                     &host_built,
-                ),
-                Precision::F64 => kernels::reduce::summarise::<V64>(
-                    &self.ctx,
-                    &self.pipes,
-                    base,
-                    table,
-                    range.clone(),
-                    top_k,
-                    &host_built,
-                ),
-            }?;
+                )
+            )?;
             if let Some(s) = reduced {
                 return Ok(s);
             }
