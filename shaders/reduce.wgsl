@@ -3,9 +3,9 @@
 // submission. Each invocation turns its design's census and static verdicts into the verdict
 // of src/engine/mod.rs Assessment::from_parts (the workspace rule, the static constraints,
 // then the link rule only where all else holds), then the tile is reduced to:
-// * a mask of the designs the host must assess (a verdict within the device's rounding, a
-//   pose left undecided in a design whose region is otherwise in the workspace, a GEAF sum out
-//   of range): they are in none of the counts below;
+// * a mask of the designs the host must assess (a verdict within the device's rounding, a link
+//   clearance within its band of the limit, a pose left undecided in a design whose region is
+//   otherwise in the workspace, a GEAF sum out of range): they are in none of the counts below;
 // * designs per violated constraint (bit KIND_* of the verdict) and the feasible count;
 // * per level entry j of the table (variable v, level l): designs evaluated and feasible, the
 //   least EAF sum and the compensated sum of the EAF sums of the feasible ones, in design order
@@ -100,9 +100,15 @@ fn full_reduce(
         if ((st.flags & GEN_GAP) != 0u) {
             bits |= bit(KIND_ACTUATOR_SPACING);
         }
-        // The link rule counts only where every other constraint holds.
-        if (bits == 0u && link < consts.link_limit) {
-            bits |= bit(KIND_LINK_INTERFERENCE);
+        // The link rule counts only where every other constraint holds; a clearance within
+        // the device's band of the limit is measured again on the host in f64
+        // (gpu/kernels/geaf.rs decided_links).
+        if (bits == 0u) {
+            if (link < consts.link_limit) {
+                bits |= bit(KIND_LINK_INTERFERENCE);
+            }
+            let band = GEN_BAND_STATIC * (consts.r_a + consts.lambda_max);
+            host = host || !(abs(link - consts.link_limit) > band);
         }
         let feasible = bits == 0u;
         // A feasible sum out of range is the host's (its GEAF may not be finite).

@@ -704,6 +704,55 @@ fn full_grid_reduced_on_the_device_matches_the_per_design_path() {
     }
 }
 
+/// A link clearance limit set 1e-9 (relative) above and below the design's f64 clearance: every
+/// GPU path (host-built designs, designs generated on the device, the full grid's reduction)
+/// gives the reference's link verdict, which the device's f32 distances alone cannot.
+fn link_verdicts_at_the_limit_are_the_hosts() {
+    use hsm_gpu::collision::region_link_clearance;
+    use hsm_gpu::constraints::ConstraintKind;
+    use hsm_gpu::design::Var;
+    use hsm_gpu::engine::LevelTable;
+    use hsm_gpu::geometry::Geometry;
+    use hsm_gpu::region::Region;
+    let d = Design::paper_optimum();
+    let g = Geometry::from_design(&d);
+    let mut p = Problem::new(d);
+    let c = region_link_clearance(&g, &Region::new(&g, &p.region).unwrap());
+    let clearance = c.link_rail.distance.min(c.link_link.distance);
+    let code = ConstraintKind::LinkInterference.code();
+    let table = LevelTable::grid(d, vec![(Var::H, vec![d.h])]);
+    let engines = [gpu_f32(), gpu_f64()];
+    for e in engines.into_iter().flatten() {
+        for delta in [1e-9, -1e-9] {
+            p.limits.link_clearance = clearance * (1.0 + delta);
+            let want = assess_reference(&p, EafMethod::Determinant);
+            let want_link = want.violations.iter().any(|v| v.kind().code() == code);
+            assert_eq!(want_link, delta > 0.0, "the reference at {delta:+e}");
+            let before = hsm_gpu::gpu::host_resolved().link_designs;
+            let built = &e.assess(&p, &[d]).unwrap()[0];
+            let generated = &e.assess_levels(&p, &table, 0..1).unwrap()[0];
+            let reduced = e.summarise_levels(&p, &table, 0..1, 1).unwrap();
+            let what = format!("{:?} at {delta:+e}", e.precision());
+            for a in [built, generated] {
+                let names: Vec<String> = a.violations.iter().map(|v| v.name()).collect();
+                let wanted: Vec<String> = want.violations.iter().map(|v| v.name()).collect();
+                assert_eq!(names, wanted, "{what}");
+            }
+            assert_eq!(
+                reduced.violations[code],
+                u64::from(want_link),
+                "{what}: reduced"
+            );
+            assert_eq!(reduced.feasible, u64::from(!want_link), "{what}: reduced");
+            let measured = hsm_gpu::gpu::host_resolved().link_designs - before;
+            assert!(
+                measured >= 2,
+                "{what}: the host measured the links ({measured})"
+            );
+        }
+    }
+}
+
 fn level_tables_in_small_chunks_match_one_chunk() {
     let (Some(a), Some(b)) = (gpu_f32(), gpu_small_chunks()) else {
         return;
@@ -949,6 +998,12 @@ fn main() -> std::process::ExitCode {
         (
             "full_grid_reduced_on_the_device_matches_the_per_design_path",
             full_grid_reduced_on_the_device_matches_the_per_design_path,
+            Needs::F32,
+            false,
+        ),
+        (
+            "link_verdicts_at_the_limit_are_the_hosts",
+            link_verdicts_at_the_limit_are_the_hosts,
             Needs::F32,
             false,
         ),

@@ -316,12 +316,15 @@ pub struct HostResolved {
     pub reduced_tiles: usize,
     /// Designs of those tiles the reduction left to the host.
     pub reduce_host_designs: usize,
+    /// Designs whose link verdict was taken from f64 clearances measured on the host (the
+    /// device's smallest clearance within its band of the limit).
+    pub link_designs: usize,
 }
 
 /// The [`HostResolved`] counts so far.
 #[doc(hidden)]
 pub fn host_resolved() -> HostResolved {
-    let (census_poses, census_designs) = kernels::geaf::host_counts();
+    let (census_poses, census_designs, link_designs) = kernels::geaf::host_counts();
     let (workspace_points, workspace_accuracy) = kernels::workspace::host_counts();
     let (reduced_tiles, reduce_host_designs) = kernels::reduce::counts();
     HostResolved {
@@ -332,6 +335,7 @@ pub fn host_resolved() -> HostResolved {
         workspace_accuracy,
         reduced_tiles,
         reduce_host_designs,
+        link_designs,
     }
 }
 
@@ -403,15 +407,28 @@ impl Engine for GpuEngine {
         let mut census = self.census(&items, &base.region)?.into_iter();
         Ok(prep
             .into_iter()
-            .map(|(_, c, statics)| {
+            .zip(designs)
+            .map(|((g, c, statics), d)| {
                 // The device measured the links with the census; they count only where every
                 // other constraint holds (as on every engine).
                 let region = c.and_then(|_| census.next());
+                let limit = base.limits.link_clearance;
                 Assessment::from_parts(
                     region.map(|(r, _)| r),
                     statics,
-                    || region.map(|(_, l)| l),
-                    base.limits.link_clearance,
+                    || {
+                        region.map(|(_, l)| {
+                            kernels::geaf::decided_links(
+                                l,
+                                limit,
+                                self.options.precision,
+                                d.r_a,
+                                &g,
+                                &base.region,
+                            )
+                        })
+                    },
+                    limit,
                 )
             })
             .collect())

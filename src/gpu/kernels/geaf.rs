@@ -12,18 +12,21 @@
 
 use super::super::buffers::{bytes_of_n, PendingRead};
 use super::super::context::GpuContext;
+use super::super::layout::gen_bands;
 use super::super::layout::{
     GeafParams, MAX_WORKGROUPS_PER_DIM, UNDECIDED_MIN_CAPACITY, UNDECIDED_PER_POSE,
 };
 use super::super::pipelines::Pipelines;
 use super::Variant;
 use crate::accuracy::{eaf, EafMethod, GeafResult};
-use crate::collision::{Clearance, RegionLinkClearance};
+use crate::collision::{region_link_clearance, Clearance, RegionLinkClearance};
 use crate::design::RegionSpec;
+use crate::engine::Precision;
 use crate::error::EngineError;
 use crate::geometry::Geometry;
 use crate::kinematics::Pose;
 use crate::math::Vec3;
+use crate::region::Region;
 use bytemuck::Zeroable;
 use rayon::prelude::*;
 use std::mem::size_of;
@@ -55,13 +58,37 @@ static HOST_RESOLVED: AtomicUsize = AtomicUsize::new(0);
 /// Designs whose census was recomputed on the host because the undecided list overflowed.
 static HOST_RECOMPUTED: AtomicUsize = AtomicUsize::new(0);
 
+/// Designs whose link verdict was taken from f64 clearances on the host.
+static HOST_LINKS: AtomicUsize = AtomicUsize::new(0);
+
 /// (undecided census poses evaluated on the host, designs recomputed on the host after an
-/// overflow) so far in this process.
-pub(in crate::gpu) fn host_counts() -> (usize, usize) {
+/// overflow, designs whose link clearances were measured on the host) so far in this process.
+pub(in crate::gpu) fn host_counts() -> (usize, usize, usize) {
     (
         HOST_RESOLVED.load(Ordering::Relaxed),
         HOST_RECOMPUTED.load(Ordering::Relaxed),
+        HOST_LINKS.load(Ordering::Relaxed),
     )
+}
+
+/// The link clearances a design's link verdict is taken from: the device's, or, where the
+/// smaller is within the device's band of `limit` (the static band of [`gen_bands`] times
+/// r_a + lambda_max, the size of the machine), the f64 host's over the reference's region
+/// ([`region_link_clearance`]), so that the verdict is the host's.
+pub(in crate::gpu) fn decided_links(
+    device: RegionLinkClearance,
+    limit: f64,
+    precision: Precision,
+    r_a: f64,
+    g: &Geometry,
+    spec: &RegionSpec,
+) -> RegionLinkClearance {
+    let d = device.link_rail.distance.min(device.link_link.distance);
+    if (d - limit).abs() > gen_bands(precision).1 * (r_a + g.lambda_max) {
+        return device;
+    }
+    HOST_LINKS.fetch_add(1, Ordering::Relaxed);
+    Region::new(g, spec).map_or(device, |r| region_link_clearance(g, &r))
 }
 
 /// The region poses of `spec` relative to the region centre (centre at the origin): the

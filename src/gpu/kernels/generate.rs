@@ -20,7 +20,7 @@ use super::super::layout::{
     GEN_STATIC_HOST, GEN_WG, MAX_WORKGROUPS_PER_DIM,
 };
 use super::super::pipelines::Pipelines;
-use super::geaf::{census, make_designs, CensusDesigns};
+use super::geaf::{census, decided_links, make_designs, CensusDesigns};
 use super::Variant;
 use crate::constraints::{static_violations, Measure, Quantity, Violation};
 use crate::design::{Design, Problem, Var};
@@ -484,11 +484,17 @@ pub(in crate::gpu) fn assess<V: Variant>(
                 Vec::new()
             };
             let region = (st.flags & GEN_HAS_REGION != 0).then_some(&measured[i]);
+            let limit = p.limits.link_clearance;
             Some(Assessment::from_parts(
                 region.map(|(r, _)| *r),
                 violations,
-                || region.map(|(_, l)| *l),
-                p.limits.link_clearance,
+                || {
+                    region.map(|(_, l)| {
+                        let g = Geometry::from_design(&table.design(k));
+                        decided_links(*l, limit, V::PRECISION, table.base.r_a, &g, &p.region)
+                    })
+                },
+                limit,
             ))
         })
         .collect();

@@ -22,12 +22,15 @@ pub(super) mod reduce;
 pub(super) mod workspace;
 
 use super::layout::{f32_layout, f64_layout, NO_POSE};
+use crate::engine::Precision;
 use crate::geometry::Geometry;
 use crate::kinematics::Pose;
 use bytemuck::Pod;
 
 /// Per-precision host types of the EAF and GEAF kernels (the structs of [`super::layout`]).
 pub(super) trait Variant {
+    /// The kernels' precision.
+    const PRECISION: Precision;
     type Design: Pod + Send + Sync;
     type Pose: Pod + Send + Sync;
     type Census: Pod;
@@ -67,8 +70,9 @@ fn up_f64(x: f64) -> f64 {
 }
 
 macro_rules! variant {
-    ($v:ty, $m:ident, $up:ident) => {
+    ($v:ty, $m:ident, $up:ident, $p:expr) => {
         impl Variant for $v {
+            const PRECISION: Precision = $p;
             type Design = $m::GpuDesign;
             type Pose = $m::GpuPose;
             type Census = $m::GpuCensus;
@@ -160,5 +164,5 @@ macro_rules! variant {
         }
     };
 }
-variant!(V32, f32_layout, up_f32);
-variant!(V64, f64_layout, up_f64);
+variant!(V32, f32_layout, up_f32, Precision::F32);
+variant!(V64, f64_layout, up_f64, Precision::F64);
