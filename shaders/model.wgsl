@@ -326,6 +326,8 @@ fn eval_pose(d: Design, pos: vec3<real>, r: array<real, 9>) -> Eval {
     var frob2 = real(CHAINS);
     var cos_low = false;
     var cos_ok = true;
+    // A chain's reach or stroke within the device's rounding of its limit.
+    var open = false;
     let len = d.platform_length;
     let inv_len = 1.0 / len;
     for (var i = 0u; i < 6u; i++) {
@@ -339,15 +341,23 @@ fn eval_pose(d: Design, pos: vec3<real>, r: array<real, 9>) -> Eval {
         let dd = b - v3(d.a0, i);
         let ad = dot(a, dd);
         let l = d.l[i];
-        let disc = ad * ad - dot(dd, dd) + l * l;
-        if (!(disc >= 0.0)) {
+        let dd2 = dot(dd, dd);
+        let disc = ad * ad - dd2 + l * l;
+        // Reachability and stroke within the device's rounding of their limits are open (the
+        // margins of src/gpu/layout.rs WorkspaceMargins: the discriminant within WS_IK_TOL S
+        // of the exact one, lambda within WS_IK_TOL (|a.d| + s + S / s)); the host decides.
+        let scale = ad * ad + dd2 + l * l;
+        if (disc < -WS_IK_TOL * scale || disc != disc) {
             out.status = STATUS_UNREACHABLE;
             out.excess = 0.0;
             out.in_stroke = false;
             return out;
         }
-        let root = sqrt(disc);
+        open = open || !(disc > WS_IK_TOL * scale);
+        let root = sqrt(max(disc, 0.0));
         let lambda = ad - root;
+        let margin = WS_IK_TOL * (abs(ad) + root + scale / max(root, WS_IK_TOL * l));
+        open = open || !(abs(lambda) > margin && abs(lambda - d.lambda_max) > margin);
         out.lambda[i] = lambda;
         out.b[i] = b;
         let n = (dd - lambda * a) / l;
@@ -370,6 +380,10 @@ fn eval_pose(d: Design, pos: vec3<real>, r: array<real, 9>) -> Eval {
         frob2 = frob2 + dot(m, m);
         cos_low = cos_low || !(c >= COS_SINGULAR);
         cos_ok = cos_ok && c >= COS_REGULAR;
+    }
+    if (open) {
+        out.status = STATUS_UNDECIDED;
+        return out;
     }
     // |det Gs|; |det G| = |det Gs| L^3.
     let det_s = abs(det6(g));
