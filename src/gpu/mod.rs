@@ -32,8 +32,15 @@
 //!   ([`layout::WorkspaceMargins`]), every open point decided in f64 on the host.
 //! * Monte Carlo: the 48 errors of each trial are drawn with Philox4x32-10 in the shader (the
 //!   stream of [`crate::philox`]), propagated through E (f64 on the host, f32 on the device) at
-//!   every region pose and reduced on the device per block of [`layout::MC_BLOCK`] trials, then
-//!   folded into per-pose sums in block order: the result does not depend on the chunk size.
+//!   every region pose and reduced on the device per block of [`layout::MC_BLOCK`] trials; the
+//!   blocks are summed per group of [`layout::MC_GROUP`] in parallel and the groups folded in
+//!   order (a group cut by a chunk goes on from a carry): the result does not depend on the
+//!   chunk size.
+//! * Full grids ([`Engine::summarise_levels`]): generated, measured and reduced on the device
+//!   (`kernels/reduce.rs`): per tile of designs the counts, per-level statistics and best
+//!   designs come back, and the host assesses only the designs the device leaves open.
+//! * Verdicts near a limit (reach, stroke, singularity, the static constraints, the link rule)
+//!   are the host's f64 ones: the device leaves them open within its rounding.
 //!
 //! Files: `adapter.rs` (which adapter, [`list_adapters`]), `context.rs` (the device context built
 //! once per engine: device, queue, limits, error capture, command encoding), `buffers.rs` (the
@@ -462,7 +469,7 @@ impl Engine for GpuEngine {
         )
     }
 
-    /// A grid is generated, measured and reduced on the device ([`kernels::reduce`]); the
+    /// A grid is generated, measured and reduced on the device (`kernels/reduce.rs`); the
     /// host reads back per-tile aggregates and assesses only the designs the device leaves
     /// open.
     fn summarise_levels(
