@@ -135,15 +135,6 @@ fn mc_rows(
     partials[o + MC_MAX_ABS + j] = mx;
 }
 
-// Neumaier's compensated step: (hi, lo) + v.
-fn neumaier(hl: vec2<f32>, v: f32) -> vec2<f32> {
-    let s = hl.x + v;
-    if (abs(hl.x) >= abs(v)) {
-        return vec2<f32>(s, hl.y + ((hl.x - s) + v));
-    }
-    return vec2<f32>(s, hl.y + ((v - s) + hl.x));
-}
-
 // Block phase of the chunk in its group (the chunk's first block is first / MC_BLOCK).
 fn group_phase() -> u32 {
     return (mp.first_lo / MC_BLOCK) % MC_GROUP;

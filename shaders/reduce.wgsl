@@ -161,8 +161,7 @@ fn full_reduce(
         var evaluated = 0u;
         var feasible = 0u;
         var least = CLEARANCE_NONE;
-        var hi = real(0.0);
-        var lo = real(0.0);
+        var hl = vec2<real>(0.0, 0.0);
         for (var s = 0u; s < RED_WG; s++) {
             if ((sh_state[s] & RED_CERTAIN) == 0u || sh_levels[6u * s + v] != j) {
                 continue;
@@ -172,21 +171,14 @@ fn full_reduce(
                 feasible += 1u;
                 let x = sh_sum[s];
                 least = min(least, x);
-                // Neumaier's compensated step.
-                let y = hi + x;
-                if (abs(hi) >= abs(x)) {
-                    lo += (hi - y) + x;
-                } else {
-                    lo += (x - y) + hi;
-                }
-                hi = y;
+                hl = neumaier(hl, x);
             }
         }
         tile_counts[oc + RED_LEVELS + 2u * j] = evaluated;
         tile_counts[oc + RED_LEVELS + 2u * j + 1u] = feasible;
         tile_sums[os + 3u * j] = least;
-        tile_sums[os + 3u * j + 1u] = hi;
-        tile_sums[os + 3u * j + 2u] = lo;
+        tile_sums[os + 3u * j + 1u] = hl.x;
+        tile_sums[os + 3u * j + 2u] = hl.y;
     }
 
     // The best designs: rank by (sum, index) among the tile's feasible ones.

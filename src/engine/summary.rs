@@ -69,11 +69,6 @@ impl LevelSummary {
         }
     }
 
-    /// Designs kept at most.
-    pub fn top_k(&self) -> usize {
-        self.top_k
-    }
-
     /// Add `o` (a summary of other designs of the same table): counts, exact sums, minima and
     /// the best designs, which then do not depend on the order of the merges.
     pub fn merge(&mut self, o: &LevelSummary) {

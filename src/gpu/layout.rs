@@ -653,12 +653,22 @@ impl Kernel {
         let parts: &[&str] = match self {
             Kernel::Eaf => &[MODEL_WGSL, EAF_WGSL],
             Kernel::Geaf => &[MODEL_WGSL, COLLISION_WGSL, CENSUS_WGSL, GEAF_WGSL],
-            Kernel::MonteCarlo => &[PHILOX_WGSL, ERROR_DRAWS_WGSL, MONTECARLO_WGSL],
+            Kernel::MonteCarlo => &[
+                PHILOX_WGSL,
+                ERROR_DRAWS_WGSL,
+                COMPENSATED_WGSL,
+                MONTECARLO_WGSL,
+            ],
             Kernel::Philox => &[PHILOX_WGSL, PHILOX_TEST_WGSL],
             Kernel::Exact => &[PHILOX_WGSL, ERROR_DRAWS_WGSL, EXACT_WGSL],
             Kernel::DesignGen => &[MODEL_WGSL, DESIGN_TABLE_WGSL, DESIGN_GEN_WGSL],
             Kernel::Workspace => &[WORKSPACE_WGSL],
-            Kernel::Reduce => &[DESIGN_TABLE_WGSL, CENSUS_WGSL, REDUCE_WGSL],
+            Kernel::Reduce => &[
+                DESIGN_TABLE_WGSL,
+                CENSUS_WGSL,
+                COMPENSATED_WGSL,
+                REDUCE_WGSL,
+            ],
         };
         let mut s = header(p);
         for part in parts {
@@ -701,6 +711,7 @@ const DESIGN_GEN_WGSL: &str = include_str!("../../shaders/design_gen.wgsl");
 const DESIGN_TABLE_WGSL: &str = include_str!("../../shaders/design_table.wgsl");
 const CENSUS_WGSL: &str = include_str!("../../shaders/census.wgsl");
 const REDUCE_WGSL: &str = include_str!("../../shaders/reduce.wgsl");
+const COMPENSATED_WGSL: &str = include_str!("../../shaders/compensated.wgsl");
 const WORKSPACE_WGSL: &str = include_str!("../../shaders/workspace.wgsl");
 
 /// Uniform parameters of `eaf_grid` / `eaf_pairs` (WGSL `EafParams`).

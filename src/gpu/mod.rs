@@ -429,8 +429,8 @@ impl Engine for GpuEngine {
                                 l,
                                 limit,
                                 self.options.precision,
-                                d.r_a,
-                                &g,
+                                d.r_a + d.lambda_max,
+                                || g,
                                 &base.region,
                             )
                         })

@@ -73,22 +73,24 @@ pub(in crate::gpu) fn host_counts() -> (usize, usize, usize) {
 
 /// The link clearances a design's link verdict is taken from: the device's, or, where the
 /// smaller is within the device's band of `limit` (the static band of [`gen_bands`] times
-/// r_a + lambda_max, the size of the machine), the f64 host's over the reference's region
-/// ([`region_link_clearance`]), so that the verdict is the host's.
+/// `size` = r_a + lambda_max, the size of the machine), the f64 host's over the reference's
+/// region ([`region_link_clearance`]) of the design's `geometry` (built only then), so that
+/// the verdict is the host's.
 pub(in crate::gpu) fn decided_links(
     device: RegionLinkClearance,
     limit: f64,
     precision: Precision,
-    r_a: f64,
-    g: &Geometry,
+    size: f64,
+    geometry: impl FnOnce() -> Geometry,
     spec: &RegionSpec,
 ) -> RegionLinkClearance {
     let d = device.link_rail.distance.min(device.link_link.distance);
-    if (d - limit).abs() > gen_bands(precision).1 * (r_a + g.lambda_max) {
+    if (d - limit).abs() > gen_bands(precision).1 * size {
         return device;
     }
     HOST_LINKS.fetch_add(1, Ordering::Relaxed);
-    Region::new(g, spec).map_or(device, |r| region_link_clearance(g, &r))
+    let g = geometry();
+    Region::new(&g, spec).map_or(device, |r| region_link_clearance(&g, &r))
 }
 
 /// The region poses of `spec` relative to the region centre (centre at the origin): the

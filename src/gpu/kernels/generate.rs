@@ -240,8 +240,6 @@ pub(super) struct Generated<'a, V: Variant> {
     n_axes: u32,
     statics: Vec<DeviceStatics>,
     designs: Option<Vec<DeviceDesign>>,
-    /// The last chunk's generator uniform and static verdicts (the reduction binds both).
-    pub(super) last: Option<(wgpu::Buffer, wgpu::Buffer)>,
     /// [`CensusDesigns::dense_undecided`].
     dense: bool,
     _v: PhantomData<fn() -> V>,
@@ -317,33 +315,28 @@ impl<'a, V: Variant> Generated<'a, V> {
                 n
             ],
             designs: keep_designs.then(Vec::new),
-            last: None,
             dense: false,
             _v: PhantomData,
         })
     }
 }
 
-impl<V: Variant> CensusDesigns for Generated<'_, V> {
-    fn len(&self) -> usize {
-        self.n
-    }
+/// The buffers one generator pass fills: the designs, their static verdicts, and the uniform
+/// it ran with (the reduction binds the last two).
+pub(super) struct GenPass {
+    pub(super) designs: wgpu::Buffer,
+    pub(super) statics: wgpu::Buffer,
+    pub(super) params: wgpu::Buffer,
+}
 
-    fn max_chunk(&self) -> usize {
-        let lim = self.ctx.limits.binding;
-        let per = lim / (size_of::<V::Statics>() as u64).max(size_of::<V::Design>() as u64);
-        (per as usize)
-            .min(MAX_WORKGROUPS_PER_DIM as usize * MAX_WORKGROUPS_PER_DIM as usize)
-            .max(1)
-    }
-
-    fn encode(
+impl<V: Variant> Generated<'_, V> {
+    /// Encode the generator pass of designs [d0, d0 + n) into `enc`.
+    pub(super) fn encode_pass(
         &mut self,
         enc: &mut wgpu::CommandEncoder,
         d0: usize,
         n: usize,
-        first: bool,
-    ) -> Result<(wgpu::Buffer, bool, Vec<(wgpu::Buffer, u64)>), EngineError> {
+    ) -> Result<GenPass, EngineError> {
         let ctx = self.ctx;
         let k0 = self.first + d0 as u64;
         let list = self.table.indexing == Indexing::List;
@@ -386,15 +379,43 @@ impl<V: Variant> CensusDesigns for Generated<'_, V> {
             true,
             false,
         )?;
-        self.last = Some((pbuf, sbuf.clone()));
+        Ok(GenPass {
+            designs: dbuf,
+            statics: sbuf,
+            params: pbuf,
+        })
+    }
+}
+
+impl<V: Variant> CensusDesigns for Generated<'_, V> {
+    fn len(&self) -> usize {
+        self.n
+    }
+
+    fn max_chunk(&self) -> usize {
+        let lim = self.ctx.limits.binding;
+        let per = lim / (size_of::<V::Statics>() as u64).max(size_of::<V::Design>() as u64);
+        (per as usize)
+            .min(MAX_WORKGROUPS_PER_DIM as usize * MAX_WORKGROUPS_PER_DIM as usize)
+            .max(1)
+    }
+
+    fn encode(
+        &mut self,
+        enc: &mut wgpu::CommandEncoder,
+        d0: usize,
+        n: usize,
+        first: bool,
+    ) -> Result<(wgpu::Buffer, bool, Vec<(wgpu::Buffer, u64)>), EngineError> {
+        let pass = self.encode_pass(enc, d0, n)?;
         let mut reads = Vec::new();
         if first {
-            reads.push((sbuf, sbytes));
+            reads.push((pass.statics, bytes_of_n::<V::Statics>(n)));
             if self.designs.is_some() {
-                reads.push((dbuf.clone(), dbytes));
+                reads.push((pass.designs.clone(), bytes_of_n::<V::Design>(n)));
             }
         }
-        Ok((dbuf, true, reads))
+        Ok((pass.designs, true, reads))
     }
 
     fn take(&mut self, d0: usize, bytes: &[Vec<u8>]) -> Result<(), EngineError> {
@@ -490,8 +511,9 @@ pub(in crate::gpu) fn assess<V: Variant>(
                 violations,
                 || {
                     region.map(|(_, l)| {
-                        let g = Geometry::from_design(&table.design(k));
-                        decided_links(*l, limit, V::PRECISION, table.base.r_a, &g, &p.region)
+                        let size = table.base.r_a + table.base.lambda_max;
+                        let g = || Geometry::from_design(&table.design(k));
+                        decided_links(*l, limit, V::PRECISION, size, g, &p.region)
                     })
                 },
                 limit,

@@ -19,14 +19,13 @@
 use super::super::buffers::{bytes_of_n, PendingRead};
 use super::super::context::GpuContext;
 use super::super::layout::{
-    ReduceParams, MAX_WORKGROUPS_PER_DIM, RED_EMPTY, RED_FEASIBLE, RED_LEVELS, RED_MASK,
+    GenParams, ReduceParams, MAX_WORKGROUPS_PER_DIM, RED_EMPTY, RED_FEASIBLE, RED_LEVELS, RED_MASK,
     RED_MASK_WORDS, RED_VIOLATIONS, RED_WG, UNDECIDED_MIN_CAPACITY,
 };
 use super::super::pipelines::Pipelines;
 use super::geaf::{encode_census, relative_region, CensusDesigns};
 use super::generate::{assess, Generated, HostBuilt};
 use super::Variant;
-use crate::constraints::ConstraintKind;
 use crate::design::Problem;
 use crate::engine::{Indexing, LevelSummary, LevelTable};
 use crate::error::EngineError;
@@ -74,7 +73,6 @@ pub(in crate::gpu) fn summarise<V: Variant>(
     let mut src = Generated::<V>::new(ctx, pipes, p, table, &range, false)?;
     let n_poses = rel.len();
     let counts: [usize; 6] = std::array::from_fn(|v| table.levels[v].len().max(1));
-    let offsets: [usize; 6] = std::array::from_fn(|v| counts[..v].iter().sum());
     let n_stats: usize = counts.iter().sum();
     let top = top_k.min(RED_WG as usize);
     let stride_c = RED_LEVELS as usize + 2 * n_stats + top;
@@ -107,10 +105,6 @@ pub(in crate::gpu) fn summarise<V: Variant>(
         n_stats: n_stats as u32,
         pad0: 0,
     };
-    let level_of = |j: usize| {
-        let v = (0..6).rev().find(|&v| j >= offsets[v]).unwrap_or(0);
-        (v, j - offsets[v])
-    };
     let poses = n_poses as f64;
     let first = range.start;
     let mut absorb = |d0: usize, ndc: usize, bytes: &[Vec<u8>]| {
@@ -137,8 +131,9 @@ pub(in crate::gpu) fn summarise<V: Variant>(
             for (code, count) in summary.violations.iter_mut().enumerate() {
                 *count += u64::from(c[RED_VIOLATIONS as usize + code]);
             }
-            for j in 0..n_stats {
-                let (v, l) = level_of(j);
+            // Level entry j is level l of variable v, the variables' levels in order.
+            let entries = (0..6).flat_map(|v| (0..counts[v]).map(move |l| (v, l)));
+            for (j, (v, l)) in entries.enumerate() {
                 let st = &mut summary.levels[v][l];
                 let feasible = c[RED_LEVELS as usize + 2 * j + 1];
                 st.evaluated += u64::from(c[RED_LEVELS as usize + 2 * j]);
@@ -166,16 +161,12 @@ pub(in crate::gpu) fn summarise<V: Variant>(
         for (ci, d0) in (0..n).step_by(nd).enumerate() {
             let ndc = nd.min(n - d0);
             let mut enc = ctx.encoder();
-            let (dbuf, _, _) = src.encode(&mut enc, d0, ndc, false)?;
-            let (gbuf, sbuf) = src
-                .last
-                .clone()
-                .ok_or_else(|| EngineError::Device("the generator encoded no pass".into()))?;
+            let gen = src.encode_pass(&mut enc, d0, ndc)?;
             let out = encode_census::<V>(
                 ctx,
                 pipes,
                 &mut enc,
-                (&dbuf, ndc),
+                (&gen.designs, ndc),
                 (&posebuf, n_poses),
                 UNDECIDED_MIN_CAPACITY,
                 false,
@@ -190,11 +181,11 @@ pub(in crate::gpu) fn summarise<V: Variant>(
             let bg = pipe.bind_group(
                 &ctx.device,
                 &[
-                    (&gbuf, bytes_of_n::<super::super::layout::GenParams>(1)),
+                    (&gen.params, bytes_of_n::<GenParams>(1)),
                     (&rbuf, bytes_of_n::<ReduceParams>(1)),
                     (&src.consts, bytes_of_n::<V::Consts>(1)),
                     (&out.census, out.census_bytes),
-                    (&sbuf, bytes_of_n::<V::Statics>(ndc)),
+                    (&gen.statics, bytes_of_n::<V::Statics>(ndc)),
                     (&tc, cb),
                     (&ts, sb),
                 ],
@@ -232,6 +223,5 @@ pub(in crate::gpu) fn summarise<V: Variant>(
             summary.add(k, at, a);
         }
     }
-    debug_assert!(summary.violations.len() == ConstraintKind::COUNT);
     Ok(Some(summary))
 }
