@@ -169,6 +169,7 @@ fn kernels(c: &mut Criterion) {
                         pts,
                         &rotations,
                         below,
+                        None,
                         &mut scratch,
                     ));
                 }

@@ -439,9 +439,14 @@ impl Rails {
         skip
     }
 
+    /// The far end A0_j + lambda_max a_j of rail `j`.
+    pub fn end(&self, j: usize) -> P3 {
+        at(&self.a0[j], &self.d[j], 1.0)
+    }
+
     /// The box (lower and upper corner) of rail `j`.
     pub fn rail_box(&self, j: usize) -> (P3, P3) {
-        let end = at(&self.a0[j], &self.d[j], 1.0);
+        let end = self.end(j);
         (
             std::array::from_fn(|c| self.a0[j][c].min(end[c])),
             std::array::from_fn(|c| self.a0[j][c].max(end[c])),

@@ -458,11 +458,13 @@ fn one_and_two_threads_give_identical_results() {
 /// the fast rule loses digits where links nearly touch), at a pose and pair that attain it
 /// (exact ties may be broken differently); otherwise the limit itself. Limits from the rule's 50 mm to
 /// infinity, so that the pruning by boxes and by the running minimum is exercised both ways.
-/// Every build gives the portable build's result bit for bit.
+/// Every build gives the portable build's result bit for bit, with the sliders' travels of its
+/// own kinematics or of the census.
 #[test]
 fn region_links_equal_the_reference_below_the_limit() {
     use hsm_gpu::collision::{region_link_clearance, segment_distance, Clearance};
-    use hsm_gpu::fast::{region_links_in, region_rotations, LinkScratch};
+    use hsm_gpu::fast::kernel::census;
+    use hsm_gpu::fast::{region_links_in, region_rotations, LinkScratch, RegionTables};
     use hsm_gpu::kinematics::inverse;
     let b = base();
     let rotations = region_rotations(&b.region);
@@ -482,18 +484,47 @@ fn region_links_equal_the_reference_below_the_limit() {
             .map(|p| [p.position.x, p.position.y, p.position.z])
             .collect();
         let want = region_link_clearance(&g, &region);
-        for below in [50.0, 150.0, 400.0, 1000.0, f64::INFINITY] {
+        let mut tables = RegionTables::new(&rotations, points.len());
+        // Fixed limits, and limits just above each reference minimum (where the capsules'
+        // bound must hold at the very rotation that attains it).
+        let near = [want.link_rail.distance, want.link_link.distance]
+            .into_iter()
+            .filter(|d| d.is_finite())
+            .flat_map(|d| [1.01 * d, 1.05 * d, 1.2 * d]);
+        for below in [50.0, 150.0, 400.0, 1000.0, f64::INFINITY]
+            .into_iter()
+            .chain(near)
+        {
             let got = region_links_in(
                 Kernel::Portable,
                 &flat,
                 &points,
                 &rotations,
                 below,
+                None,
                 &mut scratch,
             );
             for &k in &kernels {
-                let other = region_links_in(k, &flat, &points, &rotations, below, &mut scratch);
+                let other =
+                    region_links_in(k, &flat, &points, &rotations, below, None, &mut scratch);
                 assert_eq!(other, got, "design {n}, limit {below}: {} build", k.name());
+                // With the sliders' travels from the census instead of its own kinematics.
+                census(k, &flat, &mut tables, &points);
+                let shared = region_links_in(
+                    k,
+                    &flat,
+                    &points,
+                    &rotations,
+                    below,
+                    Some(&tables),
+                    &mut scratch,
+                );
+                assert_eq!(
+                    shared,
+                    got,
+                    "design {n}, limit {below}: {} build, census travels",
+                    k.name()
+                );
             }
             assert_eq!(got.unreachable, want.unreachable, "design {n}");
             let pose_distance = |pose: usize, c: &Clearance, rail: bool| {

@@ -206,6 +206,7 @@ fn chain<const I: usize>(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS], s: &mut L
     let e = sel(-lambda > s.excess, -lambda, s.excess);
     let over = lambda - g.lambda_max;
     s.excess = sel(over > e, over, e);
+    s.lambda[I] = sel(real, lambda, f64::NAN);
     let inv_l = 1.0 / g.l;
     let n = [
         (d[0] - lambda * a[0]) * inv_l,
@@ -235,12 +236,21 @@ struct LaneState {
     /// Smallest sqrt(disc_i) = l |c_i|.
     min_root: f64,
     excess: f64,
+    /// Each slider's travel (NaN where its chain has no root).
+    lambda: [f64; CHAINS],
 }
 
 /// EAF at one pose given OC and the rotated platform joints R B'_i: the arithmetic of
 /// [`super::eval_pose`], branch-free, so that a loop of it over lanes vectorises.
 #[inline(always)]
 pub fn eval_lane(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> Lane {
+    eval_lane_travel(g, oc, rb).0
+}
+
+/// [`eval_lane`] and each slider's travel (NaN where its chain has no root), which the link
+/// rule reuses ([`RegionTables::travel`]).
+#[inline(always)]
+pub fn eval_lane_travel(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> (Lane, [f64; CHAINS]) {
     let mut s = LaneState {
         m: [[0.0; 6]; 6],
         reachable: true,
@@ -248,6 +258,7 @@ pub fn eval_lane(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> Lane {
         ww: 0.0,
         min_root: f64::INFINITY,
         excess: 0.0,
+        lambda: [0.0; CHAINS],
     };
     // [`abs_inv_det6`] in the order that keeps the fewest values live: the top block's chains,
     // then each bottom chain folded into its row of S as soon as it is solved.
@@ -283,11 +294,12 @@ pub fn eval_lane(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> Lane {
         + (!in_stroke as u64) * code::OUT_OF_STROKE
         + (!trusted as u64) * code::RECOMPUTE
         + (undecided as u64) * code::UNDECIDED;
-    Lane {
+    let lane = Lane {
         code,
         eaf,
         excess: sel(s.excess > 0.0, s.excess, 0.0),
-    }
+    };
+    (lane, s.lambda)
 }
 
 impl Lane {
@@ -357,6 +369,8 @@ pub struct LaneOut<const N: usize> {
     pub code: [u64; N],
     pub eaf: [f64; N],
     pub excess: [f64; N],
+    /// `lambda[i][j]`: slider i's travel in lane j (NaN where chain i has no root).
+    pub lambda: [[f64; N]; CHAINS],
 }
 
 impl<const N: usize> LaneOut<N> {
@@ -378,6 +392,7 @@ pub fn eval_batch<const N: usize>(g: &FlatGeometry, b: &BatchRef<'_, N>) -> Lane
         code: [0; N],
         eaf: [0.0; N],
         excess: [0.0; N],
+        lambda: [[0.0; N]; CHAINS],
     };
     for j in 0..N {
         let oc = [b.oc[0][j], b.oc[1][j], b.oc[2][j]];
@@ -385,7 +400,10 @@ pub fn eval_batch<const N: usize>(g: &FlatGeometry, b: &BatchRef<'_, N>) -> Lane
         for (r, src) in rb.iter_mut().zip(&b.rb) {
             *r = [src[0][j], src[1][j], src[2][j]];
         }
-        let r = eval_lane(g, &oc, &rb);
+        let (r, lambda) = eval_lane_travel(g, &oc, &rb);
+        for (dst, x) in out.lambda.iter_mut().zip(lambda) {
+            dst[j] = x;
+        }
         out.code[j] = r.code;
         out.eaf[j] = r.eaf;
         out.excess[j] = r.excess;
@@ -449,6 +467,9 @@ pub struct RegionTables {
     rb: Vec<f64>,
     /// `oc[c * opad + p]`: component c of OC at pose p (the last pose repeated as padding).
     oc: Vec<f64>,
+    /// `lambda[i * opad + p]`: slider i's travel at pose p as the last census found it (NaN
+    /// where chain i has no root).
+    lambda: Vec<f64>,
 }
 
 impl RegionTables {
@@ -473,7 +494,25 @@ impl RegionTables {
             rot,
             rb: vec![0.0; 3 * CHAINS * stride],
             oc: vec![0.0; 3 * opad],
+            lambda: vec![0.0; CHAINS * opad],
         }
+    }
+
+    /// Slider i's travel at the rotations of point k (in region order), as the last
+    /// [`census`] of these tables found it (NaN where chain i has no root): the same
+    /// arithmetic as the link rule's own inverse kinematics, so bit for bit its values.
+    pub fn travel(&self, i: usize, k: usize) -> &[f64] {
+        &self.lambda[i * self.opad + k * self.nrot..][..self.nrot]
+    }
+
+    /// Rotations per region point.
+    pub fn rotations(&self) -> usize {
+        self.nrot
+    }
+
+    /// Region poses.
+    pub fn poses(&self) -> usize {
+        self.npose
     }
 
     /// Fill in one design: its platform joints `bp` and the region `points` (as many as the
@@ -524,6 +563,9 @@ fn census_generic<const N: usize>(
             }),
         };
         let e = eval_batch(g, &b);
+        for (i, lambda) in e.lambda.iter().enumerate() {
+            t.lambda[i * t.opad + p..][..N].copy_from_slice(lambda);
+        }
         for j in 0..N.min(t.npose - p) {
             let code = e.code[j];
             let in_stroke = code & code::OUT_OF_STROKE == 0;

@@ -5,15 +5,22 @@
 //! The work is laid out by pose, structure-of-arrays, so that each step is one loop over the
 //! region's poses that LLVM vectorises (and that [`region_links_in`] compiles for the kernel's
 //! SIMD builds):
-//! 1. the inverse kinematics of every chain at every pose (the sliders' travel);
+//! 1. the inverse kinematics of every chain at every pose (the sliders' travel), or the
+//!    census's travels where it ran first on the same region ([`RegionTables::travel`]: the
+//!    same arithmetic, so the same values);
 //! 2. a box around each link at each region point (over the point's rotations: its platform
 //!    joints' box is the point plus that of the rotated joint, its slider's the rail between
 //!    the extreme travels), and their union over the region, which rules out the pairs that
-//!    are never within the limit ([`Rails::region_skips`]);
+//!    are never within the limit ([`Rails::region_skips`]); and a [`Capsule`] per link and
+//!    point: the link at the mid travel and the middle rotation, and how far the link moves
+//!    from it over the point's rotations;
 //! 3. the exact squared distance of each remaining pair at every pose
 //!    ([`distance2_known_lengths`]) but at the points where the pair's boxes are farther apart
-//!    than the limit ([`boxes_apart`]), and per pose the smallest of the rail and the link
-//!    pairs;
+//!    than the limit ([`boxes_apart`]) or, failing that, its capsules ([`capsules_apart`]:
+//!    one exact segment distance less the radii); and per pose the smallest of the rail and
+//!    the link pairs. Boxes are loose around long oblique links and rails; on the benchmark's
+//!    designs that reach the link rule the capsules rule out 94 % of the points the boxes
+//!    leave (4,631 of 74,881; no pair of them comes within the limit);
 //! 4. the region minimum, in pose order, visiting only the poses whose smallest distance is
 //!    below the running minimum (no other pose can change it).
 //!
@@ -22,7 +29,7 @@
 //! [`Rails::pairs`], the limit itself (chains 0, 0) where nothing comes closer. The kernel
 //! builds give bit-identical results (no fused multiply-adds; tested).
 
-use super::kernel::{Kernel, LANES};
+use super::kernel::{Kernel, RegionTables, LANES};
 use super::{mat_vec, FlatGeometry, V3};
 use crate::collision::{
     boxes_apart, distance2_known_lengths, inverse_length2, Clearance, LinkClearance, LinkPair,
@@ -47,9 +54,38 @@ pub struct LinkScratch {
     /// `boxes[i * points + k]`: the box of link i over the rotations at point k (None where
     /// chain i has no root there).
     boxes: Vec<Option<([f64; 3], [f64; 3])>>,
+    /// `capsules[i * points + k]`: link i over the rotations at point k as a reference
+    /// segment and a radius ([`Capsule`]; None where chain i has no root there).
+    capsules: Vec<Option<Capsule>>,
     /// `least[k][p]`: the smallest e2 of the link-to-rail (k = 0) and link-to-link (k = 1)
     /// pairs at pose p.
     least: [Vec<f64>; 2],
+}
+
+/// A link over the rotations of one region point: every link segment S_i -> B_i there lies
+/// within `radius` of the segment `s` -> `b`, point by corresponding point (the slider moves
+/// along its unit rail direction by at most half its range of travel from the mid travel, the
+/// platform joint by at most its largest displacement from one rotation's), so by convexity
+/// its distance from any set is at least that of `s` -> `b` less `radius`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Capsule {
+    pub s: V3,
+    pub b: V3,
+    pub radius: f64,
+}
+
+/// Relative slack of [`capsules_apart`] (of the limit plus the link's and the rail's lengths,
+/// mm): far above the rounding of the distances and radii (~1e-12 relative), so that a pair
+/// it rules out is never measured below the limit by the exact distance.
+pub const CAPSULE_SLACK: f64 = 1e-6;
+
+/// Whether link i's capsule is more than `below` (with [`CAPSULE_SLACK`]) from the segment
+/// `q0` -> `q1` widened by `radius` (the other link's capsule, or a rail with radius 0): then
+/// the pair is farther apart than the limit at every rotation of the point.
+#[inline]
+pub fn capsules_apart(c: &Capsule, q0: &V3, q1: &V3, radius: f64, below: f64, scale: f64) -> bool {
+    let d = crate::collision::segment_distance_flat(&c.s, &c.b, q0, q1).distance;
+    d - c.radius - radius > below + CAPSULE_SLACK * (below + scale)
 }
 
 /// The smallest and largest of `v` (of whole [`LANES`]), NaNs left out (infinite, reversed,
@@ -99,6 +135,7 @@ fn links_generic<const N: usize>(
     points: &[V3],
     rotations: &[[V3; 3]],
     below: f64,
+    census: Option<&RegionTables>,
     s: &mut LinkScratch,
 ) -> RegionLinkClearance {
     let nrot = rotations.len();
@@ -127,7 +164,27 @@ fn links_generic<const N: usize>(
         s.reach[k * nr + nrot..][..nr - nrot].fill(false);
     }
     let l2 = g.l * g.l;
-    for i in 0..CHAINS {
+    if let Some(t) = census {
+        // The census's travels: the same arithmetic, so the same values.
+        assert!(
+            t.rotations() == nrot && t.poses() == npose,
+            "the census tables of another region"
+        );
+        for i in 0..CHAINS {
+            for k in 0..points.len() {
+                let lam = &mut s.lambda[i * npad + k * nr..][..nr];
+                let reach = &mut s.reach[k * nr..][..nr];
+                lam[..nrot].copy_from_slice(t.travel(i, k));
+                // Padding rotations repeat rotation 0 (and are unreachable).
+                let first = lam[0];
+                lam[nrot..].fill(first);
+                for (ok, x) in reach.iter_mut().zip(&*lam) {
+                    *ok &= !x.is_nan();
+                }
+            }
+        }
+    }
+    for i in (0..CHAINS).filter(|_| census.is_none()) {
         let (a, a0) = (&g.a[i], &g.a0[i]);
         let [rx, ry, rz] = rows3(&s.rb, 3 * i * nr, nr);
         for (k, oc) in points.iter().enumerate() {
@@ -157,14 +214,33 @@ fn links_generic<const N: usize>(
     let mut lo = [[0.0; 3]; CHAINS];
     let mut hi = [[0.0; 3]; CHAINS];
     s.boxes.clear();
+    s.capsules.clear();
+    // The capsules' reference rotation (the region's middle one, no rotation for an odd
+    // number of levels).
+    let r0 = nrot / 2;
     for i in 0..CHAINS {
         // Rotations beyond nrot repeat rotation 0.
         let rbox: [(f64, f64); 3] = std::array::from_fn(|c| range(&s.rb[(3 * i + c) * nr..][..nr]));
+        let rb0: V3 = std::array::from_fn(|c| s.rb[(3 * i + c) * nr + r0]);
+        let swing = (0..nrot)
+            .map(|r| {
+                let e: V3 = std::array::from_fn(|c| s.rb[(3 * i + c) * nr + r] - rb0[c]);
+                (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt()
+            })
+            .fold(0.0, f64::max);
         // The link at each point: its sliders over the point's rotations (where chain i has a
         // root, the unreachable poses included, so the box is if anything too large: still a
         // bound) and its platform joints OC + R B'_i. None where chain i has no root there.
         for (k, oc) in points.iter().enumerate() {
             let (lmin, lmax) = range(&s.lambda[i * npad + k * nr..][..nr]);
+            s.capsules.push((lmin <= lmax).then(|| {
+                let mid = 0.5 * (lmin + lmax);
+                Capsule {
+                    s: std::array::from_fn(|c| g.a0[i][c] + mid * g.a[i][c]),
+                    b: std::array::from_fn(|c| oc[c] + rb0[c]),
+                    radius: (0.5 * (lmax - lmin)).max(swing),
+                }
+            }));
             let b = (lmin <= lmax).then(|| {
                 let mut b = ([0.0; 3], [0.0; 3]);
                 for c in 0..3 {
@@ -205,6 +281,7 @@ fn links_generic<const N: usize>(
     // so 1 / |B_i - S_i|^2 is 1 / l^2: the candidates' parameters move by ~1e-16 relative,
     // which changes the distances at second order only.
     let inv_l2 = inverse_length2(l2);
+    let scale = g.l + g.lambda_max;
     s.e2.resize(npairs * npad, 0.0);
     for k in &mut s.least {
         k.clear();
@@ -224,15 +301,28 @@ fn links_generic<const N: usize>(
         // Whether the pair is more than `below` apart at every rotation of point k (its
         // distances there are then never read, but set to infinity).
         let rail_box = rails.rail_box(j);
+        let capsules = &s.capsules;
+        let rail_end = rails.end(j);
         let apart = |k: usize| {
+            let at = |i: usize| i * points.len() + k;
             let other = if pair.rail {
                 Some(rail_box)
             } else {
-                boxes[j * points.len() + k]
+                boxes[at(j)]
             };
-            match (boxes[pair.first * points.len() + k], other) {
-                (Some(a), Some(b)) => boxes_apart(&a, &b, below),
-                _ => true,
+            match (boxes[at(pair.first)], other) {
+                (Some(a), Some(b)) if !boxes_apart(&a, &b, below) => {}
+                _ => return true,
+            }
+            // The boxes are close: the capsules, tighter for the long links.
+            let Some(ci) = &capsules[at(pair.first)] else {
+                return true;
+            };
+            if pair.rail {
+                capsules_apart(ci, rails.start(j), &rail_end, 0.0, below, scale)
+            } else {
+                capsules[at(j)]
+                    .is_some_and(|cj| capsules_apart(ci, &cj.s, &cj.b, cj.radius, below, scale))
             }
         };
         if pair.rail {
@@ -320,7 +410,7 @@ super::kernel::multiversion! {
     /// [`crate::region::Region`] order) with the given kernel build: the fast census's form of
     /// [`crate::collision::region_link_clearance`], exact below `below` (the rule's limit),
     /// reading `below` where no pair comes closer (see the module notes); `s` is scratch.
-    pub fn region_links_in(g: &FlatGeometry, points: &[V3], rotations: &[[V3; 3]], below: f64, s: &mut LinkScratch) -> RegionLinkClearance = links_generic;
+    pub fn region_links_in(g: &FlatGeometry, points: &[V3], rotations: &[[V3; 3]], below: f64, census: Option<&RegionTables>, s: &mut LinkScratch) -> RegionLinkClearance = links_generic;
 }
 
 /// [`region_links_in`] with the best build and fresh scratch space.
@@ -336,6 +426,7 @@ pub fn region_links(
         points,
         rotations,
         below,
+        None,
         &mut LinkScratch::default(),
     )
 }

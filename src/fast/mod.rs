@@ -507,6 +507,7 @@ impl Assessor {
                     &points,
                     &self.rotations,
                     below,
+                    Some(&self.tables),
                     &mut self.links,
                 )
             })
