@@ -463,7 +463,7 @@ fn one_and_two_threads_give_identical_results() {
 #[test]
 fn region_links_equal_the_reference_below_the_limit() {
     use hsm_gpu::collision::{region_link_clearance, segment_distance, Clearance};
-    use hsm_gpu::fast::kernel::census;
+    use hsm_gpu::fast::kernel::census_keeping_travel;
     use hsm_gpu::fast::{region_links_in, region_rotations, LinkScratch, RegionTables};
     use hsm_gpu::kinematics::inverse;
     let b = base();
@@ -509,7 +509,7 @@ fn region_links_equal_the_reference_below_the_limit() {
                     region_links_in(k, &flat, &points, &rotations, below, None, &mut scratch);
                 assert_eq!(other, got, "design {n}, limit {below}: {} build", k.name());
                 // With the sliders' travels from the census instead of its own kinematics.
-                census(k, &flat, &mut tables, &points);
+                census_keeping_travel(k, &flat, &mut tables, &points);
                 let shared = region_links_in(
                     k,
                     &flat,

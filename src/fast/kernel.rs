@@ -468,8 +468,9 @@ pub struct RegionTables {
     /// `oc[c * opad + p]`: component c of OC at pose p (the last pose repeated as padding).
     oc: Vec<f64>,
     /// `lambda[i * opad + p]`: slider i's travel at pose p as the last census found it (NaN
-    /// where chain i has no root).
+    /// where chain i has no root), where it kept them (`has_travel`).
     lambda: Vec<f64>,
+    has_travel: bool,
 }
 
 impl RegionTables {
@@ -495,14 +496,25 @@ impl RegionTables {
             rb: vec![0.0; 3 * CHAINS * stride],
             oc: vec![0.0; 3 * opad],
             lambda: vec![0.0; CHAINS * opad],
+            has_travel: false,
         }
     }
 
-    /// Slider i's travel at the rotations of point k (in region order), as the last
-    /// [`census`] of these tables found it (NaN where chain i has no root): the same
-    /// arithmetic as the link rule's own inverse kinematics, so bit for bit its values.
+    /// Slider i's travel at the rotations of point k (in region order), as the last census
+    /// of these tables found it ([`census_keeping_travel`]; NaN where chain i has no root):
+    /// the same arithmetic as the link rule's own inverse kinematics, so bit for bit its
+    /// values.
+    ///
+    /// # Panics
+    /// If the last census did not keep them ([`RegionTables::has_travel`]).
     pub fn travel(&self, i: usize, k: usize) -> &[f64] {
+        assert!(self.has_travel, "the last census kept no travels");
         &self.lambda[i * self.opad + k * self.nrot..][..self.nrot]
+    }
+
+    /// Whether the last census kept the sliders' travels ([`RegionTables::travel`]).
+    pub fn has_travel(&self) -> bool {
+        self.has_travel
     }
 
     /// Rotations per region point.
@@ -546,12 +558,13 @@ impl RegionTables {
 /// The census of one design's region (GEAF as the sum of EAF in pose order, then
 /// [`GeafResult::finish`]).
 #[inline(always)]
-fn census_generic<const N: usize>(
+fn census_generic<const N: usize, const TRAVEL: bool>(
     g: &FlatGeometry,
     t: &mut RegionTables,
     points: &[V3],
 ) -> GeafResult {
     t.fill(&g.bp, points);
+    t.has_travel = TRAVEL;
     let mut acc = GeafResult::empty();
     let mut p = 0;
     while p < t.npose {
@@ -563,8 +576,10 @@ fn census_generic<const N: usize>(
             }),
         };
         let e = eval_batch(g, &b);
-        for (i, lambda) in e.lambda.iter().enumerate() {
-            t.lambda[i * t.opad + p..][..N].copy_from_slice(lambda);
+        if TRAVEL {
+            for (i, lambda) in e.lambda.iter().enumerate() {
+                t.lambda[i * t.opad + p..][..N].copy_from_slice(lambda);
+            }
         }
         for j in 0..N.min(t.npose - p) {
             let code = e.code[j];
@@ -712,7 +727,14 @@ pub(crate) use multiversion;
 multiversion! {
     /// The census of one design (its geometry and region points) with the given build (the
     /// portable one where the CPU cannot run it); `t` is scratch space for the region.
-    pub fn census(g: &FlatGeometry, t: &mut RegionTables, points: &[V3]) -> GeafResult = census_generic;
+    pub fn census(g: &FlatGeometry, t: &mut RegionTables, points: &[V3]) -> GeafResult = census_generic::<LANES, false>, census_generic::<LANES, false>;
+}
+
+multiversion! {
+    /// [`census`] keeping the sliders' travels in `t` for the link rule
+    /// ([`RegionTables::travel`]); storing them costs the census about 6 % (criterion
+    /// `kernels/census`), so the fast engine asks for them only where the link rule may run.
+    pub fn census_keeping_travel(g: &FlatGeometry, t: &mut RegionTables, points: &[V3]) -> GeafResult = census_generic::<LANES, true>, census_generic::<LANES, true>;
 }
 
 multiversion! {

@@ -476,27 +476,33 @@ impl Assessor {
     /// The region census of a design (None: no region).
     pub fn census(&mut self, d: &Design) -> Option<GeafResult> {
         let geom = Geometry::from_design(d);
-        self.census_of(&geom).map(|(c, _)| c)
+        self.census_of(&geom, false).map(|(c, _)| c)
     }
 
-    /// The census and the region points (None: no region).
-    fn census_of(&mut self, geom: &Geometry) -> Option<(GeafResult, [V3; 9])> {
+    /// The census and the region points (None: no region); the tables keep the sliders'
+    /// travels for the link rule where `travel`.
+    fn census_of(&mut self, geom: &Geometry, travel: bool) -> Option<(GeafResult, [V3; 9])> {
         let z = geom.z_limits()?;
         let spec = &self.base.region;
         let centre = crate::math::Vec3::new(0.0, 0.0, centre_height(z, spec));
         let points = region_points(centre, spec).map(|p| [p.x, p.y, p.z]);
         let g = FlatGeometry::from_geometry(geom);
-        Some((
-            kernel::census(self.kernel, &g, &mut self.tables, &points),
-            points,
-        ))
+        let census = if travel {
+            kernel::census_keeping_travel
+        } else {
+            kernel::census
+        };
+        Some((census(self.kernel, &g, &mut self.tables, &points), points))
     }
 
     /// GEAF, census and constraints of a design.
     pub fn assess(&mut self, d: &Design) -> Assessment {
         let p = self.base.with_design(*d);
         let geom = Geometry::from_design(d);
-        let census = self.census_of(&geom);
+        // The link rule runs only where the static constraints hold (and the workspace), so
+        // only then does the census keep the travels it shares with the rule.
+        let statics = static_violations(&p, &geom);
+        let census = self.census_of(&geom, statics.is_empty());
         let below = p.limits.link_clearance;
         let links = || {
             let g = FlatGeometry::from_geometry(&geom);
@@ -507,17 +513,12 @@ impl Assessor {
                     &points,
                     &self.rotations,
                     below,
-                    Some(&self.tables),
+                    self.tables.has_travel().then_some(&self.tables),
                     &mut self.links,
                 )
             })
         };
-        Assessment::from_parts(
-            census.map(|(c, _)| c),
-            static_violations(&p, &geom),
-            links,
-            below,
-        )
+        Assessment::from_parts(census.map(|(c, _)| c), statics, links, below)
     }
 }
 
