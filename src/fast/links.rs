@@ -101,9 +101,13 @@ fn range(v: &[f64]) -> (f64, f64) {
             hi[j] = if x > hi[j] { x } else { hi[j] };
         }
     }
+    // No NaN reaches `lo` or `hi`, so a compare and a select fold them (f64::min and max also
+    // order NaNs, at three instructions each).
     (
-        lo.into_iter().fold(f64::INFINITY, f64::min),
-        hi.into_iter().fold(f64::NEG_INFINITY, f64::max),
+        lo.into_iter()
+            .fold(f64::INFINITY, |m, x| if x < m { x } else { m }),
+        hi.into_iter()
+            .fold(f64::NEG_INFINITY, |m, x| if x > m { x } else { m }),
     )
 }
 
@@ -178,8 +182,8 @@ fn links_generic<const N: usize>(
                 // Padding rotations repeat rotation 0 (and are unreachable).
                 let first = lam[0];
                 lam[nrot..].fill(first);
-                for (ok, x) in reach.iter_mut().zip(&*lam) {
-                    *ok &= !x.is_nan();
+                for r in 0..nr {
+                    reach[r] &= !lam[r].is_nan();
                 }
             }
         }
