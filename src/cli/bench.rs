@@ -54,59 +54,6 @@ struct Timed {
     gpu: Option<std::sync::Arc<GpuEngine>>,
 }
 
-/// `Arc<GpuEngine>` as an engine (so the bench can read its kernel time after each call).
-struct Shared(std::sync::Arc<GpuEngine>);
-
-impl Engine for Shared {
-    fn name(&self) -> &'static str {
-        self.0.name()
-    }
-    fn device(&self) -> String {
-        self.0.device()
-    }
-    fn precision(&self) -> Precision {
-        self.0.precision()
-    }
-    fn eaf_pairs(
-        &self,
-        d: &[hsm_gpu::design::Design],
-        p: &[hsm_gpu::kinematics::Pose],
-    ) -> Result<Vec<hsm_gpu::engine::EafValue>, EngineError> {
-        self.0.eaf_pairs(d, p)
-    }
-    fn eaf_grid(
-        &self,
-        d: &[hsm_gpu::design::Design],
-        p: &[hsm_gpu::kinematics::Pose],
-    ) -> Result<Vec<hsm_gpu::engine::EafValue>, EngineError> {
-        self.0.eaf_grid(d, p)
-    }
-    fn assess(
-        &self,
-        base: &Problem,
-        d: &[hsm_gpu::design::Design],
-    ) -> Result<Vec<hsm_gpu::engine::Assessment>, EngineError> {
-        self.0.assess(base, d)
-    }
-    fn assess_levels(
-        &self,
-        base: &Problem,
-        table: &hsm_gpu::engine::LevelTable,
-        range: std::ops::Range<u64>,
-    ) -> Result<Vec<hsm_gpu::engine::Assessment>, EngineError> {
-        self.0.assess_levels(base, table, range)
-    }
-    fn montecarlo(
-        &self,
-        problem: &Problem,
-        trials: u64,
-        seed: u64,
-        progress: &(dyn Fn(u64) + Sync),
-    ) -> Result<hsm_gpu::montecarlo::McReport, EngineError> {
-        self.0.montecarlo(problem, trials, seed, progress)
-    }
-}
-
 pub fn run(a: &BenchArgs) -> Result<()> {
     if a.designs == 0 {
         return Err(super::bad("--designs must be at least 1"));
@@ -139,7 +86,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                 Ok(g) => {
                     let g = std::sync::Arc::new(g);
                     engines.push(Timed {
-                        engine: Box::new(Shared(g.clone())),
+                        engine: Box::new(g.clone()),
                         gpu: Some(g),
                     });
                 }

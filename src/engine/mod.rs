@@ -272,6 +272,85 @@ pub trait Engine: Send + Sync {
     }
 }
 
+/// A shared engine is an engine: every method forwarded (none left to the trait's defaults,
+/// which would run the host's way instead of the engine's own), so a caller can keep an
+/// `Arc` of a concrete engine (to read, say, a GPU's kernel time) and still hand it out as
+/// `dyn Engine`.
+impl<E: Engine + ?Sized> Engine for std::sync::Arc<E> {
+    fn name(&self) -> &'static str {
+        (**self).name()
+    }
+    fn device(&self) -> String {
+        (**self).device()
+    }
+    fn precision(&self) -> Precision {
+        (**self).precision()
+    }
+    fn eaf_pairs(&self, designs: &[Design], poses: &[Pose]) -> Result<Vec<EafValue>, EngineError> {
+        (**self).eaf_pairs(designs, poses)
+    }
+    fn eaf_grid(&self, designs: &[Design], poses: &[Pose]) -> Result<Vec<EafValue>, EngineError> {
+        (**self).eaf_grid(designs, poses)
+    }
+    fn assess(&self, base: &Problem, designs: &[Design]) -> Result<Vec<Assessment>, EngineError> {
+        (**self).assess(base, designs)
+    }
+    fn assess_levels(
+        &self,
+        base: &Problem,
+        table: &LevelTable,
+        range: std::ops::Range<u64>,
+    ) -> Result<Vec<Assessment>, EngineError> {
+        (**self).assess_levels(base, table, range)
+    }
+    fn summarise_levels(
+        &self,
+        base: &Problem,
+        table: &LevelTable,
+        range: std::ops::Range<u64>,
+        top_k: usize,
+    ) -> Result<LevelSummary, EngineError> {
+        (**self).summarise_levels(base, table, range, top_k)
+    }
+    fn montecarlo(
+        &self,
+        problem: &Problem,
+        trials: u64,
+        seed: u64,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<McReport, EngineError> {
+        (**self).montecarlo(problem, trials, seed, progress)
+    }
+    fn position_statuses(
+        &self,
+        design: &Design,
+        angles: &Vec3,
+        grid: &PositionGrid,
+    ) -> Result<Vec<PoseStatus>, EngineError> {
+        (**self).position_statuses(design, angles, grid)
+    }
+    fn accurate_positions(
+        &self,
+        design: &Design,
+        angles: &Vec3,
+        grid: &PositionGrid,
+        accuracy: &PositionAccuracy,
+        max_error_um: Real,
+    ) -> Result<Vec<(PoseStatus, bool)>, EngineError> {
+        (**self).accurate_positions(design, angles, grid, accuracy, max_error_um)
+    }
+    fn montecarlo_exact(
+        &self,
+        problem: &Problem,
+        trials: u64,
+        seed: u64,
+        scale: Real,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<ExactReport, EngineError> {
+        (**self).montecarlo_exact(problem, trials, seed, scale, progress)
+    }
+}
+
 /// [`Engine::summarise_levels`] by assessing every design and folding on the host (the
 /// trait's default, and the GPU's where its reduction does not apply).
 pub fn summarise_assessed<E: Engine + ?Sized>(
