@@ -578,3 +578,77 @@ fn region_links_equal_the_reference_below_the_limit() {
         "{below_seen} measured, {limit_seen} at the limit"
     );
 }
+
+/// The bound the link rule's pruning rests on: at every rotation of a region point, link i's
+/// slider and platform joint (by the model's inverse kinematics) lie within its capsule's
+/// radius of the capsule's two ends, so every point of the link lies within the radius of the
+/// capsule's segment.
+#[test]
+fn link_capsules_hold_at_every_rotation_of_their_point() {
+    use hsm_gpu::fast::{region_links_in, region_rotations, LinkScratch};
+    use hsm_gpu::kinematics::inverse;
+    let b = base();
+    let rotations = region_rotations(&b.region);
+    let mut scratch = LinkScratch::default();
+    let (mut checked, mut capsules) = (0, 0);
+    for (n, d) in designs(60).iter().enumerate() {
+        let g = Geometry::from_design(d);
+        let Some(region) = Region::new(&g, &b.region) else {
+            continue;
+        };
+        let flat = FlatGeometry::from_geometry(&g);
+        let points: Vec<[f64; 3]> = region
+            .poses
+            .iter()
+            .step_by(rotations.len())
+            .map(|p| [p.position.x, p.position.y, p.position.z])
+            .collect();
+        region_links_in(
+            Kernel::Portable,
+            &flat,
+            &points,
+            &rotations,
+            50.0,
+            None,
+            &mut scratch,
+        );
+        for k in 0..points.len() {
+            let poses = &region.poses[k * rotations.len()..][..rotations.len()];
+            let sols: Vec<_> = poses.iter().map(|p| inverse(&g, p)).collect();
+            if sols.iter().any(|s| s.is_err()) {
+                continue; // a chain without a root at some rotation: its capsule is partial
+            }
+            for i in 0..6 {
+                let c = scratch
+                    .capsule(i, k)
+                    .expect("every chain has a root at this point");
+                let mut far: f64 = 0.0;
+                for sol in sols.iter().flatten() {
+                    let slider = g.a0[i] + sol.lambda[i] * g.a[i];
+                    let dist = |p: &hsm_gpu::math::Vec3, q: &[f64; 3]| {
+                        ((p.x - q[0]).powi(2) + (p.y - q[1]).powi(2) + (p.z - q[2]).powi(2)).sqrt()
+                    };
+                    let e = dist(&slider, &c.s).max(dist(&sol.b[i], &c.b));
+                    assert!(
+                        e <= c.radius + 1e-9,
+                        "design {n}, point {k}, link {i}: {e} mm from its capsule of radius {}",
+                        c.radius
+                    );
+                    far = far.max(e);
+                    checked += 1;
+                }
+                // And no looser than it must be: some rotation reaches it.
+                assert!(
+                    far >= c.radius - 1e-9,
+                    "design {n}, point {k}, link {i}: radius {} but every position within {far}",
+                    c.radius
+                );
+                capsules += 1;
+            }
+        }
+    }
+    assert!(
+        checked > 10_000 && capsules > 500,
+        "{checked} positions, {capsules} capsules"
+    );
+}

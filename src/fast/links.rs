@@ -62,6 +62,17 @@ pub struct LinkScratch {
     least: [Vec<f64>; 2],
 }
 
+impl LinkScratch {
+    /// The capsule of link `i` at region point `k` of the last [`region_links_in`] with this
+    /// scratch space (None where chain i has no root at that point, or no pose is reachable).
+    pub fn capsule(&self, i: usize, k: usize) -> Option<Capsule> {
+        let points = self.capsules.len() / CHAINS;
+        (k < points)
+            .then(|| self.capsules[i * points + k])
+            .flatten()
+    }
+}
+
 /// A link over the rotations of one region point: every link segment S_i -> B_i there lies
 /// within `radius` of the segment `s` -> `b`, point by corresponding point (the slider moves
 /// along its unit rail direction by at most half its range of travel from the mid travel, the
@@ -212,6 +223,7 @@ fn links_generic<const N: usize>(
     // is fl(OC + box of R B'_i), and that of fl(A0 + lambda a) is spanned by the extreme
     // travels: exactly the boxes of the computed points.
     if !s.reach.contains(&true) {
+        s.capsules.clear();
         out.unreachable = npose;
         return out;
     }
