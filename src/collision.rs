@@ -383,7 +383,7 @@ impl Rails {
 
     /// The link-to-rail and link-to-link pairs whose bit is not set in `skip`, in the order
     /// every fast path measures them (which decides between exact ties): for each link i,
-    /// the other chains' rails, neighbours first ([`OTHERS`]), then links j > i.
+    /// the other chains' rails, neighbours first (`OTHERS`), then links j > i.
     pub fn pairs(skip: u64) -> impl Iterator<Item = LinkPair> {
         (0..CHAINS).flat_map(move |i| {
             let rails = OTHERS.into_iter().map(move |o| LinkPair {
@@ -455,7 +455,7 @@ impl Rails {
 }
 
 /// Whether two axis-aligned boxes (lower and upper corners) are more than `below` apart (with
-/// the slack [`SAFE`], so that rounding in the boxes never makes the answer wrong).
+/// the slack `SAFE`, so that rounding in the boxes never makes the answer wrong).
 #[inline(always)]
 pub fn boxes_apart(a: &(P3, P3), b: &(P3, P3), below: f64) -> bool {
     let gap2: f64 = (0..3)

@@ -358,7 +358,7 @@ impl Measure {
         }
     }
 
-    /// Whether the constraint side holds. Bounds allow [`BOUND_SLACK`] of rounding and fail on
+    /// Whether the constraint side holds. Bounds allow `BOUND_SLACK` of rounding and fail on
     /// NaN; the other constraints fail only on a definite shortfall.
     pub fn holds(&self) -> bool {
         match self.quantity {

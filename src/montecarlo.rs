@@ -369,7 +369,7 @@ pub fn stack(es: &[Mat6x48]) -> DMatrix<Real> {
 const POSES_PER_GEMM: usize = 32;
 
 /// [`block_sums`] on the [`stack`]ed error matrices: the block's error vectors are drawn and
-/// packed once (a 48 x n matrix), and each run of [`POSES_PER_GEMM`] poses is one matrix
+/// packed once (a 48 x n matrix), and each run of `POSES_PER_GEMM` poses is one matrix
 /// product dX = E Eps ((6 x 32) x n), whose columns (one trial each, poses and components
 /// contiguous) feed the moments. Each dX entry is the same dot product over the 48 sources as
 /// in a per-pose product and the moments add the trials in order, so the sums equal a per-pose

@@ -97,7 +97,7 @@ impl Assessment {
 }
 
 /// A regular grid of platform-centre positions (the constant-orientation workspace's cell
-/// centres, or a block of them): point (ix, iy, iz), 0 <= i_k < n[k], lies at
+/// centres, or a block of them): point (ix, iy, iz), 0 <= i_k < `n[k]`, lies at
 /// `lo[k] + ((first[k] + i_k) as Real + 0.5) * step[k]` on axis k; points are listed x fastest,
 /// index `(iz * n[1] + iy) * n[0] + ix`.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -8,7 +8,7 @@
 //!
 //! # Difference formulation
 //! The unknown is the small offset of the true pose from the commanded one, x = (u, w): the
-//! true pose is (p + u, exp([w]x) R), so w is the rotation vector of R_true R^T and x is dX_exact
+//! true pose is (p + u, `exp([w]x) R`), so w is the rotation vector of R_true R^T and x is dX_exact
 //! (mm, rad). With the nominal b_i = R B'_i, n_i (unit link), l, the nominal loop vector is
 //! v_i^0 = p + b_i - A_i,0 - lambda_i a_i = l n_i, and the perturbed one is l n_i + D_i with
 //!
@@ -28,9 +28,9 @@
 //! r_i = c_i dLambda_i + dl_i - n_i.db_i + n_i.dA_i, so G^-1 r = J K d_eps = E d_eps: the
 //! first-order model is the first step of the chord method x <- x - G^-1 g(x) from 0.
 //!
-//! Jacobian (analytic): with m_i = n_i + D_i / l and q_i = exp([w]x)(b_i + db_i), row i is
+//! Jacobian (analytic): with m_i = n_i + D_i / l and `q_i = exp([w]x)(b_i + db_i)`, row i is
 //! [m_i^T, (q_i x m_i)^T J_l(w)], J_l the left Jacobian of SO(3)
-//! (d exp([w]x) v / dw = -[exp([w]x) v]x J_l(w)); at x = 0 without errors it is G.
+//! (`d exp([w]x) v / dw = -[exp([w]x) v]x J_l(w)`); at x = 0 without errors it is G.
 
 use crate::geometry::Geometry;
 use crate::kinematics::{inverse, Frame, Pose};
@@ -272,7 +272,7 @@ pub struct Solution {
 }
 
 /// (sin t / t, (1 - cos t) / t^2) of t = sqrt(t2), by their series where t is small (the
-/// closed forms cancel there): exp([w]x) = I + s1 [w]x + s2 [w]x^2.
+/// closed forms cancel there): `exp([w]x) = I + s1 [w]x + s2 [w]x^2`.
 #[inline]
 pub fn exp_coefficients(t2: Real) -> (Real, Real) {
     if t2 < 1e-6 {
@@ -287,7 +287,7 @@ pub fn exp_coefficients(t2: Real) -> (Real, Real) {
     }
 }
 
-/// The left Jacobian of SO(3): J_l(w) = I + (1 - cos t)/t^2 [w]x + (t - sin t)/t^3 [w]x^2.
+/// The left Jacobian of SO(3): `J_l(w) = I + (1 - cos t)/t^2 [w]x + (t - sin t)/t^3 [w]x^2`.
 pub fn left_jacobian(w: &Vec3) -> Mat3 {
     let t2 = w.norm_squared();
     let (s1, s2) = exp_coefficients(t2);

@@ -49,7 +49,7 @@ pub struct SchurTop {
     pub d: f64,
     /// The columns of adj(A): n_2 x n_4, n_4 x n_0, n_0 x n_2.
     pub adj: [V3; 3],
-    /// X = adj(A) B (B: the moment parts of the three rows): X[j][c] = sum_k adj_k[j] B[k][c].
+    /// X = adj(A) B (B: the moment parts of the three rows): `X[j][c] = sum_k adj_k[j] B[k][c]`.
     pub x: [[f64; 3]; 3],
 }
 

@@ -19,8 +19,8 @@
 //!   rest: 80-87 % of the reachable points of the paper designs' boxes are out of stroke)
 //!   the batch is done;
 //! * otherwise every lane gets the rows [n_i, (R B'_i) x n_i] of G and |det G| by the
-//!   Schur complement of the three links n_0, n_2, n_4 ([`abs_det6`], about 160 operations; the
-//!   Laplace expansion [`det6`] where those three are nearly coplanar), all in [`F8`] lane
+//!   Schur complement of the three links n_0, n_2, n_4 (`abs_det6`, about 160 operations; the
+//!   Laplace expansion `det6` where those three are nearly coplanar), all in [`F8`] lane
 //!   values (one AVX-512 register per quantity), then the bounds of
 //!   [`crate::error_model::bound_flags`] on the length-scaled G, and the scalar
 //!   [`super::eval_pose_pivoting`] (an SVD behind it) for the rare lanes the bounds cannot
@@ -67,7 +67,7 @@ fn status_of(code: u8) -> PoseStatus {
 }
 
 /// R B'_i at the orientation `angles` (rad), computed as the fast engine's `eaf_grid` does at
-/// each pose (rows of [`Pose::rotation`], [`mat_vec`]).
+/// each pose (rows of [`Pose::rotation`], `mat_vec`).
 pub fn rotated_joints(g: &FlatGeometry, angles: &Vec3) -> [V3; CHAINS] {
     let r = Pose {
         position: Vec3::zeros(),

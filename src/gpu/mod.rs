@@ -441,7 +441,7 @@ impl Engine for GpuEngine {
             .collect())
     }
 
-    /// The designs are generated on the device ([`kernels::generate`]): geometry, region
+    /// The designs are generated on the device (`kernels::generate`): geometry, region
     /// centre and static constraints, then the census on them, in one submission per chunk.
     fn assess_levels(
         &self,

@@ -20,7 +20,7 @@ const VIRIDIS: [RGBColor; 9] = [
     RGBColor(253, 231, 37),
 ];
 
-/// Viridis at t in [0, 1] (piecewise linear through [`VIRIDIS`]; non-finite t gives the
+/// Viridis at t in [0, 1] (piecewise linear through `VIRIDIS`; non-finite t gives the
 /// bottom colour).
 ///
 /// This is plotters' colour-map interpolation over matplotlib's samples, not plotters' own

@@ -46,7 +46,7 @@ pub fn overview_size_of(maps: &[MapResult]) -> (u32, u32) {
     overview_size(map_vars(maps).len())
 }
 
-/// Draw every map as one corner plot: the map of (vars[i], vars[j]), i < j, in row j - 1 and
+/// Draw every map as one corner plot: the map of (`vars[i]`, `vars[j]`), i < j, in row j - 1 and
 /// column i, on one colour scale.
 pub fn overview_png(path: &Path, maps: &[MapResult], base: &Problem) -> Result<(), PlotError> {
     overview_png_on(path, maps, base, ColourScale::Shared)

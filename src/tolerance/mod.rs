@@ -3,7 +3,7 @@
 //! With independent sources the variance of pose component k at region pose p is
 //! `sum_s w_pks t_s^2`, a sum over the error sources s (the five groups of Table 2, or each
 //! group of each chain), so
-//! * [`contributions`]: each source's share of that variance, at each component's worst pose and
+//! * [`contributions()`]: each source's share of that variance, at each component's worst pose and
 //!   averaged over the region;
 //! * [`allocation`]: the tolerances minimising `sum c_s / t_s` under a 3-sigma target at every
 //!   region pose and component, a second-order cone program (RSS) or a linear program (worst-case
