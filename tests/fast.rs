@@ -452,6 +452,29 @@ fn one_and_two_threads_give_identical_results() {
     );
 }
 
+/// The link rule's inputs for each of [`designs`]`(60)` that has a region: its index, geometry,
+/// region, flat geometry and region points (one per block of `rotations` poses).
+fn link_rule_cases(
+    b: &Problem,
+    rotations: usize,
+) -> impl Iterator<Item = (usize, Geometry, Region, FlatGeometry, Vec<[f64; 3]>)> + '_ {
+    designs(60)
+        .into_iter()
+        .enumerate()
+        .filter_map(move |(n, d)| {
+            let g = Geometry::from_design(&d);
+            let region = Region::new(&g, &b.region)?;
+            let flat = FlatGeometry::from_geometry(&g);
+            let points = region
+                .poses
+                .iter()
+                .step_by(rotations)
+                .map(|p| [p.position.x, p.position.y, p.position.z])
+                .collect();
+            Some((n, g, region, flat, points))
+        })
+}
+
 /// The fast link rule ([`region_links_in`], every kernel build) against the reference
 /// `region_link_clearance` (every pair measured at every pose by the exact segment distance):
 /// below the limit the same minimum (its square to 1e-9 (1 + d^2) mm^2: the quadratic form of
@@ -471,18 +494,7 @@ fn region_links_equal_the_reference_below_the_limit() {
     let kernels = Kernel::available_kernels();
     let mut scratch = LinkScratch::default();
     let (mut below_seen, mut limit_seen) = (0, 0);
-    for (n, d) in designs(60).iter().enumerate() {
-        let g = Geometry::from_design(d);
-        let Some(region) = Region::new(&g, &b.region) else {
-            continue;
-        };
-        let flat = FlatGeometry::from_geometry(&g);
-        let points: Vec<[f64; 3]> = region
-            .poses
-            .iter()
-            .step_by(rotations.len())
-            .map(|p| [p.position.x, p.position.y, p.position.z])
-            .collect();
+    for (n, g, region, flat, points) in link_rule_cases(&b, rotations.len()) {
         let want = region_link_clearance(&g, &region);
         let mut tables = RegionTables::new(&rotations, points.len());
         // Fixed limits, and limits just above each reference minimum (where the capsules'
@@ -591,18 +603,7 @@ fn link_capsules_hold_at_every_rotation_of_their_point() {
     let rotations = region_rotations(&b.region);
     let mut scratch = LinkScratch::default();
     let (mut checked, mut capsules) = (0, 0);
-    for (n, d) in designs(60).iter().enumerate() {
-        let g = Geometry::from_design(d);
-        let Some(region) = Region::new(&g, &b.region) else {
-            continue;
-        };
-        let flat = FlatGeometry::from_geometry(&g);
-        let points: Vec<[f64; 3]> = region
-            .poses
-            .iter()
-            .step_by(rotations.len())
-            .map(|p| [p.position.x, p.position.y, p.position.z])
-            .collect();
+    for (n, g, region, flat, points) in link_rule_cases(&b, rotations.len()) {
         region_links_in(
             Kernel::Portable,
             &flat,

@@ -180,31 +180,28 @@ fn links_generic<const N: usize>(
     }
     let l2 = g.l * g.l;
     if let Some(t) = census {
-        // The census's travels: the same arithmetic, so the same values.
         assert!(
             t.rotations() == nrot && t.poses() == npose,
             "the census tables of another region"
         );
-        for i in 0..CHAINS {
-            for k in 0..points.len() {
-                let lam = &mut s.lambda[i * npad + k * nr..][..nr];
-                let reach = &mut s.reach[k * nr..][..nr];
-                lam[..nrot].copy_from_slice(t.travel(i, k));
-                // Padding rotations repeat rotation 0 (and are unreachable).
-                let first = lam[0];
-                lam[nrot..].fill(first);
-                for r in 0..nr {
-                    reach[r] &= !lam[r].is_nan();
-                }
-            }
-        }
     }
-    for i in (0..CHAINS).filter(|_| census.is_none()) {
+    for i in 0..CHAINS {
         let (a, a0) = (&g.a[i], &g.a0[i]);
         let [rx, ry, rz] = rows3(&s.rb, 3 * i * nr, nr);
         for (k, oc) in points.iter().enumerate() {
             let lam = &mut s.lambda[i * npad + k * nr..][..nr];
             let reach = &mut s.reach[k * nr..][..nr];
+            if let Some(t) = census {
+                // The census's travels: the same arithmetic, so the same values. Padding
+                // rotations repeat rotation 0 (and are unreachable).
+                lam[..nrot].copy_from_slice(t.travel(i, k));
+                let first = lam[0];
+                lam[nrot..].fill(first);
+                for r in 0..nr {
+                    reach[r] &= !lam[r].is_nan();
+                }
+                continue;
+            }
             for r in 0..nr {
                 let d = [
                     oc[0] + rx[r] - a0[0],
