@@ -221,18 +221,33 @@ impl GeafResult {
     /// unreachable) and EAF. Every engine's census counts through here.
     #[inline(always)]
     pub fn record(&mut self, status: PoseStatus, in_stroke: bool, stroke_excess: Real, eaf: Real) {
-        self.poses += 1;
-        self.geaf += eaf;
+        self.record_times(1, status, in_stroke, stroke_excess, eaf);
+    }
+
+    /// [`GeafResult::record`] for `times` poses with the same evaluation (the fast census's
+    /// mirror images, [`crate::region::MIRROR_HALF`]): counts grow by `times` and the sum by
+    /// `times * eaf`, exact for 1 and 2.
+    #[inline(always)]
+    pub fn record_times(
+        &mut self,
+        times: usize,
+        status: PoseStatus,
+        in_stroke: bool,
+        stroke_excess: Real,
+        eaf: Real,
+    ) {
+        self.poses += times;
+        self.geaf += times as Real * eaf;
         match status {
             PoseStatus::Unreachable => {
-                self.unreachable += 1;
+                self.unreachable += times;
                 return;
             }
-            PoseStatus::Singular => self.singular += 1,
+            PoseStatus::Singular => self.singular += times,
             PoseStatus::OutOfStroke | PoseStatus::Ok => {}
         }
         if !in_stroke {
-            self.out_of_stroke += 1;
+            self.out_of_stroke += times;
         }
         self.stroke_excess = self.stroke_excess.max(stroke_excess);
     }

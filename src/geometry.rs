@@ -24,6 +24,14 @@ pub fn pair_and_side(i: usize) -> (usize, Real) {
     (i / 2, if i.is_multiple_of(2) { -1.0 } else { 1.0 })
 }
 
+/// The chain onto which the mirror y -> -y takes chain `i` of a nominal design: pair k goes to
+/// pair -k mod 3 and side s to side -s (so chains 0 <-> 1, 2 <-> 5, 3 <-> 4), with A_i,0, a_i
+/// and B'_i mirrored ([`crate::region::MIRROR_HALF`] rests on it).
+pub fn mirror_chain(i: usize) -> usize {
+    let (k, j) = (i / 2, i % 2);
+    2 * ((3 - k) % 3) + (1 - j)
+}
+
 impl Geometry {
     /// The nominal geometry of MODEL.md.
     pub fn from_design(d: &Design) -> Geometry {

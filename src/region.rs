@@ -29,6 +29,41 @@ pub fn region_points(centre: Vec3, spec: &RegionSpec) -> [Vec3; 9] {
     pts
 }
 
+/// The region points that stand for the whole region under the mirror y -> -y, each with the
+/// number of region points it stands for: the centre (its own image) and the four box
+/// vertices with y below the centre (each the image of the vertex with y above it).
+///
+/// Every nominal design is symmetric about the xz plane ([`crate::geometry::mirror_chain`]):
+/// the mirror M = diag(1, -1, 1) takes chain (pair k, side s) onto chain (pair -k mod 3,
+/// side -s), with the same rail direction, rail start and platform joint mirrored. A pose
+/// (OC, R) and its image (M OC, M R M) therefore have the same link lengths, travels and
+/// angles chain for chain (permuted), the same |det G| and the same EAF, the same stroke and
+/// singularity verdicts and the same distances between links and rails. The region is closed
+/// under the mirror: its box is centred on the z axis, and with R = R_x(theta) R_y(psi)
+/// R_z(phi), M R M = R_x(-theta) R_y(psi) R_z(-phi), which is again a region orientation (the
+/// levels are symmetric about 0). So the region's poses are those at these five points (every
+/// orientation at each) with the vertices counted twice: 9 x n poses from 5 x n, and every
+/// sum, count, maximum and minimum over the region follows from them. The reference engine
+/// evaluates all the poses; the fast census uses this, and tests hold the two together.
+pub const MIRROR_HALF: [(usize, usize); 5] = [(0, 1), (1, 2), (2, 2), (5, 2), (6, 2)];
+
+/// The image under the mirror y -> -y of region point `k` (in [`region_points`] order).
+pub fn mirror_point(k: usize) -> usize {
+    if k == 0 {
+        0
+    } else {
+        1 + ((k - 1) ^ 2)
+    }
+}
+
+/// The image under the mirror y -> -y of region orientation `r` (in [`orientations`] order,
+/// `levels` per axis): theta and phi change sign, psi stays.
+pub fn mirror_orientation(r: usize, levels: usize) -> usize {
+    let n = levels;
+    let (a, b, c) = (r / (n * n), (r / n) % n, r % n);
+    ((n - 1 - a) * n + b) * n + (n - 1 - c)
+}
+
 /// Region centre height for the given z limits.
 pub fn centre_height(z_limits: (Real, Real), spec: &RegionSpec) -> Real {
     z_limits.0 + (z_limits.1 - z_limits.0) * spec.height_fraction

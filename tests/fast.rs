@@ -367,6 +367,74 @@ fn every_kernel_build_equals_the_portable_one_and_the_scalar_path() {
     }
 }
 
+/// The census over the mirror half of the region (five points, the vertices counted twice:
+/// `region::MIRROR_HALF`) against the kernel's own arithmetic at every one of the region's
+/// poses in turn: the same counts and stroke excess, GEAF within `REL` (the sum's order and
+/// the images' rounding, which ill-conditioned poses amplify to ~1e-12), on region shapes
+/// with 1 to 4 levels.
+#[test]
+fn the_census_of_the_mirror_half_is_that_of_the_whole_region() {
+    use hsm_gpu::fast::region_rotations;
+    use hsm_gpu::region::{centre_height, region_points};
+    let (mut finite, mut worst) = (0, 0.0f64);
+    for (levels, angle, half) in [
+        (3, 5.0, 50.0),
+        (1, 0.0, 50.0),
+        (2, 3.0, 20.0),
+        (4, 8.0, 80.0),
+    ] {
+        let mut b = base();
+        b.region.levels = levels;
+        b.region.angle = angle;
+        b.region.half_y = half;
+        let mut ds = random_designs(&b, 300, 7 + levels as u64);
+        ds.push(Design::paper_optimum());
+        let rotations = region_rotations(&b.region);
+        let mut a = Assessor::new(&b, Kernel::detect());
+        for (n, d) in ds.iter().enumerate() {
+            let g = Geometry::from_design(d);
+            let flat = FlatGeometry::from_geometry(&g);
+            let got = a.census(d);
+            let want = g.z_limits().map(|z| {
+                let centre = hsm_gpu::math::Vec3::new(0.0, 0.0, centre_height(z, &b.region));
+                let mut acc = GeafResult::empty();
+                for pt in region_points(centre, &b.region) {
+                    for r in &rotations {
+                        let rb = flat.bp.map(|v| {
+                            [0, 1, 2].map(|k| r[k][0] * v[0] + r[k][1] * v[1] + r[k][2] * v[2])
+                        });
+                        let e = eval_pose(&flat, &[pt.x, pt.y, pt.z], &rb);
+                        acc.record(e.status, e.in_stroke, e.stroke_excess, e.eaf);
+                    }
+                }
+                acc.finish()
+            });
+            let (Some(got), Some(want)) = (got, want) else {
+                assert_eq!(got.is_some(), want.is_some(), "design {n}");
+                continue;
+            };
+            let counts = |c: &GeafResult| (c.poses, c.unreachable, c.out_of_stroke, c.singular);
+            assert_eq!(counts(&got), counts(&want), "levels {levels}, design {n}");
+            assert!(
+                (got.stroke_excess - want.stroke_excess).abs() <= 1e-9,
+                "levels {levels}, design {n}"
+            );
+            if want.geaf.is_finite() {
+                finite += 1;
+                worst = worst.max(rel_err(got.geaf, want.geaf));
+                assert!(
+                    rel_err(got.geaf, want.geaf) <= REL,
+                    "levels {levels}, design {n}: {got:?} vs {want:?}"
+                );
+            } else {
+                assert_eq!(got.geaf, want.geaf, "levels {levels}, design {n}");
+            }
+        }
+    }
+    eprintln!("{finite} finite GEAF, largest relative difference {worst:e}");
+    assert!(finite > 600, "{finite}");
+}
+
 /// A degenerate geometry, every chain in the yz plane, so that column 0 of G is zero: the
 /// force block of the Schur determinant is singular, so it cannot be trusted, and every kernel
 /// falls back to the pivoting elimination, which finds the pose singular.

@@ -2,7 +2,7 @@
 //! of the forward kinematics for every column of E, IK/FK round trips, the determinant shortcut
 //! against the SVD, symmetry, and the paper's ordering of the two designs.
 
-use hsm_gpu::accuracy::{eaf_at, eaf_determinant, eaf_svd, EafMethod, PoseStatus};
+use hsm_gpu::accuracy::{eaf, eaf_at, eaf_determinant, eaf_svd, EafMethod, PoseStatus};
 use hsm_gpu::bench::random_designs;
 use hsm_gpu::design::{Design, Problem};
 use hsm_gpu::error_model::error_matrix;
@@ -208,6 +208,107 @@ fn eaf_is_invariant_under_120_degree_rotation() {
             }
         }
     }
+}
+
+/// The mirror y -> -y that lets the fast census evaluate five region points instead of nine
+/// (`region::MIRROR_HALF`): on random designs across the bounds (and the paper's), every
+/// region pose and its image (`mirror_point`, `mirror_orientation`: M OC and M R M) have the
+/// same reference EAF (by the SVD), status and stroke verdict, travels permuted by
+/// `mirror_chain`, and the same link clearances (which pair attains them may differ where
+/// pairs tie); and the halves with their weights are the whole region.
+#[test]
+fn region_poses_and_their_mirror_images_are_alike() {
+    use hsm_gpu::collision::{link_clearance, segment_distance};
+    use hsm_gpu::geometry::mirror_chain;
+    use hsm_gpu::region::{mirror_orientation, mirror_point, MIRROR_HALF};
+    let m = hsm_gpu::math::Mat3::from_diagonal(&Vec3::new(1.0, -1.0, 1.0));
+    let mut designs = random_designs(&Problem::new(Design::paper_initial()), 300, 41);
+    designs.extend([Design::paper_initial(), Design::paper_optimum()]);
+    let (mut checked, mut worst) = (0, 0.0f64);
+    let mut statuses = std::collections::BTreeSet::new();
+    for (n, d) in designs.iter().enumerate() {
+        let g = Geometry::from_design(d);
+        let spec = Problem::new(*d).region;
+        let Some(region) = Region::new(&g, &spec) else {
+            continue;
+        };
+        let nrot = spec.levels.pow(3);
+        // Each region point is a half point or the image of one, once.
+        let mut covered = [0; 9];
+        for (k, w) in MIRROR_HALF {
+            covered[k] += 1;
+            if w == 2 {
+                covered[mirror_point(k)] += 1;
+            }
+            assert_eq!(mirror_point(mirror_point(k)), k);
+        }
+        assert_eq!(covered, [1; 9]);
+        for (p, pose) in region.poses.iter().enumerate() {
+            let (k, r) = (p / nrot, p % nrot);
+            let image = &region.poses[mirror_point(k) * nrot + mirror_orientation(r, spec.levels)];
+            assert!(
+                (image.position - m * pose.position).norm() < 1e-9,
+                "design {n}"
+            );
+            assert!(
+                (image.rotation() - m * pose.rotation() * m).norm() < 1e-12,
+                "design {n}, orientation {r}"
+            );
+            let (a, b) = (
+                eaf(&g, pose, EafMethod::Svd),
+                eaf(&g, image, EafMethod::Svd),
+            );
+            assert_eq!(
+                (a.status, a.in_stroke),
+                (b.status, b.in_stroke),
+                "design {n} pose {p}"
+            );
+            statuses.insert(format!("{:?}", a.status));
+            if a.eaf.is_finite() {
+                let e = (a.eaf - b.eaf).abs() / a.eaf;
+                worst = worst.max(e);
+                assert!(e < 1e-9, "design {n} pose {p}: EAF {} vs {}", a.eaf, b.eaf);
+            } else {
+                assert_eq!(a.eaf, b.eaf);
+            }
+            if let (Some(la), Some(lb)) = (a.lambda, b.lambda) {
+                for i in 0..6 {
+                    assert!(
+                        (la[i] - lb[mirror_chain(i)]).abs() < 1e-9,
+                        "design {n} pose {p}"
+                    );
+                }
+                let (sa, sb) = (inverse(&g, pose).unwrap(), inverse(&g, image).unwrap());
+                let (ca, cb) = (link_clearance(&g, &sa), link_clearance(&g, &sb));
+                let slider = |k: usize| g.a0[k] + sb.lambda[k] * g.a[k];
+                for (x, y, rail) in [
+                    (ca.link_rail, cb.link_rail, true),
+                    (ca.link_link, cb.link_link, false),
+                ] {
+                    assert!(
+                        (x.distance - y.distance).abs() < 1e-9,
+                        "design {n} pose {p}"
+                    );
+                    // The mirrored pair at the image is as far apart (the image's minimum may
+                    // be held by another pair where pairs tie).
+                    let (i, j) = (mirror_chain(x.first), mirror_chain(x.second));
+                    let at = if rail {
+                        segment_distance(&slider(i), &sb.b[i], &g.a0[j], &g.rail_end(j))
+                    } else {
+                        segment_distance(&slider(i), &sb.b[i], &slider(j), &sb.b[j])
+                    };
+                    assert!(
+                        (at.distance - x.distance).abs() < 1e-9,
+                        "design {n} pose {p}"
+                    );
+                }
+            }
+            checked += 1;
+        }
+    }
+    eprintln!("{checked} poses and their images, worst EAF difference {worst:e}; {statuses:?}");
+    assert!(checked > 50_000, "{checked}");
+    assert!(statuses.len() >= 3, "{statuses:?}");
 }
 
 #[test]

@@ -471,12 +471,23 @@ pub struct RegionTables {
     /// where chain i has no root), where it kept them (`has_travel`).
     lambda: Vec<f64>,
     has_travel: bool,
+    /// `weight[k]`: how many region points point k stands for (1, or 2 for a mirror pair:
+    /// [`crate::region::MIRROR_HALF`]).
+    weight: Vec<usize>,
 }
 
 impl RegionTables {
     /// Tables for the region `rotations` (rows of R) at each of `points` points.
     pub fn new(rotations: &[[V3; 3]], points: usize) -> RegionTables {
+        RegionTables::weighted(rotations, &vec![1; points])
+    }
+
+    /// Tables for the region `rotations` at points that each stand for `weights[k]` region
+    /// points (the census counts each of their poses that many times): the mirror half of a
+    /// region ([`crate::region::MIRROR_HALF`]).
+    pub fn weighted(rotations: &[[V3; 3]], weights: &[usize]) -> RegionTables {
         let nrot = rotations.len();
+        let points = weights.len();
         assert!(nrot > 0 && points > 0, "an empty region");
         let npose = nrot * points;
         let stride = nrot + LANES;
@@ -497,6 +508,7 @@ impl RegionTables {
             oc: vec![0.0; 3 * opad],
             lambda: vec![0.0; CHAINS * opad],
             has_travel: false,
+            weight: weights.to_vec(),
         }
     }
 
@@ -555,8 +567,8 @@ impl RegionTables {
     }
 }
 
-/// The census of one design's region (GEAF as the sum of EAF in pose order, then
-/// [`GeafResult::finish`]).
+/// The census of one design's region (GEAF as the sum of EAF in pose order, each pose counted
+/// as many times as its point's weight in the tables, then [`GeafResult::finish`]).
 #[inline(always)]
 fn census_generic<const N: usize, const TRAVEL: bool>(
     g: &FlatGeometry,
@@ -590,7 +602,13 @@ fn census_generic<const N: usize, const TRAVEL: bool>(
                 let singular = code & code::SINGULAR != 0;
                 (PoseStatus::of_reachable(singular, in_stroke), e.eaf[j])
             };
-            acc.record(status, in_stroke, e.excess[j], eaf);
+            acc.record_times(
+                t.weight[(p + j) / t.nrot],
+                status,
+                in_stroke,
+                e.excess[j],
+                eaf,
+            );
         }
         p += N;
     }

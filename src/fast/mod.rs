@@ -5,7 +5,11 @@
 //!
 //! Per design, [`Assessor`] builds the geometry once, rotates the platform joints by the
 //! region's rotations (computed once per [`Engine::assess`] call, shared by all designs and all
-//! 9 region points) into reusable tables, and runs the kernel over them. [`eval_pose`] is the
+//! region points) into reusable tables, and runs the kernel over them. It evaluates the
+//! region's mirror half only ([`MIRROR_HALF`]: the centre and the four vertices below it in y,
+//! every rotation at each, the vertices counted twice), since every nominal design is
+//! symmetric about the xz plane and the region is closed under that mirror: 5 x 27 poses stand
+//! for the 243, for the census and for the link rule. [`eval_pose`] is the
 //! kernel's arithmetic on a single pose (used for `eaf_pairs`); [`eval_pose_pivoting`] is the
 //! ordinary elimination with partial pivoting and divisions ([`det6`]), the kernel's fallback
 //! where its Schur determinant cannot be trusted; where only its singularity bounds
@@ -19,6 +23,7 @@
 //! scalar path, which takes an SVD.
 
 use crate::accuracy::{GeafResult, PoseStatus};
+use crate::collision::RegionLinkClearance;
 use crate::constraints::static_violations;
 use crate::design::{Design, Problem, RegionSpec};
 use crate::engine::{check_pairs, Assessment, EafValue, Engine, PositionGrid, Precision};
@@ -31,7 +36,7 @@ use crate::geometry::Geometry;
 use crate::kinematics::Pose;
 use crate::math::CHAINS;
 use crate::montecarlo::McReport;
-use crate::region::{centre_height, region_points};
+use crate::region::{centre_height, region_points, MIRROR_HALF};
 use rayon::prelude::*;
 
 pub mod exact;
@@ -467,7 +472,7 @@ impl Assessor {
         Assessor {
             base: *base,
             kernel,
-            tables: RegionTables::new(&rotations, 9),
+            tables: RegionTables::weighted(&rotations, &MIRROR_HALF.map(|(_, w)| w)),
             links: LinkScratch::default(),
             rotations,
         }
@@ -479,13 +484,10 @@ impl Assessor {
         self.census_of(&geom, false).map(|(c, _)| c)
     }
 
-    /// The census and the region points (None: no region); the tables keep the sliders'
-    /// travels for the link rule where `travel`.
-    fn census_of(&mut self, geom: &Geometry, travel: bool) -> Option<(GeafResult, [V3; 9])> {
-        let z = geom.z_limits()?;
-        let spec = &self.base.region;
-        let centre = crate::math::Vec3::new(0.0, 0.0, centre_height(z, spec));
-        let points = region_points(centre, spec).map(|p| [p.x, p.y, p.z]);
+    /// The census and the region's mirror half (None: no region); the tables keep the
+    /// sliders' travels for the link rule where `travel`.
+    fn census_of(&mut self, geom: &Geometry, travel: bool) -> Option<(GeafResult, [V3; 5])> {
+        let points = mirror_half_points(geom, &self.base.region)?;
         let g = FlatGeometry::from_geometry(geom);
         let census = if travel {
             kernel::census_keeping_travel
@@ -506,8 +508,8 @@ impl Assessor {
         let below = p.limits.link_clearance;
         let links = || {
             let g = FlatGeometry::from_geometry(&geom);
-            census.map(|(_, points)| {
-                region_links_in(
+            census.map(|(c, points)| {
+                let half = region_links_in(
                     self.kernel,
                     &g,
                     &points,
@@ -515,29 +517,52 @@ impl Assessor {
                     below,
                     self.tables.has_travel().then_some(&self.tables),
                     &mut self.links,
-                )
+                );
+                whole_region_links(half, self.rotations.len(), c.unreachable)
             })
         };
         Assessment::from_parts(census.map(|(c, _)| c), statics, links, below)
     }
 }
 
-/// Region census of one design by the scalar [`eval_pose`] (the batched kernel's yardstick).
-pub fn region_census(g: &FlatGeometry, p: &Problem, geom: &Geometry) -> Option<GeafResult> {
+/// The region points of [`MIRROR_HALF`] for a geometry (None: no region).
+fn mirror_half_points(geom: &Geometry, spec: &RegionSpec) -> Option<[V3; 5]> {
     let z = geom.z_limits()?;
-    let spec = &p.region;
     let centre = crate::math::Vec3::new(0.0, 0.0, centre_height(z, spec));
     let points = region_points(centre, spec);
-    let rbs: Vec<[V3; CHAINS]> = region_rotations(spec)
+    Some(MIRROR_HALF.map(|(k, _)| [points[k].x, points[k].y, points[k].z]))
+}
+
+/// The link clearances of a whole region from those of its mirror half (the
+/// [`MIRROR_HALF`] points at every one of `nrot` rotations): the same minima, with their
+/// poses renumbered as region poses, and `unreachable` region poses (the census's count).
+fn whole_region_links(
+    half: RegionLinkClearance,
+    nrot: usize,
+    unreachable: usize,
+) -> RegionLinkClearance {
+    let pose = |p: usize| MIRROR_HALF[p / nrot].0 * nrot + p % nrot;
+    RegionLinkClearance {
+        link_rail_pose: pose(half.link_rail_pose),
+        link_link_pose: pose(half.link_link_pose),
+        unreachable,
+        ..half
+    }
+}
+
+/// Region census of one design by the scalar [`eval_pose`] (the batched kernel's yardstick),
+/// over the region's mirror half as the kernel takes it ([`MIRROR_HALF`]).
+pub fn region_census(g: &FlatGeometry, p: &Problem, geom: &Geometry) -> Option<GeafResult> {
+    let points = mirror_half_points(geom, &p.region)?;
+    let rbs: Vec<[V3; CHAINS]> = region_rotations(&p.region)
         .iter()
         .map(|r| g.bp.each_ref().map(|b| mat_vec(r, b)))
         .collect();
     let mut acc = GeafResult::empty();
-    for pt in points {
-        let oc = [pt.x, pt.y, pt.z];
+    for (oc, (_, times)) in points.iter().zip(MIRROR_HALF) {
         for rb in &rbs {
-            let e = eval_pose(g, &oc, rb);
-            acc.record(e.status, e.in_stroke, e.stroke_excess, e.eaf);
+            let e = eval_pose(g, oc, rb);
+            acc.record_times(times, e.status, e.in_stroke, e.stroke_excess, e.eaf);
         }
     }
     Some(acc.finish())
