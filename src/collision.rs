@@ -280,6 +280,8 @@ pub struct Rails {
     d: [P3; CHAINS],
     /// 1 / |rail|^2 (0 for a zero stroke).
     inv_len2: f64,
+    /// Each rail's box (lower and upper corner).
+    boxes: [(P3, P3); CHAINS],
 }
 
 /// The order in which a link meets the other chains' rails: neighbours first.
@@ -288,6 +290,48 @@ const OTHERS: [usize; 5] = [1, 5, 2, 4, 3];
 /// How many pairs the link rule measures: each link against the other chains' rails and
 /// links.
 pub const LINK_PAIRS: usize = CHAINS * (CHAINS - 1) + CHAINS * (CHAINS - 1) / 2;
+
+/// The bit of link `i` against the rail of chain `i + OTHERS[k]`: the first 30 bits.
+const fn rail_bit(i: usize, k: usize) -> u32 {
+    (OTHERS.len() * i + k) as u32
+}
+
+/// Every pair in the order of [`Rails::pairs`], each with its bit ([`LinkPair::bit`]).
+const PAIR_ORDER: [(LinkPair, u32); LINK_PAIRS] = {
+    let none = LinkPair {
+        first: 0,
+        second: 0,
+        rail: true,
+    };
+    let mut out = [(none, 0); LINK_PAIRS];
+    let (mut n, mut i) = (0, 0);
+    while i < CHAINS {
+        let mut k = 0;
+        while k < OTHERS.len() {
+            let pair = LinkPair {
+                first: i,
+                second: (i + OTHERS[k]) % CHAINS,
+                rail: true,
+            };
+            out[n] = (pair, rail_bit(i, k));
+            n += 1;
+            k += 1;
+        }
+        let mut j = i + 1;
+        while j < CHAINS {
+            let pair = LinkPair {
+                first: i,
+                second: j,
+                rail: false,
+            };
+            out[n] = (pair, Rails::link_pair_bit(i, j));
+            n += 1;
+            j += 1;
+        }
+        i += 1;
+    }
+    out
+};
 
 /// One pair of the link rule: link `first` against the rail (`rail`) or the link of chain
 /// `second`.
@@ -324,11 +368,19 @@ impl Rails {
     pub fn new(a0: &[P3; CHAINS], a: &[P3; CHAINS], lambda_max: f64) -> Rails {
         let d = a.map(|x| x.map(|c| c * lambda_max));
         let len2 = lambda_max * lambda_max;
+        let boxes = std::array::from_fn(|j| {
+            let end = at(&a0[j], &d[j], 1.0);
+            (
+                std::array::from_fn(|c| a0[j][c].min(end[c])),
+                std::array::from_fn(|c| a0[j][c].max(end[c])),
+            )
+        });
         Rails {
             a0: *a0,
             a: *a,
             d,
             inv_len2: if len2 > 0.0 { 1.0 / len2 } else { 0.0 },
+            boxes,
         }
     }
 
@@ -385,32 +437,21 @@ impl Rails {
     /// every fast path measures them (which decides between exact ties): for each link i,
     /// the other chains' rails, neighbours first (`OTHERS`), then links j > i.
     pub fn pairs(skip: u64) -> impl Iterator<Item = LinkPair> {
-        (0..CHAINS).flat_map(move |i| {
-            let rails = OTHERS.into_iter().map(move |o| LinkPair {
-                first: i,
-                second: (i + o) % CHAINS,
-                rail: true,
-            });
-            let links = (i + 1..CHAINS).map(move |j| LinkPair {
-                first: i,
-                second: j,
-                rail: false,
-            });
-            rails
-                .chain(links)
-                .filter(move |p| skip & (1u64 << p.bit()) == 0)
-        })
+        PAIR_ORDER
+            .into_iter()
+            .filter(move |(_, bit)| skip & (1u64 << bit) == 0)
+            .map(|(p, _)| p)
     }
 
     /// The bit of a `skip` mask ([`Rails::pairs`]) for link `i` against rail `j`.
     pub fn rail_pair_bit(i: usize, j: usize) -> u32 {
         let o = (j + CHAINS - i) % CHAINS;
         let k = OTHERS.iter().position(|&x| x == o).expect("another chain");
-        (5 * i + k) as u32
+        rail_bit(i, k)
     }
 
     /// The bit of a `skip` mask ([`Rails::pairs`]) for links `i` and `j` (i < j).
-    pub fn link_pair_bit(i: usize, j: usize) -> u32 {
+    pub const fn link_pair_bit(i: usize, j: usize) -> u32 {
         debug_assert!(i < j && j < CHAINS);
         // Pairs (i, j > i) in order: 30 + the number of pairs before row i, + (j - i - 1).
         (30 + i * (2 * CHAINS - i - 1) / 2 + (j - i - 1)) as u32
@@ -420,37 +461,32 @@ impl Rails {
     /// for [`Rails::pairs`]: `lo[i]` and `hi[i]` bound every point of link `i`
     /// (its slider and platform joint) over the region's reachable poses, so its distance from
     /// rail `j` (or link `j`) is at least the distance of their axis-aligned boxes.
+    #[inline(always)]
     pub fn region_skips(&self, lo: &[P3; CHAINS], hi: &[P3; CHAINS], below: [f64; 2]) -> u64 {
         let mut skip = 0u64;
-        for i in 0..CHAINS {
+        for (p, bit) in PAIR_ORDER {
+            let (i, j) = (p.first, p.second);
             let link = (lo[i], hi[i]);
-            for j in 0..CHAINS {
-                if j == i {
-                    continue;
-                }
-                if boxes_apart(&link, &self.rail_box(j), below[0]) {
-                    skip |= 1 << Rails::rail_pair_bit(i, j);
-                }
-                if j > i && boxes_apart(&link, &(lo[j], hi[j]), below[1]) {
-                    skip |= 1 << Rails::link_pair_bit(i, j);
-                }
-            }
+            let apart = if p.rail {
+                boxes_apart(&link, &self.boxes[j], below[0])
+            } else {
+                boxes_apart(&link, &(lo[j], hi[j]), below[1])
+            };
+            skip |= (apart as u64) << bit;
         }
         skip
     }
 
     /// The far end A0_j + lambda_max a_j of rail `j`.
+    #[inline(always)]
     pub fn end(&self, j: usize) -> P3 {
         at(&self.a0[j], &self.d[j], 1.0)
     }
 
     /// The box (lower and upper corner) of rail `j`.
+    #[inline(always)]
     pub fn rail_box(&self, j: usize) -> (P3, P3) {
-        let end = self.end(j);
-        (
-            std::array::from_fn(|c| self.a0[j][c].min(end[c])),
-            std::array::from_fn(|c| self.a0[j][c].max(end[c])),
-        )
+        self.boxes[j]
     }
 }
 

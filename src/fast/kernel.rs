@@ -524,6 +524,13 @@ impl RegionTables {
         &self.lambda[i * self.opad + k * self.nrot..][..self.nrot]
     }
 
+    /// Component c of R_r B'_i at every rotation r of the last [`RegionTables::fill`], then
+    /// the first [`LANES`] rotations again (index r for rotation r % nrot), computed as
+    /// [`super::mat_vec`] does.
+    pub fn rotated_joints(&self, i: usize, c: usize) -> &[f64] {
+        &self.rb[(3 * i + c) * self.stride..][..self.stride]
+    }
+
     /// Whether the last census kept the sliders' travels ([`RegionTables::travel`]).
     pub fn has_travel(&self) -> bool {
         self.has_travel

@@ -40,16 +40,19 @@ use crate::math::CHAINS;
 /// Scratch space of [`region_links_in`], reused from design to design (its size follows the
 /// region's pose count). Poses are indexed `p = k * nr + r` for point k and rotation r, with
 /// `nr` the rotation count rounded up to whole [`LANES`], so that every loop runs in whole
-/// vectors; the padding rotations repeat rotation 0 and count as unreachable.
+/// vectors; the padding rotations repeat the first ones (rotation `r % nrot`, as the census
+/// tables do), widen no box and are never measured.
 #[derive(Debug, Clone, Default)]
 pub struct LinkScratch {
     /// `rb[(3 i + c) * nr + r]`: component c of R_r B'_i.
     rb: Vec<f64>,
-    /// `lambda[i * npad + p]`: slider i's travel at pose p (NaN where chain i has no root).
+    /// `lambda[i * npad + p]`: slider i's travel at pose p (NaN where chain i has no root;
+    /// npad = nr times the point count).
     lambda: Vec<f64>,
-    /// Whether every chain has a root at pose p (npad = nr times the point count).
-    reach: Vec<bool>,
-    /// `e2[q * npad + p]`: squared distance of the q-th measured pair at pose p.
+    /// `(q, k)`: the q-th pair at point k, for each block of `e2` (in pair order, then point
+    /// order): the points where the pair may come within the limit.
+    blocks: Vec<(usize, usize)>,
+    /// `e2[b * nr + r]`: squared distance of block b's pair at rotation r of its point.
     e2: Vec<f64>,
     /// `boxes[i * points + k]`: the box of link i over the rotations at point k (None where
     /// chain i has no root there).
@@ -93,7 +96,7 @@ pub const CAPSULE_SLACK: f64 = 1e-6;
 /// Whether link i's capsule is more than `below` (with [`CAPSULE_SLACK`]) from the segment
 /// `q0` -> `q1` widened by `radius` (the other link's capsule, or a rail with radius 0): then
 /// the pair is farther apart than the limit at every rotation of the point.
-#[inline]
+#[inline(always)]
 pub fn capsules_apart(c: &Capsule, q0: &V3, q1: &V3, radius: f64, below: f64, scale: f64) -> bool {
     let d = crate::collision::segment_distance_flat(&c.s, &c.b, q0, q1).distance;
     d - c.radius - radius > below + CAPSULE_SLACK * (below + scale)
@@ -113,13 +116,17 @@ fn range(v: &[f64]) -> (f64, f64) {
         }
     }
     // No NaN reaches `lo` or `hi`, so a compare and a select fold them (f64::min and max also
-    // order NaNs, at three instructions each).
-    (
-        lo.into_iter()
-            .fold(f64::INFINITY, |m, x| if x < m { x } else { m }),
-        hi.into_iter()
-            .fold(f64::NEG_INFINITY, |m, x| if x > m { x } else { m }),
-    )
+    // order NaNs, at three instructions each), halving the lanes at each step (three dependent
+    // steps, not seven).
+    let mut w = LANES;
+    while w > 1 {
+        w /= 2;
+        for j in 0..w {
+            lo[j] = if lo[j + w] < lo[j] { lo[j + w] } else { lo[j] };
+            hi[j] = if hi[j + w] > hi[j] { hi[j + w] } else { hi[j] };
+        }
+    }
+    (lo[0], hi[0])
 }
 
 /// Three consecutive rows of length `n` from `v[at..]`.
@@ -144,6 +151,47 @@ fn link_at(a0: &V3, a: &V3, lambda: f64, oc: &V3, rb: [f64; 3]) -> (V3, V3) {
     (s, v)
 }
 
+/// Whether the pair is more than `below` apart at every rotation of point `k` (of `points`):
+/// its links' boxes there (the rail's box for a link-rail pair), failing that their capsules,
+/// tighter for long links; true where a link has no root at that point (its distances there
+/// are then never read, but set to infinity). A function, not a closure, so that it is built
+/// for the caller's vector ISA.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn pair_apart(
+    pair: &LinkPair,
+    k: usize,
+    points: usize,
+    boxes: &[Option<([f64; 3], [f64; 3])>],
+    capsules: &[Option<Capsule>],
+    rails: &Rails,
+    below: f64,
+    scale: f64,
+) -> bool {
+    let (i, j) = (pair.first, pair.second);
+    let at = |c: usize| c * points + k;
+    let other = if pair.rail {
+        Some(rails.rail_box(j))
+    } else {
+        boxes[at(j)]
+    };
+    match (boxes[at(i)], other) {
+        (Some(a), Some(b)) if !boxes_apart(&a, &b, below) => {}
+        _ => return true,
+    }
+    let Some(ci) = &capsules[at(i)] else {
+        return true;
+    };
+    if pair.rail {
+        capsules_apart(ci, rails.start(j), &rails.end(j), 0.0, below, scale)
+    } else {
+        match &capsules[at(j)] {
+            Some(cj) => capsules_apart(ci, &cj.s, &cj.b, cj.radius, below, scale),
+            None => false,
+        }
+    }
+}
+
 #[inline(always)]
 fn links_generic<const N: usize>(
     g: &FlatGeometry,
@@ -163,42 +211,42 @@ fn links_generic<const N: usize>(
     let nr = nrot.next_multiple_of(LANES);
     let npad = nr * points.len();
     s.rb.resize(3 * CHAINS * nr, 0.0);
-    for r in 0..nr {
-        let rot = &rotations[if r < nrot { r } else { 0 }];
-        for (i, bp) in g.bp.iter().enumerate() {
-            for (c, x) in mat_vec(rot, bp).into_iter().enumerate() {
-                s.rb[(3 * i + c) * nr + r] = x;
-            }
-        }
-    }
-    // 1. Inverse kinematics (B_i - A0_i as (OC + R B'_i) - A0_i, as in the census kernel).
-    s.lambda.resize(CHAINS * npad, 0.0);
-    s.reach.clear();
-    s.reach.resize(npad, true);
-    for k in 0..points.len() {
-        s.reach[k * nr + nrot..][..nr - nrot].fill(false);
-    }
-    let l2 = g.l * g.l;
     if let Some(t) = census {
         assert!(
             t.rotations() == nrot && t.poses() == npose,
             "the census tables of another region"
         );
+        // The census's R B'_i: the same arithmetic (`mat_vec`), so the same values.
+        for (e, row) in s.rb.chunks_exact_mut(nr).enumerate() {
+            row.copy_from_slice(&t.rotated_joints(e / 3, e % 3)[..nr]);
+        }
+    } else {
+        for r in 0..nr {
+            let rot = &rotations[r % nrot];
+            for (i, bp) in g.bp.iter().enumerate() {
+                for (c, x) in mat_vec(rot, bp).into_iter().enumerate() {
+                    s.rb[(3 * i + c) * nr + r] = x;
+                }
+            }
+        }
     }
+    // 1. Inverse kinematics (B_i - A0_i as (OC + R B'_i) - A0_i, as in the census kernel).
+    s.lambda.resize(CHAINS * npad, 0.0);
+    let l2 = g.l * g.l;
     for i in 0..CHAINS {
         let (a, a0) = (&g.a[i], &g.a0[i]);
         let [rx, ry, rz] = rows3(&s.rb, 3 * i * nr, nr);
         for (k, oc) in points.iter().enumerate() {
             let lam = &mut s.lambda[i * npad + k * nr..][..nr];
-            let reach = &mut s.reach[k * nr..][..nr];
             if let Some(t) = census {
                 // The census's travels: the same arithmetic, so the same values. Padding
-                // rotations repeat rotation 0 (and are unreachable).
+                // rotations repeat the first ones.
                 lam[..nrot].copy_from_slice(t.travel(i, k));
-                let first = lam[0];
-                lam[nrot..].fill(first);
-                for r in 0..nr {
-                    reach[r] &= !lam[r].is_nan();
+                let mut r = nrot;
+                while r < nr {
+                    let n = (nr - r).min(nrot);
+                    lam.copy_within(..n, r);
+                    r += n;
                 }
                 continue;
             }
@@ -212,14 +260,16 @@ fn links_generic<const N: usize>(
                 let disc = ad * ad - (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) + l2;
                 let real = disc >= 0.0;
                 lam[r] = if real { ad - disc.sqrt() } else { f64::NAN };
-                reach[r] &= real;
             }
         }
     }
     // 2. Boxes. Rounding is monotone, so the box of fl(OC + R B'_i) over a point's rotations
     // is fl(OC + box of R B'_i), and that of fl(A0 + lambda a) is spanned by the extreme
     // travels: exactly the boxes of the computed points.
-    if !s.reach.contains(&true) {
+    // Whether every chain has a root at (padded) pose p.
+    let reachable = |lambda: &[f64], p: usize| (0..CHAINS).all(|i| !lambda[i * npad + p].is_nan());
+    let padded = |pose: usize| pose / nrot * nr + pose % nrot;
+    if !(0..npose).any(|pose| reachable(&s.lambda, padded(pose))) {
         s.capsules.clear();
         out.unreachable = npose;
         return out;
@@ -232,15 +282,21 @@ fn links_generic<const N: usize>(
     // number of levels).
     let r0 = nrot / 2;
     for i in 0..CHAINS {
-        // Rotations beyond nrot repeat rotation 0.
-        let rbox: [(f64, f64); 3] = std::array::from_fn(|c| range(&s.rb[(3 * i + c) * nr..][..nr]));
-        let rb0: V3 = std::array::from_fn(|c| s.rb[(3 * i + c) * nr + r0]);
-        let swing = (0..nrot)
-            .map(|r| {
-                let e: V3 = std::array::from_fn(|c| s.rb[(3 * i + c) * nr + r] - rb0[c]);
-                (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt()
-            })
-            .fold(0.0, f64::max);
+        // Rotations beyond nrot repeat the first ones. (No `std::array::from_fn` in this
+        // function: its closures are compiled apart, for the baseline target, not for the
+        // build's vector ISA.)
+        let [rx, ry, rz] = rows3(&s.rb, 3 * i * nr, nr);
+        let rbox = [range(rx), range(ry), range(rz)];
+        let rb0: V3 = [rx[r0], ry[r0], rz[r0]];
+        // The largest displacement: the square root of the largest square (the rounded square
+        // root is monotone, so that is the largest of the rounded square roots).
+        let mut swing2 = 0.0;
+        for r in 0..nrot {
+            let e = [rx[r] - rb0[0], ry[r] - rb0[1], rz[r] - rb0[2]];
+            let x = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
+            swing2 = if x > swing2 { x } else { swing2 };
+        }
+        let swing = swing2.sqrt();
         // The link at each point: its sliders over the point's rotations (where chain i has a
         // root, the unreachable poses included, so the box is if anything too large: still a
         // bound) and its platform joints OC + R B'_i. None where chain i has no root there.
@@ -248,9 +304,10 @@ fn links_generic<const N: usize>(
             let (lmin, lmax) = range(&s.lambda[i * npad + k * nr..][..nr]);
             s.capsules.push((lmin <= lmax).then(|| {
                 let mid = 0.5 * (lmin + lmax);
+                let (a0, a) = (&g.a0[i], &g.a[i]);
                 Capsule {
-                    s: std::array::from_fn(|c| g.a0[i][c] + mid * g.a[i][c]),
-                    b: std::array::from_fn(|c| oc[c] + rb0[c]),
+                    s: [a0[0] + mid * a[0], a0[1] + mid * a[1], a0[2] + mid * a[2]],
+                    b: [oc[0] + rb0[0], oc[1] + rb0[1], oc[2] + rb0[2]],
                     radius: (0.5 * (lmax - lmin)).max(swing),
                 }
             }));
@@ -295,7 +352,8 @@ fn links_generic<const N: usize>(
     // which changes the distances at second order only.
     let inv_l2 = inverse_length2(l2);
     let scale = g.l + g.lambda_max;
-    s.e2.resize(npairs * npad, 0.0);
+    s.blocks.clear();
+    s.e2.clear();
     for k in &mut s.least {
         k.clear();
         k.resize(npad, f64::INFINITY);
@@ -307,47 +365,23 @@ fn links_generic<const N: usize>(
     };
     for (q, pair) in pairs.iter().enumerate() {
         let (a0i, ai, lami, [xi, yi, zi]) = chain(pair.first);
-        let e2 = &mut s.e2[q * npad..][..npad];
         let least = &mut s.least[usize::from(!pair.rail)][..npad];
         let j = pair.second;
-        let boxes = &s.boxes;
-        // Whether the pair is more than `below` apart at every rotation of point k (its
-        // distances there are then never read, but set to infinity).
-        let rail_box = rails.rail_box(j);
-        let capsules = &s.capsules;
-        let rail_end = rails.end(j);
-        let apart = |k: usize| {
-            let at = |i: usize| i * points.len() + k;
-            let other = if pair.rail {
-                Some(rail_box)
-            } else {
-                boxes[at(j)]
-            };
-            match (boxes[at(pair.first)], other) {
-                (Some(a), Some(b)) if !boxes_apart(&a, &b, below) => {}
-                _ => return true,
+        let (boxes, capsules) = (&s.boxes, &s.capsules);
+        // Only the points where the pair may come within the limit are measured, each a
+        // block of e2 (the others are never within it: their distances are never read).
+        for (k, oc) in points.iter().enumerate() {
+            if pair_apart(pair, k, points.len(), boxes, capsules, &rails, below, scale) {
+                continue;
             }
-            // The boxes are close: the capsules, tighter for the long links.
-            let Some(ci) = &capsules[at(pair.first)] else {
-                return true;
-            };
+            s.blocks.push((q, k));
+            let at = k * nr;
+            let from = s.e2.len();
+            s.e2.resize(from + nr, 0.0);
+            let (e2, least) = (&mut s.e2[from..], &mut least[at..][..nr]);
+            let lami = &lami[at..][..nr];
             if pair.rail {
-                capsules_apart(ci, rails.start(j), &rail_end, 0.0, below, scale)
-            } else {
-                capsules[at(j)]
-                    .is_some_and(|cj| capsules_apart(ci, &cj.s, &cj.b, cj.radius, below, scale))
-            }
-        };
-        if pair.rail {
-            let (start, rail, inv_rail) = (*rails.start(j), *rails.rail(j), rails.inv_len2());
-            for (k, oc) in points.iter().enumerate() {
-                let at = k * nr;
-                let lami = &lami[at..][..nr];
-                let (e2, least) = (&mut e2[at..][..nr], &mut least[at..][..nr]);
-                if apart(k) {
-                    e2.fill(f64::INFINITY);
-                    continue;
-                }
+                let (start, rail, inv_rail) = (*rails.start(j), *rails.rail(j), rails.inv_len2());
                 for r in 0..nr {
                     let (si, vi) = link_at(a0i, ai, lami[r], oc, [xi[r], yi[r], zi[r]]);
                     let d = [si[0] - start[0], si[1] - start[1], si[2] - start[2]];
@@ -355,17 +389,9 @@ fn links_generic<const N: usize>(
                     e2[r] = x;
                     least[r] = if x < least[r] { x } else { least[r] };
                 }
-            }
-        } else {
-            let (a0j, aj, lamj, [xj, yj, zj]) = chain(j);
-            for (k, oc) in points.iter().enumerate() {
-                let at = k * nr;
-                let (lami, lamj) = (&lami[at..][..nr], &lamj[at..][..nr]);
-                let (e2, least) = (&mut e2[at..][..nr], &mut least[at..][..nr]);
-                if apart(k) {
-                    e2.fill(f64::INFINITY);
-                    continue;
-                }
+            } else {
+                let (a0j, aj, lamj, [xj, yj, zj]) = chain(j);
+                let lamj = &lamj[at..][..nr];
                 for r in 0..nr {
                     let (si, vi) = link_at(a0i, ai, lami[r], oc, [xi[r], yi[r], zi[r]]);
                     let (sj, vj) = link_at(a0j, aj, lamj[r], oc, [xj[r], yj[r], zj[r]]);
@@ -378,9 +404,9 @@ fn links_generic<const N: usize>(
         }
     }
     // 4. The region minimum in pose order.
-    for (k, r) in (0..points.len()).flat_map(|k| (0..nrot).map(move |r| (k, r))) {
-        let (p, pose) = (k * nr + r, k * nrot + r);
-        if !s.reach[p] {
+    for pose in 0..npose {
+        let p = padded(pose);
+        if !reachable(&s.lambda, p) {
             out.record(pose, None);
             continue;
         }
@@ -394,8 +420,12 @@ fn links_generic<const N: usize>(
             continue;
         }
         let mut c = LinkClearance::NONE;
-        for (q, pair) in pairs.iter().enumerate() {
-            let e2 = s.e2[q * npad + p];
+        // The measured blocks at this pose's point, in pair order (the pairs not measured
+        // there are never within the limit).
+        let (k, r) = (pose / nrot, pose % nrot);
+        for (b, &(q, _)) in s.blocks.iter().enumerate().filter(|(_, (_, at))| *at == k) {
+            let pair = &pairs[q];
+            let e2 = s.e2[b * nr + r];
             let slot = usize::from(!pair.rail);
             if e2 < best[slot] {
                 best[slot] = e2;
