@@ -1,5 +1,6 @@
-// GEAF census per design: one workgroup per design walks the region poses (relative to the
-// design's centre (0, 0, centre_z)) and reduces in a fixed tree order to one Census, with the
+// GEAF census per design: one workgroup per design walks the poses of the region's mirror half
+// (relative to the design's centre (0, 0, centre_z); each pose counted for the region poses it
+// stands for, GeafParams.single_poses) and reduces in a fixed tree order to one Census, with the
 // link-interference clearances of every reachable pose. Poses whose singularity verdict the
 // device leaves to the host (STATUS_UNDECIDED) are not counted: (design, pose) of each is
 // appended to the undecided list (atomic counter; entries past the capacity are dropped, and the
@@ -12,7 +13,9 @@ struct GeafParams {
     n_poses: u32,
     // Entries of the undecided list.
     undecided_capacity: u32,
-    pad1: u32,
+    // Poses of the chunk, from its first, that stand for themselves; each of the others stands
+    // for two (the region's mirror half: src/region.rs MIRROR_HALF).
+    single_poses: u32,
 }
 
 // (struct Census: shaders/census.wgsl.)
@@ -65,8 +68,10 @@ fn geaf_census(
         let rp = region[p];
         let pos = vec3<real>(rp.p[0], rp.p[1], d.centre_z + rp.p[2]);
         let e = eval_pose(d, pos, rp.r);
+        // The region poses this one stands for.
+        let times = select(2u, 1u, p < gp.single_poses);
         if (e.status == STATUS_UNREACHABLE) {
-            counts.x += 1u;
+            counts.x += times;
             continue;
         }
         // Poses ascend per invocation: a strictly smaller distance replaces.
@@ -89,12 +94,12 @@ fn geaf_census(
         }
         excess = max(excess, e.excess);
         if (!e.in_stroke) {
-            counts.y += 1u;
+            counts.y += times;
         }
         if (e.status == STATUS_SINGULAR) {
-            counts.z += 1u;
+            counts.z += times;
         } else {
-            sum += e.eaf;
+            sum += real(times) * e.eaf;
         }
     }
     sh_sum[lid] = sum;

@@ -210,11 +210,17 @@ pub struct GeafResult {
 impl GeafResult {
     /// Accumulate one pose.
     pub fn add(&mut self, s: &EafSample, lambda_max: Real) {
+        self.add_times(1, s, lambda_max);
+    }
+
+    /// [`GeafResult::add`] for `times` poses with the same evaluation (a pose of the region's
+    /// mirror half, [`crate::region::MIRROR_HALF`]).
+    pub fn add_times(&mut self, times: usize, s: &EafSample, lambda_max: Real) {
         let excess = s.lambda.map_or(0.0, |l| {
             l.iter()
                 .fold(0.0, |m: Real, &v| m.max(-v).max(v - lambda_max))
         });
-        self.record(s.status, s.in_stroke, excess, s.eaf);
+        self.record_times(times, s.status, s.in_stroke, excess, s.eaf);
     }
 
     /// Accumulate one pose from its status, stroke flag, stroke excess (mm; ignored when

@@ -47,6 +47,26 @@ pub fn region_points(centre: Vec3, spec: &RegionSpec) -> [Vec3; 9] {
 /// evaluates all the poses; the fast census uses this, and tests hold the two together.
 pub const MIRROR_HALF: [(usize, usize); 5] = [(0, 1), (1, 2), (2, 2), (5, 2), (6, 2)];
 
+/// The region poses that stand for the whole region ([`MIRROR_HALF`]) around `centre`, each
+/// with the number of region poses it stands for: the centre's orientations (1 each), then
+/// each lower vertex's (2 each).
+pub fn mirror_half_poses(centre: Vec3, spec: &RegionSpec) -> Vec<(Pose, usize)> {
+    let points = region_points(centre, spec);
+    MIRROR_HALF
+        .iter()
+        .flat_map(|&(k, times)| {
+            let p = points[k];
+            orientations(spec).map(move |[t, s, f]| (Pose::new(p.x, p.y, p.z, t, s, f), times))
+        })
+        .collect()
+}
+
+/// The region pose (index in [`Region::poses`]) of pose `h` of the mirror half (index in
+/// [`mirror_half_poses`]), with `nrot` orientations per point.
+pub fn region_pose_of_half(h: usize, nrot: usize) -> usize {
+    MIRROR_HALF[h / nrot].0 * nrot + h % nrot
+}
+
 /// The image under the mirror y -> -y of region point `k` (in [`region_points`] order).
 pub fn mirror_point(k: usize) -> usize {
     if k == 0 {

@@ -142,7 +142,7 @@ fn host_structs_match_the_wgsl_layouts() {
             Kernel::Geaf,
             p,
             "GeafParams",
-            host!(layout::GeafParams; n_designs, n_poses, undecided_capacity, pad1),
+            host!(layout::GeafParams; n_designs, n_poses, undecided_capacity, single_poses),
         );
     }
     check(

@@ -36,7 +36,7 @@ use crate::geometry::Geometry;
 use crate::kinematics::Pose;
 use crate::math::CHAINS;
 use crate::montecarlo::McReport;
-use crate::region::{centre_height, region_points, MIRROR_HALF};
+use crate::region::{centre_height, region_points, region_pose_of_half, MIRROR_HALF};
 use rayon::prelude::*;
 
 pub mod exact;
@@ -541,10 +541,9 @@ fn whole_region_links(
     nrot: usize,
     unreachable: usize,
 ) -> RegionLinkClearance {
-    let pose = |p: usize| MIRROR_HALF[p / nrot].0 * nrot + p % nrot;
     RegionLinkClearance {
-        link_rail_pose: pose(half.link_rail_pose),
-        link_link_pose: pose(half.link_link_pose),
+        link_rail_pose: region_pose_of_half(half.link_rail_pose, nrot),
+        link_link_pose: region_pose_of_half(half.link_link_pose, nrot),
         unreachable,
         ..half
     }

@@ -732,7 +732,9 @@ pub struct GeafParams {
     pub n_poses: u32,
     /// Entries of the undecided-pose list.
     pub undecided_capacity: u32,
-    pub pad1: u32,
+    /// Poses of the chunk, from its first, that stand for themselves; each of the others
+    /// stands for two (the region's mirror half, [`crate::region::MIRROR_HALF`]).
+    pub single_poses: u32,
 }
 
 /// Uniform parameters of `design_gen` (WGSL `GenParams`): per free variable ([`crate::design::Var::ALL`]

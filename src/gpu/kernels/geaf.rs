@@ -26,8 +26,7 @@ use crate::error::EngineError;
 use crate::geometry::Geometry;
 use crate::kinematics::Pose;
 use crate::math::Vec3;
-use crate::region::Region;
-use bytemuck::Zeroable;
+use crate::region::{region_pose_of_half, Region};
 use rayon::prelude::*;
 use std::mem::size_of;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -93,10 +92,21 @@ pub(in crate::gpu) fn decided_links(
     Region::new(&g, spec).map_or(device, |r| region_link_clearance(&g, &r))
 }
 
-/// The region poses of `spec` relative to the region centre (centre at the origin): the
-/// shader adds the design's centre height, as [`crate::region::Region::new`] does.
-pub(in crate::gpu) fn relative_region(spec: &RegionSpec) -> Vec<Pose> {
-    crate::region::poses_around(Vec3::zeros(), spec).collect()
+/// The poses of the mirror half of `spec`'s region ([`crate::region::MIRROR_HALF`]) relative to
+/// the region centre (centre at the origin), each with the number of region poses it stands
+/// for: the shader adds the design's centre height, as [`crate::region::Region::new`] does, and
+/// counts each pose that many times. The centre's poses (1 each) come first.
+pub(in crate::gpu) fn relative_region(spec: &RegionSpec) -> Vec<(Pose, usize)> {
+    crate::region::mirror_half_poses(Vec3::zeros(), spec)
+}
+
+/// How many of the `npc` poses of the chunk from half pose `p0` on stand for themselves (the
+/// first ones; the others each stand for two): `GeafParams::single_poses`.
+pub(in crate::gpu) fn single_poses(rel: &[(Pose, usize)], p0: usize, npc: usize) -> usize {
+    rel[p0..p0 + npc]
+        .iter()
+        .take_while(|(_, w)| *w == 1)
+        .count()
 }
 
 /// Region pose `rel` of a design centred at height `z` (the reference's f64 pose).
@@ -214,24 +224,25 @@ pub(in crate::gpu) struct CensusOut {
     pub list_bytes: u64,
 }
 
-/// Encode the census of `designs` (buffer, count) over `poses` (buffer, count) into `enc`, with
-/// an undecided list of `capacity` entries (`first`: the pass opens the timed span).
+/// Encode the census of `designs` (buffer, count) over `poses` (buffer, count, how many of the
+/// first stand for themselves: [`single_poses`]) into `enc`, with an undecided list of
+/// `capacity` entries (`first`: the pass opens the timed span).
 pub(in crate::gpu) fn encode_census<V: Variant>(
     ctx: &GpuContext,
     pipes: &Pipelines,
     enc: &mut wgpu::CommandEncoder,
     designs: (&wgpu::Buffer, usize),
-    poses: (&wgpu::Buffer, usize),
+    poses: (&wgpu::Buffer, usize, usize),
     capacity: u64,
     first: bool,
 ) -> Result<CensusOut, EngineError> {
     let (dbuf, ndc) = designs;
-    let (posebuf, npc) = poses;
+    let (posebuf, npc, single) = poses;
     let params = GeafParams {
         n_designs: ndc as u32,
         n_poses: npc as u32,
         undecided_capacity: capacity as u32,
-        ..Zeroable::zeroed()
+        single_poses: single as u32,
     };
     let pbuf = ctx.uniform("geaf params", &params)?;
     let census_bytes = bytes_of_n::<V::Census>(ndc);
@@ -278,7 +289,7 @@ struct Merged {
 #[allow(clippy::too_many_arguments)]
 fn absorb<V: Variant>(
     src: &mut dyn CensusDesigns,
-    rel: &[Pose],
+    rel: &[(Pose, usize)],
     p0: usize,
     npc: usize,
     d0: usize,
@@ -301,23 +312,30 @@ fn absorb<V: Variant>(
     for [di, _] in &list {
         per_design[*di as usize] += 1;
     }
-    let resolved: Vec<(usize, crate::accuracy::EafSample)> = list
+    let resolved: Vec<(usize, usize, crate::accuracy::EafSample)> = list
         .par_iter()
         .filter(|[di, _]| per_design[*di as usize] == dcs[*di as usize].undecided)
         .map(|&[di, p]| {
             let (g, z) = src.host(d0 + di as usize);
-            let pose = absolute(&rel[p0 + p as usize], z);
-            (di as usize, eaf(&g, &pose, EafMethod::Determinant))
+            let (rp, times) = &rel[p0 + p as usize];
+            let pose = absolute(rp, z);
+            (di as usize, *times, eaf(&g, &pose, EafMethod::Determinant))
         })
         .collect();
     HOST_RESOLVED.fetch_add(resolved.len(), Ordering::Relaxed);
+    // Region poses the chunk stands for, and those its undecided poses stand for per design.
+    let chunk_poses: usize = rel[p0..p0 + npc].iter().map(|(_, w)| w).sum();
+    let mut undecided_poses = vec![0usize; ndc];
+    for (k, times, _) in &resolved {
+        undecided_poses[*k] += times;
+    }
     for (k, dc) in dcs.iter().enumerate() {
         let at = d0 + k;
         if per_design[k] != dc.undecided {
             state.overflowed[at] = true;
         }
         let part = GeafResult::from_counts(
-            npc - dc.undecided,
+            chunk_poses - undecided_poses[k],
             dc.sum,
             dc.unreachable,
             dc.out_of_stroke,
@@ -343,8 +361,8 @@ fn absorb<V: Variant>(
     }
     // In list order per design (the census of a design does not depend on it up to the
     // rounding of the EAF sum).
-    for (k, s) in &resolved {
-        state.acc[d0 + k].add(s, src.host(d0 + k).0.lambda_max);
+    for (k, times, s) in &resolved {
+        state.acc[d0 + k].add_times(*times, s, src.host(d0 + k).0.lambda_max);
     }
     Ok(())
 }
@@ -380,7 +398,8 @@ pub(in crate::gpu) fn census<V: Variant>(
     spec: &RegionSpec,
 ) -> Result<Vec<(GeafResult, RegionLinkClearance)>, EngineError> {
     let rel = relative_region(spec);
-    let gp: Vec<V::Pose> = rel.iter().map(V::pose).collect();
+    let gp: Vec<V::Pose> = rel.iter().map(|(p, _)| V::pose(p)).collect();
+    let nrot = spec.levels.pow(3);
     let n_items = src.len();
     let lim = ctx.limits.binding;
     let dsize = size_of::<V::Design>() as u64;
@@ -402,6 +421,9 @@ pub(in crate::gpu) fn census<V: Variant>(
             .zip(links)
             .map(|(a, mut l)| {
                 l.unreachable = a.unreachable;
+                // Half poses as region poses.
+                l.link_rail_pose = region_pose_of_half(l.link_rail_pose, nrot);
+                l.link_link_pose = region_pose_of_half(l.link_link_pose, nrot);
                 (a.finish(), l)
             })
             .collect()
@@ -438,7 +460,7 @@ pub(in crate::gpu) fn census<V: Variant>(
                     pipes,
                     &mut enc,
                     (&dbuf, ndc),
-                    (&posebuf, npc),
+                    (&posebuf, npc, single_poses(&rel, p0, npc)),
                     capacity,
                     !generated,
                 )?;
@@ -474,8 +496,9 @@ pub(in crate::gpu) fn census<V: Variant>(
         .map(|&i| {
             let (g, z) = src.host(i);
             let mut c = GeafResult::empty();
-            for r in &rel {
-                c.add(
+            for (r, times) in &rel {
+                c.add_times(
+                    *times,
                     &eaf(&g, &absolute(r, z), EafMethod::Determinant),
                     g.lambda_max,
                 );

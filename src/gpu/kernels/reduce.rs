@@ -23,7 +23,7 @@ use super::super::layout::{
     RED_MASK_WORDS, RED_VIOLATIONS, RED_WG, UNDECIDED_MIN_CAPACITY,
 };
 use super::super::pipelines::Pipelines;
-use super::geaf::{encode_census, relative_region, CensusDesigns};
+use super::geaf::{encode_census, relative_region, single_poses, CensusDesigns};
 use super::generate::{assess, Generated, HostBuilt};
 use super::Variant;
 use crate::design::Problem;
@@ -71,7 +71,10 @@ pub(in crate::gpu) fn summarise<V: Variant>(
         return Ok(None);
     }
     let mut src = Generated::<V>::new(ctx, pipes, p, table, &range, false)?;
-    let n_poses = rel.len();
+    // The region's poses (the sums count the mirror half's with their weights); the device
+    // walks the half's.
+    let n_poses = p.region.pose_count();
+    let n_half = rel.len();
     let counts: [usize; 6] = std::array::from_fn(|v| table.levels[v].len().max(1));
     let n_stats: usize = counts.iter().sum();
     let top = top_k.min(RED_WG as usize);
@@ -95,7 +98,7 @@ pub(in crate::gpu) fn summarise<V: Variant>(
     if nd == 0 {
         return Ok(None);
     }
-    let gp: Vec<V::Pose> = rel.iter().map(V::pose).collect();
+    let gp: Vec<V::Pose> = rel.iter().map(|(p, _)| V::pose(p)).collect();
     let n = src.len();
     let mut summary = LevelSummary::new(table, top_k);
     let mut host: Vec<u64> = Vec::new();
@@ -167,7 +170,7 @@ pub(in crate::gpu) fn summarise<V: Variant>(
                 pipes,
                 &mut enc,
                 (&gen.designs, ndc),
-                (&posebuf, n_poses),
+                (&posebuf, n_half, single_poses(&rel, 0, n_half)),
                 UNDECIDED_MIN_CAPACITY,
                 false,
             )?;
