@@ -113,7 +113,8 @@ fn assess_gpu(c: &mut Criterion) {
 }
 
 /// The fast engine's parts on one thread: the census kernel alone ([`Assessor::census`]), the
-/// link rule alone ([`hsm_gpu::fast::region_links_in`] at the rule's limit, scratch reused) on 200 designs that
+/// link rule alone ([`hsm_gpu::fast::region_links_in`] at the rule's limit over the region's mirror half, with its own
+/// inverse kinematics, scratch reused) on 200 designs that
 /// have a region, and one block of the CPU Monte Carlo: the E product
 /// ([`montecarlo::block_sums_stacked`], the reference's) and the fast engine's fused kernel
 /// ([`hsm_gpu::fast::montecarlo::block_sums`]), draws included.
@@ -121,7 +122,7 @@ fn kernels(c: &mut Criterion) {
     use hsm_gpu::fast::{region_links_in, region_rotations, Assessor, FlatGeometry, LinkScratch};
     use hsm_gpu::geometry::Geometry;
     use hsm_gpu::montecarlo;
-    use hsm_gpu::region::{centre_height, region_points};
+    use hsm_gpu::region::{centre_height, region_points, MIRROR_HALF};
     let base = Problem::new(Design::paper_initial());
     let poses = base.region.pose_count() as u64;
     let designs: Vec<Design> = random_designs(&base, 400, SEED)
@@ -152,8 +153,10 @@ fn kernels(c: &mut Criterion) {
             let g = Geometry::from_design(d);
             let z = g.z_limits().expect("filtered");
             let centre = hsm_gpu::math::Vec3::new(0.0, 0.0, centre_height(z, &base.region));
-            let pts = region_points(centre, &base.region).map(|p| [p.x, p.y, p.z]);
-            (FlatGeometry::from_geometry(&g), pts.to_vec())
+            // The points the engine's rule runs on: the region's mirror half.
+            let pts = region_points(centre, &base.region);
+            let half = MIRROR_HALF.map(|(k, _)| [pts[k].x, pts[k].y, pts[k].z]);
+            (FlatGeometry::from_geometry(&g), half.to_vec())
         })
         .collect();
     let below = base.limits.link_clearance;
