@@ -526,7 +526,7 @@ impl RegionTables {
 
     /// Component c of R_r B'_i at every rotation r of the last [`RegionTables::fill`], then
     /// the first [`LANES`] rotations again (index r for rotation r % nrot), computed as
-    /// [`super::mat_vec`] does.
+    /// the fast path's `mat_vec` does (rows of R dotted with B'_i).
     pub fn rotated_joints(&self, i: usize, c: usize) -> &[f64] {
         &self.rb[(3 * i + c) * self.stride..][..self.stride]
     }
