@@ -18,9 +18,10 @@
 //!    ([`distance2_known_lengths`]) but at the points where the pair's boxes are farther apart
 //!    than the limit ([`boxes_apart`]) or, failing that, its capsules ([`capsules_apart`]:
 //!    one exact segment distance less the radii); and per pose the smallest of the rail and
-//!    the link pairs. Boxes are loose around long oblique links and rails; on the benchmark's
-//!    designs that reach the link rule the capsules rule out 94 % of the points the boxes
-//!    leave (4,631 of 74,881; no pair of them comes within the limit);
+//!    the link pairs; only these (pair, point) blocks are measured and stored. Boxes are
+//!    loose around long oblique links and rails; on the benchmark's designs that reach the
+//!    link rule the capsules rule out 94 % of the points the boxes leave (4,631 of 74,881 over
+//!    all 9 region points; no pair of them comes within the limit);
 //! 4. the region minimum, in pose order, visiting only the poses whose smallest distance is
 //!    below the running minimum (no other pose can change it).
 //!
@@ -153,9 +154,8 @@ fn link_at(a0: &V3, a: &V3, lambda: f64, oc: &V3, rb: [f64; 3]) -> (V3, V3) {
 
 /// Whether the pair is more than `below` apart at every rotation of point `k` (of `points`):
 /// its links' boxes there (the rail's box for a link-rail pair), failing that their capsules,
-/// tighter for long links; true where a link has no root at that point (its distances there
-/// are then never read, but set to infinity). A function, not a closure, so that it is built
-/// for the caller's vector ISA.
+/// tighter for long links; true where a link has no root at that point. The pair is then not
+/// measured there. A function, not a closure, so that it is built for the caller's vector ISA.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn pair_apart(
