@@ -471,8 +471,9 @@ pub struct RegionTables {
     /// where chain i has no root), where it kept them (`has_travel`).
     lambda: Vec<f64>,
     has_travel: bool,
-    /// `weight[k]`: how many region points point k stands for (1, or 2 for a mirror pair:
-    /// [`crate::region::MIRROR_HALF`]).
+    /// `weight[p]`: how many region poses pose p stands for, its point's weight (1, or 2 for
+    /// a mirror pair: [`crate::region::MIRROR_HALF`]); per pose, so that the census divides
+    /// nothing.
     weight: Vec<usize>,
 }
 
@@ -508,7 +509,10 @@ impl RegionTables {
             oc: vec![0.0; 3 * opad],
             lambda: vec![0.0; CHAINS * opad],
             has_travel: false,
-            weight: weights.to_vec(),
+            weight: weights
+                .iter()
+                .flat_map(|&w| std::iter::repeat_n(w, nrot))
+                .collect(),
         }
     }
 
@@ -609,13 +613,7 @@ fn census_generic<const N: usize, const TRAVEL: bool>(
                 let singular = code & code::SINGULAR != 0;
                 (PoseStatus::of_reachable(singular, in_stroke), e.eaf[j])
             };
-            acc.record_times(
-                t.weight[(p + j) / t.nrot],
-                status,
-                in_stroke,
-                e.excess[j],
-                eaf,
-            );
+            acc.record_times(t.weight[p + j], status, in_stroke, e.excess[j], eaf);
         }
         p += N;
     }

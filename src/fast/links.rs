@@ -268,8 +268,9 @@ fn links_generic<const N: usize>(
     // travels: exactly the boxes of the computed points.
     // Whether every chain has a root at (padded) pose p.
     let reachable = |lambda: &[f64], p: usize| (0..CHAINS).all(|i| !lambda[i * npad + p].is_nan());
-    let padded = |pose: usize| pose / nrot * nr + pose % nrot;
-    if !(0..npose).any(|pose| reachable(&s.lambda, padded(pose))) {
+    let any_reachable =
+        (0..points.len()).any(|k| (k * nr..k * nr + nrot).any(|p| reachable(&s.lambda, p)));
+    if !any_reachable {
         s.capsules.clear();
         out.unreachable = npose;
         return out;
@@ -404,8 +405,17 @@ fn links_generic<const N: usize>(
         }
     }
     // 4. The region minimum in pose order.
+    // Pose `pose` = k nrot + r of point k at rotation r, padded index p = k nr + r (kept
+    // without divisions).
+    let (mut next_k, mut next_r) = (0, 0);
     for pose in 0..npose {
-        let p = padded(pose);
+        let (k, r) = (next_k, next_r);
+        (next_k, next_r) = if r + 1 == nrot {
+            (k + 1, 0)
+        } else {
+            (k, r + 1)
+        };
+        let p = k * nr + r;
         if !reachable(&s.lambda, p) {
             out.record(pose, None);
             continue;
@@ -422,7 +432,6 @@ fn links_generic<const N: usize>(
         let mut c = LinkClearance::NONE;
         // The measured blocks at this pose's point, in pair order (the pairs not measured
         // there are never within the limit).
-        let (k, r) = (pose / nrot, pose % nrot);
         for (b, &(q, _)) in s.blocks.iter().enumerate().filter(|(_, (_, at))| *at == k) {
             let pair = &pairs[q];
             let e2 = s.e2[b * nr + r];
