@@ -122,7 +122,7 @@ fn kernels(c: &mut Criterion) {
     use hsm_gpu::fast::{region_links_in, region_rotations, Assessor, FlatGeometry, LinkScratch};
     use hsm_gpu::geometry::Geometry;
     use hsm_gpu::montecarlo;
-    use hsm_gpu::region::{centre_height, region_points, MIRROR_HALF};
+    use hsm_gpu::region::{centre_height, mirror_half_points};
     let base = Problem::new(Design::paper_initial());
     let poses = base.region.pose_count() as u64;
     let designs: Vec<Design> = random_designs(&base, 400, SEED)
@@ -154,8 +154,7 @@ fn kernels(c: &mut Criterion) {
             let z = g.z_limits().expect("filtered");
             let centre = hsm_gpu::math::Vec3::new(0.0, 0.0, centre_height(z, &base.region));
             // The points the engine's rule runs on: the region's mirror half.
-            let pts = region_points(centre, &base.region);
-            let half = MIRROR_HALF.map(|(k, _)| [pts[k].x, pts[k].y, pts[k].z]);
+            let half = mirror_half_points(centre, &base.region).map(|p| [p.x, p.y, p.z]);
             (FlatGeometry::from_geometry(&g), half.to_vec())
         })
         .collect();

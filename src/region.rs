@@ -51,14 +51,19 @@ pub const MIRROR_HALF: [(usize, usize); 5] = [(0, 1), (1, 2), (2, 2), (5, 2), (6
 /// with the number of region poses it stands for: the centre's orientations (1 each), then
 /// each lower vertex's (2 each).
 pub fn mirror_half_poses(centre: Vec3, spec: &RegionSpec) -> Vec<(Pose, usize)> {
-    let points = region_points(centre, spec);
-    MIRROR_HALF
-        .iter()
-        .flat_map(|&(k, times)| {
-            let p = points[k];
+    mirror_half_points(centre, spec)
+        .into_iter()
+        .zip(MIRROR_HALF)
+        .flat_map(|(p, (_, times))| {
             orientations(spec).map(move |[t, s, f]| (Pose::new(p.x, p.y, p.z, t, s, f), times))
         })
         .collect()
+}
+
+/// The [`MIRROR_HALF`] points of the region around `centre`, in its order.
+pub fn mirror_half_points(centre: Vec3, spec: &RegionSpec) -> [Vec3; 5] {
+    let points = region_points(centre, spec);
+    MIRROR_HALF.map(|(k, _)| points[k])
 }
 
 /// The region pose (index in [`Region::poses`]) of pose `h` of the mirror half (index in

@@ -263,9 +263,6 @@ fn links_generic<const N: usize>(
             }
         }
     }
-    // 2. Boxes. Rounding is monotone, so the box of fl(OC + R B'_i) over a point's rotations
-    // is fl(OC + box of R B'_i), and that of fl(A0 + lambda a) is spanned by the extreme
-    // travels: exactly the boxes of the computed points.
     // Whether every chain has a root at (padded) pose p.
     let reachable = |lambda: &[f64], p: usize| (0..CHAINS).all(|i| !lambda[i * npad + p].is_nan());
     let any_reachable =
@@ -275,6 +272,9 @@ fn links_generic<const N: usize>(
         out.unreachable = npose;
         return out;
     }
+    // 2. Boxes. Rounding is monotone, so the box of fl(OC + R B'_i) over a point's rotations
+    // is fl(OC + box of R B'_i), and that of fl(A0 + lambda a) is spanned by the extreme
+    // travels: exactly the boxes of the computed points.
     let mut lo = [[0.0; 3]; CHAINS];
     let mut hi = [[0.0; 3]; CHAINS];
     s.boxes.clear();

@@ -36,7 +36,7 @@ use crate::geometry::Geometry;
 use crate::kinematics::Pose;
 use crate::math::CHAINS;
 use crate::montecarlo::McReport;
-use crate::region::{centre_height, region_points, region_pose_of_half, MIRROR_HALF};
+use crate::region::{centre_height, mirror_half_points, region_pose_of_half, MIRROR_HALF};
 use rayon::prelude::*;
 
 pub mod exact;
@@ -481,20 +481,25 @@ impl Assessor {
     /// The region census of a design (None: no region).
     pub fn census(&mut self, d: &Design) -> Option<GeafResult> {
         let geom = Geometry::from_design(d);
-        self.census_of(&geom, false).map(|(c, _)| c)
+        let g = FlatGeometry::from_geometry(&geom);
+        self.census_of(&geom, &g, false).map(|(c, _)| c)
     }
 
     /// The census and the region's mirror half (None: no region); the tables keep the
     /// sliders' travels for the link rule where `travel`.
-    fn census_of(&mut self, geom: &Geometry, travel: bool) -> Option<(GeafResult, [V3; 5])> {
-        let points = mirror_half_points(geom, &self.base.region)?;
-        let g = FlatGeometry::from_geometry(geom);
+    fn census_of(
+        &mut self,
+        geom: &Geometry,
+        g: &FlatGeometry,
+        travel: bool,
+    ) -> Option<(GeafResult, [V3; 5])> {
+        let points = half_points_of(geom, &self.base.region)?;
         let census = if travel {
             kernel::census_keeping_travel
         } else {
             kernel::census
         };
-        Some((census(self.kernel, &g, &mut self.tables, &points), points))
+        Some((census(self.kernel, g, &mut self.tables, &points), points))
     }
 
     /// GEAF, census and constraints of a design.
@@ -504,10 +509,10 @@ impl Assessor {
         // The link rule runs only where the static constraints hold (and the workspace), so
         // only then does the census keep the travels it shares with the rule.
         let statics = static_violations(&p, &geom);
-        let census = self.census_of(&geom, statics.is_empty());
+        let g = FlatGeometry::from_geometry(&geom);
+        let census = self.census_of(&geom, &g, statics.is_empty());
         let below = p.limits.link_clearance;
         let links = || {
-            let g = FlatGeometry::from_geometry(&geom);
             census.map(|(c, points)| {
                 let half = region_links_in(
                     self.kernel,
@@ -526,11 +531,10 @@ impl Assessor {
 }
 
 /// The region points of [`MIRROR_HALF`] for a geometry (None: no region).
-fn mirror_half_points(geom: &Geometry, spec: &RegionSpec) -> Option<[V3; 5]> {
+fn half_points_of(geom: &Geometry, spec: &RegionSpec) -> Option<[V3; 5]> {
     let z = geom.z_limits()?;
     let centre = crate::math::Vec3::new(0.0, 0.0, centre_height(z, spec));
-    let points = region_points(centre, spec);
-    Some(MIRROR_HALF.map(|(k, _)| [points[k].x, points[k].y, points[k].z]))
+    Some(mirror_half_points(centre, spec).map(|p| [p.x, p.y, p.z]))
 }
 
 /// The link clearances of a whole region from those of its mirror half (the
@@ -552,7 +556,7 @@ fn whole_region_links(
 /// Region census of one design by the scalar [`eval_pose`] (the batched kernel's yardstick),
 /// over the region's mirror half as the kernel takes it ([`MIRROR_HALF`]).
 pub fn region_census(g: &FlatGeometry, p: &Problem, geom: &Geometry) -> Option<GeafResult> {
-    let points = mirror_half_points(geom, &p.region)?;
+    let points = half_points_of(geom, &p.region)?;
     let rbs: Vec<[V3; CHAINS]> = region_rotations(&p.region)
         .iter()
         .map(|r| g.bp.each_ref().map(|b| mat_vec(r, b)))
