@@ -182,12 +182,17 @@ pub struct Lane {
 
 /// One chain of [`eval_lane`]: inverse kinematics and row `I` of G.
 ///
-/// The slim form of the pose arithmetic: with |a_i| = 1 and n_i = (d - lambda a_i) / l, the
-/// cosine c_i = a_i . n_i is (a_i . d - lambda) / l = sqrt(disc) / l, so c_i^2 + 3 is
-/// disc / l^2 + 3 and the Type I test is on sqrt(disc) (no product with a_i, no |c_i|); and
-/// |n_i| = l / l = 1, so the force block's squared Frobenius norm is 6 (no sum). Both are
-/// exact up to the rounding of |a_i| and of n_i, relative ~1e-16, far inside the margins of the
-/// verdicts ([`crate::error_model::BOUND_MARGIN`]).
+/// The slim form of the pose arithmetic. With |a_i| = 1, the force row is taken unscaled,
+/// n'_i = d - lambda a_i = l n_i, with moment w'_i = (R B'_i) x n'_i = l w_i: G' = l G, so
+/// det G' = l^6 det G. The cosine c_i = a_i . n_i = (a_i . d - lambda) / l = sqrt(disc) / l, so
+/// c_i^2 + 3 = (disc + 3 l^2) / l^2, and
+///
+///   EAF = sqrt(prod (c_i^2 + 3)) / |det G| = sqrt(prod (disc_i + 3 l^2)) / |det G'|:
+///
+/// the powers of l cancel, and no row is scaled. The Type I test is on sqrt(disc) (no product
+/// with a_i, no |c_i|), and |n_i| = 1, so the force block's squared Frobenius norm is 6 (no
+/// sum). All of it is exact up to the rounding of |a_i| and of n'_i, relative ~1e-16, far
+/// inside the margins of the verdicts ([`crate::error_model::BOUND_MARGIN`]).
 #[inline(always)]
 fn chain<const I: usize>(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS], s: &mut LaneState) {
     let a = &g.a[I];
@@ -198,25 +203,25 @@ fn chain<const I: usize>(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS], s: &mut L
         oc[2] + b[2] - g.a0[I][2],
     ];
     let ad = a[0] * d[0] + a[1] * d[1] + a[2] * d[2];
-    let disc = ad * ad - (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) + g.l * g.l;
+    let l2 = g.l * g.l;
+    let disc = ad * ad - (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) + l2;
     let real = disc >= 0.0;
     s.reachable &= real;
     let root = sel(real, disc, 0.0).sqrt();
     let lambda = ad - root;
-    let e = sel(-lambda > s.excess, -lambda, s.excess);
-    let over = lambda - g.lambda_max;
-    s.excess = sel(over > e, over, e);
+    // The travel's range over the chains; the excess beyond [0, lambda_max] follows from it.
+    s.lambda_min = sel(lambda < s.lambda_min, lambda, s.lambda_min);
+    s.lambda_max = sel(lambda > s.lambda_max, lambda, s.lambda_max);
     s.lambda[I] = sel(real, lambda, f64::NAN);
-    let inv_l = 1.0 / g.l;
     let n = [
-        (d[0] - lambda * a[0]) * inv_l,
-        (d[1] - lambda * a[1]) * inv_l,
-        (d[2] - lambda * a[2]) * inv_l,
+        d[0] - lambda * a[0],
+        d[1] - lambda * a[1],
+        d[2] - lambda * a[2],
     ];
-    // c_i = root / l >= 0
+    // c_i l = root >= 0
     s.min_root = sel(root < s.min_root, root, s.min_root);
-    s.num *= disc * (inv_l * inv_l) + 3.0;
-    // n x (OC - B_i) = (R B'_i) x n
+    s.num *= disc + 3.0 * l2;
+    // n' x (OC - B_i) = (R B'_i) x n'
     let w = [
         b[1] * n[2] - b[2] * n[1],
         b[2] * n[0] - b[0] * n[2],
@@ -230,12 +235,15 @@ fn chain<const I: usize>(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS], s: &mut L
 struct LaneState {
     m: [[f64; 6]; 6],
     reachable: bool,
+    /// prod (disc_i + 3 l^2).
     num: f64,
-    /// Sum of |n_i x B_iC|^2 (the moment block, mm^2).
+    /// Sum of |n'_i x B_iC|^2 = l^2 sum |n_i x B_iC|^2 (the moment block, mm^4).
     ww: f64,
     /// Smallest sqrt(disc_i) = l |c_i|.
     min_root: f64,
-    excess: f64,
+    /// Smallest and largest slider travel.
+    lambda_min: f64,
+    lambda_max: f64,
     /// Each slider's travel (NaN where its chain has no root).
     lambda: [f64; CHAINS],
 }
@@ -257,7 +265,8 @@ pub fn eval_lane_travel(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> (Lane, 
         num: 1.0,
         ww: 0.0,
         min_root: f64::INFINITY,
-        excess: 0.0,
+        lambda_min: f64::INFINITY,
+        lambda_max: f64::NEG_INFINITY,
         lambda: [0.0; CHAINS],
     };
     // [`abs_inv_det6`] in the order that keeps the fewest values live: the top block's chains,
@@ -272,23 +281,31 @@ pub fn eval_lane_travel(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> (Lane, 
     let s3 = schur_row(d, &x, &s.m[3]);
     chain::<5>(g, oc, rb, &mut s);
     let s5 = schur_row(d, &x, &s.m[5]);
-    let (inv_det, trusted) = schur_finish(d, &[s1, s3, s5]);
+    // 1/|det G'| = d'^2 / |det S'|, trusted where the unit block's determinant d = d' / l^3 is
+    // at least PIVOT_BLOCK_MIN.
+    let (inv_det, _) = schur_finish(d, &[s1, s3, s5]);
+    let l = g.l;
+    let trusted = d.abs() >= PIVOT_BLOCK_MIN * (l * l * l);
     // The unit-free verdict on G with its moment columns divided by the platform length L:
-    // F^2 = sum |n_i|^2 + sum |w_i|^2 / L^2 = 6 + sum |w_i|^2 / L^2, 1/|det| scaled by L^3.
+    // F^2 = sum |n_i|^2 + sum |w_i|^2 / L^2 = 6 + sum |w'_i|^2 / (l^2 L^2), and
+    // 1/|det G| scaled by L^3 is l^6 L^3 / |det G'|.
     // Type I, or the lower bound on kappa far above the threshold: singular; the upper bound
     // below it: regular; neither (a pose with kappa near the threshold, rare): the lane's rows
     // go to the verdict's second tier (`eval_batch`).
     let len = g.platform_length;
     let (bound_regular, bound_singular) = bound_flags(
-        CHAINS as f64 + s.ww / (len * len),
-        inv_det * (len * len * len),
+        CHAINS as f64 + s.ww * (1.0 / (l * l * (len * len))),
+        inv_det * ((l * l) * (l * l) * (l * l) * (len * len * len)),
     );
-    let type1 = !(s.min_root >= SINGULAR_COS * g.l);
+    let type1 = !(s.min_root >= SINGULAR_COS * l);
     let singular = type1 || bound_singular;
     let undecided = !type1 && !bound_regular && !bound_singular;
     let e = s.num.sqrt() * inv_det;
     let eaf = sel(singular || !e.is_finite(), f64::INFINITY, e);
-    let in_stroke = s.excess <= 0.0;
+    let below = -s.lambda_min;
+    let above = s.lambda_max - g.lambda_max;
+    let excess = sel(above > below, above, below);
+    let in_stroke = excess <= 0.0;
     let code = (!s.reachable as u64) * code::UNREACHABLE
         + (singular as u64) * code::SINGULAR
         + (!in_stroke as u64) * code::OUT_OF_STROKE
@@ -297,7 +314,7 @@ pub fn eval_lane_travel(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> (Lane, 
     let lane = Lane {
         code,
         eaf,
-        excess: sel(s.excess > 0.0, s.excess, 0.0),
+        excess: sel(excess > 0.0, excess, 0.0),
     };
     (lane, s.lambda)
 }
@@ -394,12 +411,28 @@ pub fn eval_batch<const N: usize>(g: &FlatGeometry, b: &BatchRef<'_, N>) -> Lane
         excess: [0.0; N],
         lambda: [[0.0; N]; CHAINS],
     };
+    eval_batch_into(g, b, &mut out);
+    out
+}
+
+/// Lane j's OC and R B'_i.
+#[inline(always)]
+fn lane_inputs<const N: usize>(b: &BatchRef<'_, N>, j: usize) -> (V3, [V3; CHAINS]) {
+    let oc = [b.oc[0][j], b.oc[1][j], b.oc[2][j]];
+    let rb3 = |i: usize| [b.rb[i][0][j], b.rb[i][1][j], b.rb[i][2][j]];
+    (oc, [rb3(0), rb3(1), rb3(2), rb3(3), rb3(4), rb3(5)])
+}
+
+/// [`eval_batch`] into `out` (every field written), which a census reuses from batch to
+/// batch: no copy of the lanes' results on return.
+#[inline(always)]
+pub fn eval_batch_into<const N: usize>(
+    g: &FlatGeometry,
+    b: &BatchRef<'_, N>,
+    out: &mut LaneOut<N>,
+) {
     for j in 0..N {
-        let oc = [b.oc[0][j], b.oc[1][j], b.oc[2][j]];
-        let mut rb = [[0.0; 3]; CHAINS];
-        for (r, src) in rb.iter_mut().zip(&b.rb) {
-            *r = [src[0][j], src[1][j], src[2][j]];
-        }
+        let (oc, rb) = lane_inputs(b, j);
         let (r, lambda) = eval_lane_travel(g, &oc, &rb);
         for (dst, x) in out.lambda.iter_mut().zip(lambda) {
             dst[j] = x;
@@ -410,17 +443,20 @@ pub fn eval_batch<const N: usize>(g: &FlatGeometry, b: &BatchRef<'_, N>) -> Lane
     }
     // The rare lanes the kernel cannot finish (reachable ones only: the others are unreachable
     // whatever the determinant): an untrusted Schur determinant, recomputed by the
-    // pivoting elimination, or an open verdict, decided by the second tier.
+    // pivoting elimination, or an open verdict, decided by the second tier. One test of the
+    // whole batch first (an OR across lanes, vectorised), so that a batch without any (nearly
+    // all) takes no branch per lane.
+    let unfinished =
+        |c: u64| (c & code::UNREACHABLE == 0) & (c & (code::RECOMPUTE | code::UNDECIDED) != 0);
+    if !out.code.iter().fold(false, |any, &c| any | unfinished(c)) {
+        return;
+    }
     for j in 0..N {
         let c = out.code[j];
-        if c & code::UNREACHABLE != 0 || c & (code::RECOMPUTE | code::UNDECIDED) == 0 {
+        if !unfinished(c) {
             continue;
         }
-        let oc = [b.oc[0][j], b.oc[1][j], b.oc[2][j]];
-        let mut rb = [[0.0; 3]; CHAINS];
-        for (r, src) in rb.iter_mut().zip(&b.rb) {
-            *r = [src[0][j], src[1][j], src[2][j]];
-        }
+        let (oc, rb) = lane_inputs(b, j);
         // An open verdict needs only the lane's rows (a reachable lane always has them).
         match (c & code::RECOMPUTE == 0)
             .then(|| super::chains(g, &oc, &rb))
@@ -439,12 +475,38 @@ pub fn eval_batch<const N: usize>(g: &FlatGeometry, b: &BatchRef<'_, N>) -> Lane
             }
         }
     }
-    out
 }
 
 /// The N values of `s` from `at` on.
 #[inline(always)]
 fn run<const N: usize>(s: &[f64], at: usize) -> &[f64; N] {
+    s[at..at + N].try_into().expect("N values")
+}
+
+/// The batch of poses p.. at rotations s.. from the tables' rows.
+#[inline(always)]
+fn batch_at<'a, const N: usize>(
+    o: &[&'a [f64]; 3],
+    r: &[[&'a [f64]; 3]; CHAINS],
+    p: usize,
+    s: usize,
+) -> BatchRef<'a, N> {
+    let rb3 = |i: usize| {
+        [
+            run::<N>(r[i][0], s),
+            run::<N>(r[i][1], s),
+            run::<N>(r[i][2], s),
+        ]
+    };
+    BatchRef {
+        oc: [run::<N>(o[0], p), run::<N>(o[1], p), run::<N>(o[2], p)],
+        rb: [rb3(0), rb3(1), rb3(2), rb3(3), rb3(4), rb3(5)],
+    }
+}
+
+/// [`run`] of counts.
+#[inline(always)]
+fn run_usize<const N: usize>(s: &[usize], at: usize) -> &[usize; N] {
     s[at..at + N].try_into().expect("N values")
 }
 
@@ -472,8 +534,8 @@ pub struct RegionTables {
     lambda: Vec<f64>,
     has_travel: bool,
     /// `weight[p]`: how many region poses pose p stands for, its point's weight (1, or 2 for
-    /// a mirror pair: [`crate::region::MIRROR_HALF`]); per pose, so that the census divides
-    /// nothing.
+    /// a mirror pair: [`crate::region::MIRROR_HALF`]), 0 for padding; per pose, so that the
+    /// census divides nothing.
     weight: Vec<usize>,
 }
 
@@ -512,6 +574,7 @@ impl RegionTables {
             weight: weights
                 .iter()
                 .flat_map(|&w| std::iter::repeat_n(w, nrot))
+                .chain(std::iter::repeat_n(0, opad - npose))
                 .collect(),
         }
     }
@@ -563,8 +626,10 @@ impl RegionTables {
             let r0 = &self.rot[3 * c * stride..][..stride];
             let r1 = &self.rot[(3 * c + 1) * stride..][..stride];
             let r2 = &self.rot[(3 * c + 2) * stride..][..stride];
-            for (((x, a0), a1), a2) in row.iter_mut().zip(r0).zip(r1).zip(r2) {
-                *x = a0 * b[0] + a1 * b[1] + a2 * b[2];
+            // Indexed (a `zip` chain is calls to functions built for the baseline target).
+            let (r0, r1, r2) = (&r0[..row.len()], &r1[..row.len()], &r2[..row.len()]);
+            for r in 0..row.len() {
+                row[r] = r0[r] * b[0] + r1[r] * b[1] + r2[r] * b[2];
             }
         }
         for (c, row) in self.oc.chunks_exact_mut(self.opad).enumerate() {
@@ -581,6 +646,7 @@ impl RegionTables {
 /// The census of one design's region (GEAF as the sum of EAF in pose order, each pose counted
 /// as many times as its point's weight in the tables, then [`GeafResult::finish`]).
 #[inline(always)]
+#[allow(clippy::needless_range_loop)] // lanes indexed side by side
 fn census_generic<const N: usize, const TRAVEL: bool>(
     g: &FlatGeometry,
     t: &mut RegionTables,
@@ -588,35 +654,63 @@ fn census_generic<const N: usize, const TRAVEL: bool>(
 ) -> GeafResult {
     t.fill(&g.bp, points);
     t.has_travel = TRAVEL;
-    let mut acc = GeafResult::empty();
-    let mut p = 0;
-    while p < t.npose {
-        let s = p % t.nrot;
-        let b = BatchRef::<N> {
-            oc: std::array::from_fn(|c| run::<N>(&t.oc, c * t.opad + p)),
-            rb: std::array::from_fn(|i| {
-                std::array::from_fn(|c| run::<N>(&t.rb, (3 * i + c) * t.stride + s))
-            }),
-        };
-        let e = eval_batch(g, &b);
+    let (nrot, npose, stride, opad) = (t.nrot, t.npose, t.stride, t.opad);
+    // Each table row sliced once, so a batch's loads need one bounds check per row.
+    let oc_rows: [&[f64]; 3] = std::array::from_fn(|c| &t.oc[c * opad..][..opad]);
+    let rb_rows: [[&[f64]; 3]; CHAINS] =
+        std::array::from_fn(|i| std::array::from_fn(|c| &t.rb[(3 * i + c) * stride..][..stride]));
+    let mut e = LaneOut {
+        code: [0; N],
+        eaf: [0.0; N],
+        excess: [0.0; N],
+        lambda: [[0.0; N]; CHAINS],
+    };
+    // The census's counts per lane, summed at the end (integers and a maximum: the order does
+    // not matter), so that recording a batch takes no branch; GEAF is summed in pose order.
+    let mut unreachable = [0usize; N];
+    let mut singular = [0usize; N];
+    let mut out_of_stroke = [0usize; N];
+    let mut excess = [0.0f64; N];
+    let mut geaf = 0.0;
+    let (mut p, mut s) = (0, 0);
+    while p < npose {
+        eval_batch_into(g, &batch_at::<N>(&oc_rows, &rb_rows, p, s), &mut e);
         if TRAVEL {
             for (i, lambda) in e.lambda.iter().enumerate() {
-                t.lambda[i * t.opad + p..][..N].copy_from_slice(lambda);
+                t.lambda[i * opad + p..][..N].copy_from_slice(lambda);
             }
         }
-        for j in 0..N.min(t.npose - p) {
-            let code = e.code[j];
-            let in_stroke = code & code::OUT_OF_STROKE == 0;
-            let (status, eaf) = if code & code::UNREACHABLE != 0 {
-                (PoseStatus::Unreachable, f64::INFINITY)
-            } else {
-                let singular = code & code::SINGULAR != 0;
-                (PoseStatus::of_reachable(singular, in_stroke), e.eaf[j])
-            };
-            acc.record_times(t.weight[p + j], status, in_stroke, e.excess[j], eaf);
+        // Padding lanes (past the last pose) weigh 0.
+        let w = run_usize::<N>(&t.weight, p);
+        for j in 0..N {
+            let (c, wj) = (e.code[j], w[j]);
+            let reach = c & code::UNREACHABLE == 0;
+            let counts = |bit: u64| if reach && c & bit != 0 { wj } else { 0 };
+            unreachable[j] += if reach { 0 } else { wj };
+            singular[j] += counts(code::SINGULAR);
+            out_of_stroke[j] += counts(code::OUT_OF_STROKE);
+            let x = sel(reach, e.excess[j], 0.0);
+            excess[j] = sel(x > excess[j], x, excess[j]);
+        }
+        for j in 0..N {
+            let eaf = sel(e.code[j] & code::UNREACHABLE != 0, f64::INFINITY, e.eaf[j]);
+            // + 0.0 for a padding lane leaves the sum as it is (it is never -0.0).
+            geaf += sel(w[j] > 0, w[j] as f64 * eaf, 0.0);
         }
         p += N;
+        s += N;
+        while s >= nrot {
+            s -= nrot;
+        }
     }
+    let acc = GeafResult {
+        geaf,
+        poses: t.weight.iter().sum(),
+        unreachable: unreachable.iter().sum(),
+        out_of_stroke: out_of_stroke.iter().sum(),
+        singular: singular.iter().sum(),
+        stroke_excess: excess.iter().fold(0.0, |m, &x| sel(x > m, x, m)),
+    };
     acc.finish()
 }
 
