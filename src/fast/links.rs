@@ -210,17 +210,16 @@ fn links_generic<const N: usize>(
     let rails = Rails::new(&g.a0, &g.a, g.lambda_max);
     let nr = nrot.next_multiple_of(LANES);
     let npad = nr * points.len();
-    s.rb.resize(3 * CHAINS * nr, 0.0);
+    // R B'_i at every (padded) rotation: the census's rows in place where it ran (the same
+    // arithmetic, `mat_vec`, so the same values; its padding repeats the first rotations, as
+    // here), else computed into the scratch space.
     if let Some(t) = census {
         assert!(
             t.rotations() == nrot && t.poses() == npose,
             "the census tables of another region"
         );
-        // The census's R B'_i: the same arithmetic (`mat_vec`), so the same values.
-        for (e, row) in s.rb.chunks_exact_mut(nr).enumerate() {
-            row.copy_from_slice(&t.rotated_joints(e / 3, e % 3)[..nr]);
-        }
     } else {
+        s.rb.resize(3 * CHAINS * nr, 0.0);
         for r in 0..nr {
             let rot = &rotations[r % nrot];
             for (i, bp) in g.bp.iter().enumerate() {
@@ -230,23 +229,39 @@ fn links_generic<const N: usize>(
             }
         }
     }
+    let rb_rows = |i: usize| -> [&[f64]; 3] {
+        match census {
+            Some(t) => [0, 1, 2].map(|c| &t.rotated_joints(i, c)[..nr]),
+            None => rows3(&s.rb, 3 * i * nr, nr),
+        }
+    };
+    let rb_all: [[&[f64]; 3]; CHAINS] = [
+        rb_rows(0),
+        rb_rows(1),
+        rb_rows(2),
+        rb_rows(3),
+        rb_rows(4),
+        rb_rows(5),
+    ];
     // 1. Inverse kinematics (B_i - A0_i as (OC + R B'_i) - A0_i, as in the census kernel).
     s.lambda.resize(CHAINS * npad, 0.0);
     let l2 = g.l * g.l;
-    for i in 0..CHAINS {
+    for (i, &[rx, ry, rz]) in rb_all.iter().enumerate() {
         let (a, a0) = (&g.a[i], &g.a0[i]);
-        let [rx, ry, rz] = rows3(&s.rb, 3 * i * nr, nr);
         for (k, oc) in points.iter().enumerate() {
             let lam = &mut s.lambda[i * npad + k * nr..][..nr];
             if let Some(t) = census {
                 // The census's travels: the same arithmetic, so the same values. Padding
-                // rotations repeat the first ones.
-                lam[..nrot].copy_from_slice(t.travel(i, k));
-                let mut r = nrot;
-                while r < nr {
-                    let n = (nr - r).min(nrot);
-                    lam.copy_within(..n, r);
-                    r += n;
+                // rotations get none (NaN: no range, box or distance reads them). Copied by a
+                // select, which LLVM does not turn into a call to `memcpy` (a call per copy
+                // of a few values cost about 3 % of the fast engine).
+                let travel = t.travel(i, k);
+                for r in 0..nr {
+                    lam[r] = if r < nrot {
+                        travel[r.min(nrot - 1)]
+                    } else {
+                        f64::NAN
+                    };
                 }
                 continue;
             }
@@ -286,7 +301,7 @@ fn links_generic<const N: usize>(
         // Rotations beyond nrot repeat the first ones. (No `std::array::from_fn` in this
         // function: its closures are compiled apart, for the baseline target, not for the
         // build's vector ISA.)
-        let [rx, ry, rz] = rows3(&s.rb, 3 * i * nr, nr);
+        let [rx, ry, rz] = rb_all[i];
         let rbox = [range(rx), range(ry), range(rz)];
         let rb0: V3 = [rx[r0], ry[r0], rz[r0]];
         // The largest displacement: the square root of the largest square (the rounded square
@@ -359,9 +374,9 @@ fn links_generic<const N: usize>(
         k.clear();
         k.resize(npad, f64::INFINITY);
     }
-    let (lambda, rb) = (&s.lambda, &s.rb);
+    let lambda = &s.lambda;
     let chain = |i: usize| {
-        let rbi = rows3(rb, 3 * i * nr, nr);
+        let rbi = rb_all[i];
         (&g.a0[i], &g.a[i], &lambda[i * npad..][..npad], rbi)
     };
     for (q, pair) in pairs.iter().enumerate() {
