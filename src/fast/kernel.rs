@@ -643,8 +643,10 @@ impl RegionTables {
     }
 }
 
-/// The census of one design's region (GEAF as the sum of EAF in pose order, each pose counted
-/// as many times as its point's weight in the tables, then [`GeafResult::finish`]).
+/// The census of one design's region: GEAF as the sum of EAF, each pose counted as many times
+/// as its point's weight in the tables, then [`GeafResult::finish`]. Pose q is summed into
+/// partial sum q % N, and the N partial sums in order at the end (one sum in pose order is a
+/// chain of dependent additions; the partial sums made the census about 3 % faster).
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // lanes indexed side by side
 fn census_generic<const N: usize, const TRAVEL: bool>(
@@ -666,12 +668,12 @@ fn census_generic<const N: usize, const TRAVEL: bool>(
         lambda: [[0.0; N]; CHAINS],
     };
     // The census's counts per lane, summed at the end (integers and a maximum: the order does
-    // not matter), so that recording a batch takes no branch; GEAF is summed in pose order.
+    // not matter), so that recording a batch takes no branch.
     let mut unreachable = [0usize; N];
     let mut singular = [0usize; N];
     let mut out_of_stroke = [0usize; N];
     let mut excess = [0.0f64; N];
-    let mut geaf = 0.0;
+    let mut geaf_lane = [0.0f64; N];
     let (mut p, mut s) = (0, 0);
     while p < npose {
         eval_batch_into(g, &batch_at::<N>(&oc_rows, &rb_rows, p, s), &mut e);
@@ -695,13 +697,17 @@ fn census_generic<const N: usize, const TRAVEL: bool>(
         for j in 0..N {
             let eaf = sel(e.code[j] & code::UNREACHABLE != 0, f64::INFINITY, e.eaf[j]);
             // + 0.0 for a padding lane leaves the sum as it is (it is never -0.0).
-            geaf += sel(w[j] > 0, w[j] as f64 * eaf, 0.0);
+            geaf_lane[j] += sel(w[j] > 0, w[j] as f64 * eaf, 0.0);
         }
         p += N;
         s += N;
         while s >= nrot {
             s -= nrot;
         }
+    }
+    let mut geaf = 0.0;
+    for x in geaf_lane {
+        geaf += x;
     }
     let acc = GeafResult {
         geaf,

@@ -554,7 +554,8 @@ fn whole_region_links(
 }
 
 /// Region census of one design by the scalar [`eval_pose`] (the batched kernel's yardstick),
-/// over the region's mirror half as the kernel takes it ([`MIRROR_HALF`]).
+/// over the region's mirror half as the kernel takes it ([`MIRROR_HALF`]), its EAF summed in
+/// the kernel's order.
 pub fn region_census(g: &FlatGeometry, p: &Problem, geom: &Geometry) -> Option<GeafResult> {
     let points = half_points_of(geom, &p.region)?;
     let rbs: Vec<[V3; CHAINS]> = region_rotations(&p.region)
@@ -562,11 +563,21 @@ pub fn region_census(g: &FlatGeometry, p: &Problem, geom: &Geometry) -> Option<G
         .map(|r| g.bp.each_ref().map(|b| mat_vec(r, b)))
         .collect();
     let mut acc = GeafResult::empty();
+    // EAF summed as the kernel sums it: pose q into partial sum q % LANES, then the partial
+    // sums in order.
+    let mut sums = [0.0; LANES];
+    let mut q = 0;
     for (oc, (_, times)) in points.iter().zip(MIRROR_HALF) {
         for rb in &rbs {
             let e = eval_pose(g, oc, rb);
             acc.record_times(times, e.status, e.in_stroke, e.stroke_excess, e.eaf);
+            sums[q % LANES] += times as f64 * e.eaf;
+            q += 1;
         }
+    }
+    acc.geaf = 0.0;
+    for x in sums {
+        acc.geaf += x;
     }
     Some(acc.finish())
 }
