@@ -12,14 +12,48 @@
 //! The same code is compiled three times: portable (the baseline target, SSE2 on x86-64), and
 //! with AVX2+FMA or AVX-512 enabled through `#[target_feature]`, chosen at run time by
 //! [`Kernel::detect`]. Rust never contracts `a * b + c` into a fused multiply-add or reorders
-//! floating-point operations, so all builds give bit-identical results, equal to the scalar
-//! [`super::eval_pose`]. (Fused multiply-adds in this kernel would make the AVX-512 build about
-//! 6-10 % faster, measured, at the price of results that depend on the CPU.)
+//! floating-point operations. The kernel asks for its fused multiply-adds explicitly
+//! ([`fused`], `f64::mul_add`), in every build: a fused multiply-add is exactly rounded,
+//! so all builds still give bit-identical results, equal to the scalar [`super::eval_pose`]. The
+//! AVX2 and AVX-512 builds (and aarch64) do them in one instruction, which made the census about
+//! 11 % faster on the AVX-512 build; the x86-64 baseline has no such instruction and calls the C
+//! library's `fma` for each (correct on every CPU, but the portable census takes about 6 times
+//! as long: 58 us a design here against 9 us unfused). Only CPUs without AVX2 and FMA (x86-64
+//! before 2013) run that build; the price is paid so that a design gives the same numbers on
+//! every CPU.
 
 use super::{cross, dot, FlatGeometry, PoseEval, V3};
 use crate::accuracy::{GeafResult, PoseStatus};
 use crate::error_model::{bound_flags, SINGULAR_COS};
 use crate::math::CHAINS;
+
+/// a * b + c with one rounding (`f64::mul_add`), as the kernel and the link rule's inverse
+/// kinematics take their multiply-adds: one instruction where the build has FMA, a call to
+/// the C library's `fma` on the x86-64 baseline; the same value either way.
+#[inline(always)]
+pub fn fused(a: f64, b: f64, c: f64) -> f64 {
+    a.mul_add(b, c)
+}
+
+/// a * b + c, fused where `FUSED` ([`fused`]), else with two roundings.
+#[inline(always)]
+fn madd<const FUSED: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if FUSED {
+        fused(a, b, c)
+    } else {
+        a * b + c
+    }
+}
+
+/// a_i . d and the discriminant (a_i . d)^2 - |d|^2 + l^2 of a chain's loop equation (`l2`:
+/// l^2), in fused multiply-adds: the census kernel's arithmetic, which the link rule repeats
+/// where it solves the chains itself, so that both find the same travels bit for bit.
+#[inline(always)]
+pub fn loop_discriminant(a: &V3, d: &V3, l2: f64) -> (f64, f64) {
+    let ad = fused(a[2], d[2], fused(a[1], d[1], a[0] * d[0]));
+    let dd = fused(d[2], d[2], fused(d[1], d[1], d[0] * d[0]));
+    (ad, fused(ad, ad, l2 - dd))
+}
 
 /// Poses per batch: 8 f64 fill one AVX-512 register (two AVX2 ones), and 8 independent
 /// eliminations hide the latency of the divisions.
@@ -53,9 +87,11 @@ pub struct SchurTop {
     pub x: [[f64; 3]; 3],
 }
 
-/// [`SchurTop`] of the rows `r0`, `r2`, `r4` (chains 0, 2, 4).
+/// [`SchurTop`] of the rows `r0`, `r2`, `r4` (chains 0, 2, 4), its multiply-adds fused where
+/// `FUSED` (the census kernel: [`fused`]) or not (the fallbacks, built for the baseline target,
+/// where a fused multiply-add is a library call).
 #[inline(always)]
-pub fn schur_top(r0: &[f64; 6], r2: &[f64; 6], r4: &[f64; 6]) -> SchurTop {
+pub fn schur_top<const FUSED: bool>(r0: &[f64; 6], r2: &[f64; 6], r4: &[f64; 6]) -> SchurTop {
     let (a0, a1, a2) = (
         [r0[0], r0[1], r0[2]],
         [r2[0], r2[1], r2[2]],
@@ -65,16 +101,25 @@ pub fn schur_top(r0: &[f64; 6], r2: &[f64; 6], r4: &[f64; 6]) -> SchurTop {
     let d = dot(&a0, &adj[0]);
     let x = std::array::from_fn(|j| {
         std::array::from_fn(|c| {
-            adj[0][j] * r0[3 + c] + adj[1][j] * r2[3 + c] + adj[2][j] * r4[3 + c]
+            let x = adj[0][j] * r0[3 + c];
+            madd::<FUSED>(adj[2][j], r4[3 + c], madd::<FUSED>(adj[1][j], r2[3 + c], x))
         })
     });
     SchurTop { d, adj, x }
 }
 
-/// One row of the scaled Schur complement S = d D - C X for the row `r` of chain 1, 3 or 5.
+/// One row of the scaled Schur complement S = d D - C X for the row `r` of chain 1, 3 or 5
+/// (`FUSED` as for [`schur_top`]).
 #[inline(always)]
-pub fn schur_row(d: f64, x: &[[f64; 3]; 3], r: &[f64; 6]) -> V3 {
-    std::array::from_fn(|c| d * r[3 + c] - (r[0] * x[0][c] + r[1] * x[1][c] + r[2] * x[2][c]))
+pub fn schur_row<const FUSED: bool>(d: f64, x: &[[f64; 3]; 3], r: &[f64; 6]) -> V3 {
+    std::array::from_fn(|c| {
+        if FUSED {
+            let t = fused(-r[0], x[0][c], d * r[3 + c]);
+            fused(-r[2], x[2][c], fused(-r[1], x[1][c], t))
+        } else {
+            d * r[3 + c] - (r[0] * x[0][c] + r[1] * x[1][c] + r[2] * x[2][c])
+        }
+    })
 }
 
 /// 1/|det G| of the rows of G by the Schur complement of the force block of chains 0, 2 and
@@ -97,8 +142,8 @@ pub fn abs_inv_det6(m: &[[f64; 6]; 6]) -> (f64, bool) {
 /// The top block and the rows of S of the rows of G.
 #[inline(always)]
 fn schur_blocks(m: &[[f64; 6]; 6]) -> (SchurTop, [V3; 3]) {
-    let top = schur_top(&m[0], &m[2], &m[4]);
-    let s = [1, 3, 5].map(|i| schur_row(top.d, &top.x, &m[i]));
+    let top = schur_top::<false>(&m[0], &m[2], &m[4]);
+    let s = [1, 3, 5].map(|i| schur_row::<false>(top.d, &top.x, &m[i]));
     (top, s)
 }
 
@@ -202,9 +247,8 @@ fn chain<const I: usize>(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS], s: &mut L
         oc[1] + b[1] - g.a0[I][1],
         oc[2] + b[2] - g.a0[I][2],
     ];
-    let ad = a[0] * d[0] + a[1] * d[1] + a[2] * d[2];
     let l2 = g.l * g.l;
-    let disc = ad * ad - (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) + l2;
+    let (ad, disc) = loop_discriminant(a, &d, l2);
     let real = disc >= 0.0;
     s.reachable &= real;
     let root = sel(real, disc, 0.0).sqrt();
@@ -214,20 +258,20 @@ fn chain<const I: usize>(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS], s: &mut L
     s.lambda_max = sel(lambda > s.lambda_max, lambda, s.lambda_max);
     s.lambda[I] = sel(real, lambda, f64::NAN);
     let n = [
-        d[0] - lambda * a[0],
-        d[1] - lambda * a[1],
-        d[2] - lambda * a[2],
+        fused(-lambda, a[0], d[0]),
+        fused(-lambda, a[1], d[1]),
+        fused(-lambda, a[2], d[2]),
     ];
     // c_i l = root >= 0
     s.min_root = sel(root < s.min_root, root, s.min_root);
     s.num *= disc + 3.0 * l2;
     // n' x (OC - B_i) = (R B'_i) x n'
     let w = [
-        b[1] * n[2] - b[2] * n[1],
-        b[2] * n[0] - b[0] * n[2],
-        b[0] * n[1] - b[1] * n[0],
+        fused(b[1], n[2], -(b[2] * n[1])),
+        fused(b[2], n[0], -(b[0] * n[2])),
+        fused(b[0], n[1], -(b[1] * n[0])),
     ];
-    s.ww += w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
+    s.ww = fused(w[2], w[2], fused(w[1], w[1], fused(w[0], w[0], s.ww)));
     s.m[I] = [n[0], n[1], n[2], w[0], w[1], w[2]];
 }
 
@@ -274,13 +318,13 @@ pub fn eval_lane_travel(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> (Lane, 
     chain::<0>(g, oc, rb, &mut s);
     chain::<2>(g, oc, rb, &mut s);
     chain::<4>(g, oc, rb, &mut s);
-    let SchurTop { d, x, .. } = schur_top(&s.m[0], &s.m[2], &s.m[4]);
+    let SchurTop { d, x, .. } = schur_top::<true>(&s.m[0], &s.m[2], &s.m[4]);
     chain::<1>(g, oc, rb, &mut s);
-    let s1 = schur_row(d, &x, &s.m[1]);
+    let s1 = schur_row::<true>(d, &x, &s.m[1]);
     chain::<3>(g, oc, rb, &mut s);
-    let s3 = schur_row(d, &x, &s.m[3]);
+    let s3 = schur_row::<true>(d, &x, &s.m[3]);
     chain::<5>(g, oc, rb, &mut s);
-    let s5 = schur_row(d, &x, &s.m[5]);
+    let s5 = schur_row::<true>(d, &x, &s.m[5]);
     // 1/|det G'| = d'^2 / |det S'|, trusted where the unit block's determinant d = d' / l^3 is
     // at least PIVOT_BLOCK_MIN.
     let (inv_det, _) = schur_finish(d, &[s1, s3, s5]);

@@ -30,7 +30,7 @@
 //! [`Rails::pairs`], the limit itself (chains 0, 0) where nothing comes closer. The kernel
 //! builds give bit-identical results (no fused multiply-adds; tested).
 
-use super::kernel::{Kernel, RegionTables, LANES};
+use super::kernel::{loop_discriminant, Kernel, RegionTables, LANES};
 use super::{mat_vec, FlatGeometry, V3};
 use crate::collision::{
     boxes_apart, distance2_known_lengths, inverse_length2, Clearance, LinkClearance, LinkPair,
@@ -271,8 +271,7 @@ fn links_generic<const N: usize>(
                     oc[1] + ry[r] - a0[1],
                     oc[2] + rz[r] - a0[2],
                 ];
-                let ad = a[0] * d[0] + a[1] * d[1] + a[2] * d[2];
-                let disc = ad * ad - (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) + l2;
+                let (ad, disc) = loop_discriminant(a, &d, l2);
                 let real = disc >= 0.0;
                 lam[r] = if real { ad - disc.sqrt() } else { f64::NAN };
             }

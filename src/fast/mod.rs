@@ -432,10 +432,12 @@ impl FlatPose {
         }
     }
 
-    #[inline(always)]
-    fn eval(&self, g: &FlatGeometry) -> PoseEval {
-        let rb = g.bp.each_ref().map(|b| mat_vec(&self.r, b));
-        eval_pose(g, &self.oc, &rb)
+    /// EAF at this pose by the given kernel build (a batch with one pose: the build's fused
+    /// multiply-adds are instructions, where [`eval_pose`] would call the C library's `fma`).
+    fn eval(&self, kernel: Kernel, g: &FlatGeometry) -> PoseEval {
+        let mut out = [UNREACHABLE];
+        kernel::eval_poses(kernel, g, &[(self.oc, self.r)], &mut out);
+        out[0]
     }
 }
 
@@ -675,7 +677,7 @@ impl Engine for FastEngine {
                 .par_iter()
                 .zip(poses.par_iter())
                 .with_min_len(256)
-                .map(|(d, p)| to_value(FlatPose::new(p).eval(&FlatGeometry::new(d))))
+                .map(|(d, p)| to_value(FlatPose::new(p).eval(self.kernel, &FlatGeometry::new(d))))
                 .collect()
         }))
     }
