@@ -613,7 +613,9 @@ impl RegionTables {
             rot,
             rb: vec![0.0; 3 * CHAINS * stride],
             oc: vec![0.0; 3 * opad],
-            lambda: vec![0.0; CHAINS * opad],
+            // LANES more, so that a point's run of whole batches is in bounds
+            // (`travel_run`).
+            lambda: vec![0.0; CHAINS * opad + LANES],
             has_travel: false,
             weight: weights
                 .iter()
@@ -631,8 +633,18 @@ impl RegionTables {
     /// # Panics
     /// If the last census did not keep them ([`RegionTables::has_travel`]).
     pub fn travel(&self, i: usize, k: usize) -> &[f64] {
+        &self.travel_run(i, k)[..self.nrot]
+    }
+
+    /// [`RegionTables::travel`] and the values that follow it in the table up to whole
+    /// batches (nrot rounded up to a multiple of [`LANES`]; those past nrot are not this
+    /// point's), for copies in whole vectors.
+    ///
+    /// # Panics
+    /// If the last census did not keep them ([`RegionTables::has_travel`]).
+    pub fn travel_run(&self, i: usize, k: usize) -> &[f64] {
         assert!(self.has_travel, "the last census kept no travels");
-        &self.lambda[i * self.opad + k * self.nrot..][..self.nrot]
+        &self.lambda[i * self.opad + k * self.nrot..][..self.nrot.next_multiple_of(LANES)]
     }
 
     /// Component c of R_r B'_i at every rotation r of the last [`RegionTables::fill`], then

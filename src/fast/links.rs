@@ -252,16 +252,16 @@ fn links_generic<const N: usize>(
             let lam = &mut s.lambda[i * npad + k * nr..][..nr];
             if let Some(t) = census {
                 // The census's travels: the same arithmetic, so the same values. Padding
-                // rotations get none (NaN: no range, box or distance reads them). Copied by a
-                // select, which LLVM does not turn into a call to `memcpy` (a call per copy
-                // of a few values cost about 3 % of the fast engine).
-                let travel = t.travel(i, k);
-                for r in 0..nr {
-                    lam[r] = if r < nrot {
-                        travel[r.min(nrot - 1)]
-                    } else {
-                        f64::NAN
-                    };
+                // rotations get none (NaN: no range, box or distance reads them). Copied in
+                // whole vectors of fixed size, which LLVM does not turn into calls to
+                // `memcpy` (a call per copy of a few values cost about 3 % of the engine).
+                let run = t.travel_run(i, k);
+                for c in 0..nr / LANES {
+                    let v: [f64; LANES] = run[c * LANES..][..LANES].try_into().expect("LANES");
+                    lam[c * LANES..][..LANES].copy_from_slice(&v);
+                }
+                for x in &mut lam[nrot..] {
+                    *x = f64::NAN;
                 }
                 continue;
             }
