@@ -16,9 +16,10 @@
 //! ([`fused`], `f64::mul_add`), in every build: a fused multiply-add is exactly rounded,
 //! so all builds still give bit-identical results, equal to the scalar [`super::eval_pose`]. The
 //! AVX2 and AVX-512 builds (and aarch64) do them in one instruction, which made the census about
-//! 11 % faster on the AVX-512 build; the x86-64 baseline has no such instruction and calls the C
-//! library's `fma` for each (correct on every CPU, but the portable census takes about 6 times
-//! as long: 58 us a design here against 9 us unfused). Only CPUs without AVX2 and FMA (x86-64
+//! 11 % faster on the AVX-512 build; the x86-64 baseline has no such instruction and calls the
+//! math library's `fma` for each (Rust's compiler-builtins: the FMA instruction where the CPU
+//! has it, exact software arithmetic where not), so the portable census takes about 6 times as
+//! long: 58 us a design here against 9 us unfused. Only CPUs without AVX2 and FMA (x86-64
 //! before 2013) run that build; the price is paid so that a design gives the same numbers on
 //! every CPU.
 
@@ -29,7 +30,7 @@ use crate::math::CHAINS;
 
 /// a * b + c with one rounding (`f64::mul_add`), as the kernel and the link rule's inverse
 /// kinematics take their multiply-adds: one instruction where the build has FMA, a call to
-/// the C library's `fma` on the x86-64 baseline; the same value either way.
+/// the math library's `fma` on the x86-64 baseline; the same value either way.
 #[inline(always)]
 pub fn fused(a: f64, b: f64, c: f64) -> f64 {
     a.mul_add(b, c)

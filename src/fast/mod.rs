@@ -433,7 +433,7 @@ impl FlatPose {
     }
 
     /// EAF at this pose by the given kernel build (a batch with one pose: the build's fused
-    /// multiply-adds are instructions, where [`eval_pose`] would call the C library's `fma`).
+    /// multiply-adds are instructions, where [`eval_pose`] would call the math library's `fma`).
     fn eval(&self, kernel: Kernel, g: &FlatGeometry) -> PoseEval {
         let mut out = [UNREACHABLE];
         kernel::eval_poses(kernel, g, &[(self.oc, self.r)], &mut out);
