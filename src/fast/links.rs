@@ -28,7 +28,9 @@
 //! Step 4 keeps the result of measuring every pose in turn ([`Rails::link_clearance`] with the
 //! running minimum as the limit): the first pose of a tie, at a pose the first pair of
 //! [`Rails::pairs`], the limit itself (chains 0, 0) where nothing comes closer. The kernel
-//! builds give bit-identical results (no fused multiply-adds; tested).
+//! builds give bit-identical results (tested): the distances have no fused multiply-adds, and
+//! the inverse kinematics fuses its own in every build, as the census does
+//! ([`super::kernel::loop_discriminant`]).
 
 use super::kernel::{loop_discriminant, Kernel, RegionTables, LANES};
 use super::{mat_vec, FlatGeometry, V3};
