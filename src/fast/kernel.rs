@@ -524,7 +524,7 @@ pub fn eval_batch_into<const N: usize>(
 
 /// The N values of `s` from `at` on.
 #[inline(always)]
-fn run<const N: usize>(s: &[f64], at: usize) -> &[f64; N] {
+fn run<T, const N: usize>(s: &[T], at: usize) -> &[T; N] {
     s[at..at + N].try_into().expect("N values")
 }
 
@@ -538,21 +538,19 @@ fn batch_at<'a, const N: usize>(
 ) -> BatchRef<'a, N> {
     let rb3 = |i: usize| {
         [
-            run::<N>(r[i][0], s),
-            run::<N>(r[i][1], s),
-            run::<N>(r[i][2], s),
+            run::<_, N>(r[i][0], s),
+            run::<_, N>(r[i][1], s),
+            run::<_, N>(r[i][2], s),
         ]
     };
     BatchRef {
-        oc: [run::<N>(o[0], p), run::<N>(o[1], p), run::<N>(o[2], p)],
+        oc: [
+            run::<_, N>(o[0], p),
+            run::<_, N>(o[1], p),
+            run::<_, N>(o[2], p),
+        ],
         rb: [rb3(0), rb3(1), rb3(2), rb3(3), rb3(4), rb3(5)],
     }
-}
-
-/// [`run`] of counts.
-#[inline(always)]
-fn run_usize<const N: usize>(s: &[usize], at: usize) -> &[usize; N] {
-    s[at..at + N].try_into().expect("N values")
 }
 
 /// The region poses of one design laid out for the kernel: OC per pose and R B'_i per
@@ -740,7 +738,7 @@ fn census_generic<const N: usize, const TRAVEL: bool>(
             }
         }
         // Padding lanes (past the last pose) weigh 0.
-        let w = run_usize::<N>(&t.weight, p);
+        let w = run::<_, N>(&t.weight, p);
         for j in 0..N {
             let (c, wj) = (e.code[j], w[j]);
             let reach = c & code::UNREACHABLE == 0;

@@ -233,7 +233,11 @@ fn links_generic<const N: usize>(
     }
     let rb_rows = |i: usize| -> [&[f64]; 3] {
         match census {
-            Some(t) => [0, 1, 2].map(|c| &t.rotated_joints(i, c)[..nr]),
+            Some(t) => [
+                &t.rotated_joints(i, 0)[..nr],
+                &t.rotated_joints(i, 1)[..nr],
+                &t.rotated_joints(i, 2)[..nr],
+            ],
             None => rows3(&s.rb, 3 * i * nr, nr),
         }
     };
