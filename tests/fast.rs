@@ -607,6 +607,7 @@ fn region_links_equal_the_reference_below_the_limit() {
                 );
             }
             assert_eq!(got.unreachable, want.unreachable, "design {n}");
+            let first_reachable = region.poses.iter().position(|p| inverse(&g, p).is_ok());
             let pose_distance = |pose: usize, c: &Clearance, rail: bool| {
                 let sol = inverse(&g, &region.poses[pose]).expect("a reachable pose");
                 let (i, j) = (c.first, c.second);
@@ -649,6 +650,13 @@ fn region_links_equal_the_reference_below_the_limit() {
                 } else {
                     limit_seen += 1;
                     assert_eq!(y.distance, below, "design {n}, {what}: reference {x:?}");
+                    // The limit is what the first reachable pose measures, and no later pose
+                    // comes closer.
+                    assert_eq!(
+                        Some(pose),
+                        first_reachable,
+                        "design {n}, limit {below}, {what}: the limit at pose {pose}"
+                    );
                 }
             }
         }

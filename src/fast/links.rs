@@ -23,7 +23,9 @@
 //!    link rule the capsules rule out 94 % of the points the boxes leave (4,631 of 74,881 over
 //!    all 9 region points; no pair of them comes within the limit);
 //! 4. the region minimum, in pose order, visiting only the poses whose smallest distance is
-//!    below the running minimum (no other pose can change it).
+//!    below the running minimum (no other pose can change it); where no pair was measured at
+//!    any point (most designs), the limit at the first reachable pose, with no walk
+//!    ([`limit_only`]: the walk took about a fifth of the rule).
 //!
 //! Step 4 keeps the result of measuring every pose in turn ([`Rails::link_clearance`] with the
 //! running minimum as the limit): the first pose of a tie, at a pose the first pair of
@@ -425,6 +427,9 @@ fn links_generic<const N: usize>(
         }
     }
     // 4. The region minimum in pose order.
+    if s.blocks.is_empty() {
+        return limit_only(&s.lambda, npad, nr, nrot, points.len(), below);
+    }
     // Pose `pose` = k nrot + r of point k at rotation r, padded index p = k nr + r (kept
     // without divisions).
     let (mut next_k, mut next_r) = (0, 0);
@@ -474,6 +479,50 @@ fn links_generic<const N: usize>(
         c.link_link.distance = best[1].sqrt();
         out.record(pose, Some(&c));
     }
+    out
+}
+
+/// Step 4 where no pair was measured at any point (no pair comes within the limit anywhere:
+/// nearly every design): what the pose-order walk gives then, without its per-pose tests.
+/// The first reachable pose records the limit (as the walk measures it there, the square
+/// root of its square) for both kinds of pair, no later pose can change it, and the
+/// unreachable poses are counted. `lambda` and the indices as in [`links_generic`].
+#[inline(always)]
+fn limit_only(
+    lambda: &[f64],
+    npad: usize,
+    nr: usize,
+    nrot: usize,
+    points: usize,
+    below: f64,
+) -> RegionLinkClearance {
+    let mut out = RegionLinkClearance::NONE;
+    let rows: [&[f64]; CHAINS] = [0, 1, 2, 3, 4, 5].map(|i| &lambda[i * npad..][..npad]);
+    let mut first = None;
+    let mut unreachable = 0;
+    for k in 0..points {
+        let at = k * nr;
+        for r in 0..nrot {
+            let p = at + r;
+            // No short cut: six compares and ORs, which the loop vectorises.
+            let mut none = false;
+            for row in &rows {
+                none |= row[p].is_nan();
+            }
+            unreachable += usize::from(none);
+            if !none && first.is_none() {
+                first = Some(k * nrot + r);
+            }
+        }
+    }
+    if let Some(pose) = first {
+        let limit = (below * below).sqrt();
+        let mut c = LinkClearance::NONE;
+        c.link_rail.distance = limit;
+        c.link_link.distance = limit;
+        out.record(pose, Some(&c));
+    }
+    out.unreachable = unreachable;
     out
 }
 
