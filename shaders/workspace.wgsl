@@ -188,7 +188,7 @@ fn point_code(idx: vec3<real>) -> u32 {
     }
     let det_s = abs(det);
     let q = frob2 * frob2 * frob2 / det_s;
-    let kappa_err = 6.0 * (q / WS_AM_GM) * delta;
+    let kappa_err = 6.0 * (q / WS_KAPPA_DIVISOR) * delta;
     // |c_i| = |a_i . n_i| is within 2 delta of the exact one (|a_i| = |n_i| = 1).
     let low_cos = min_c + 2.0 * delta < COS_SINGULAR;
     let cos_ok = min_c >= COS_REGULAR + 2.0 * delta && min_c >= COS_SINGULAR + 2.0 * delta;

@@ -106,20 +106,31 @@ pub enum BoundVerdict {
     Undecided,
 }
 
+/// The divisor of the upper bound on the condition number of a 6x6 matrix from its squared
+/// Frobenius norm F^2 and its determinant: `kappa <= F^6 / (108 |det|)`.
+///
+/// With the singular values sigma_1 >= ... >= sigma_6 and |det| = sigma_1 ... sigma_6,
+/// kappa = sigma_1 / sigma_6 = sigma_1^2 sigma_2 sigma_3 sigma_4 sigma_5 / |det|. With
+/// x_k = sigma_k^2, the numerator x_1 (x_2 x_3 x_4 x_5)^(1/2) under x_1 + ... + x_5 <= F^2 is
+/// largest (weighted AM-GM, weights 1, 1/2, 1/2, 1/2, 1/2) at x_1 = F^2 / 3 and
+/// x_2 = ... = x_5 = F^2 / 6, where it is F^6 / (3 * 36). The bound is attained there (with
+/// sigma_6 -> 0), so no smaller divisor holds for every matrix. (Until 2026-12-15 the engines
+/// took 5^(5/2) = 55.9, from sigma_1 <= F and sigma_1 ... sigma_5 <= (F^2 / 5)^(5/2) apart:
+/// a bound about twice as loose, which left 1.7 times as many poses to the second tier.)
+pub const KAPPA_UPPER_DIVISOR: Real = 108.0;
+
 /// Bounds on kappa of a 6x6 matrix from its squared Frobenius norm `frob2` = F^2 and
 /// `inv_abs_det` = 1/|det|:
-/// `F / (sqrt(6) |det|^(1/6)) <= kappa <= F^6 / (5^(5/2) |det|)`.
-/// Below: sigma_max >= F / sqrt 6 and sigma_min <= |det|^(1/6). Above: sigma_max <= F, and
-/// sigma_min = |det| / (sigma_1 ... sigma_5) with sigma_1 ... sigma_5 <= (F^2 / 5)^(5/2) (AM-GM
-/// on the five largest squared singular values, whose sum is at most F^2). Regular when the
-/// upper bound is <= KAPPA_SINGULAR / BOUND_MARGIN, singular when the lower one is >
-/// KAPPA_SINGULAR * BOUND_MARGIN (compared as sixth powers: no roots), undecided otherwise
-/// (NaN included). Both are branch-free comparisons, so the kernel's lanes vectorise.
+/// `F / (sqrt(6) |det|^(1/6)) <= kappa <= F^6 / (108 |det|)`.
+/// Below: sigma_max >= F / sqrt 6 and sigma_min <= |det|^(1/6). Above:
+/// [`KAPPA_UPPER_DIVISOR`]. Regular when the upper bound is <= KAPPA_SINGULAR / BOUND_MARGIN,
+/// singular when the lower one is > KAPPA_SINGULAR * BOUND_MARGIN (compared as sixth powers:
+/// no roots), undecided otherwise (NaN included). Both are branch-free comparisons, so the
+/// kernel's lanes vectorise.
 #[inline(always)]
 pub fn bound_flags(frob2: Real, inv_abs_det: Real) -> (bool, bool) {
     let f6_over_det = frob2 * frob2 * frob2 * inv_abs_det;
-    // 5^(5/2) = 25 sqrt(5)
-    let regular = f6_over_det <= 55.901_699_437_494_74 * (KAPPA_SINGULAR / BOUND_MARGIN);
+    let regular = f6_over_det <= KAPPA_UPPER_DIVISOR * (KAPPA_SINGULAR / BOUND_MARGIN);
     let lower = KAPPA_SINGULAR * BOUND_MARGIN;
     // kappa^6 >= F^6 / (216 |det|) > lower^6
     let singular = f6_over_det > 216.0 * lower * lower * lower * lower * lower * lower;

@@ -435,7 +435,7 @@ fn device_verdict_thresholds_come_from_error_model() {
     assert!(f64v.decides_singular && !f32v.decides_singular);
     // f32: a factor 2 (not BOUND_MARGIN) on the regular bound, |c| >= 1e-5.
     assert!((f32v.q_regular * 2.0 / (f64v.q_regular * BOUND_MARGIN) - 1.0).abs() < 1e-15);
-    assert!((f64v.q_regular * BOUND_MARGIN / KAPPA_SINGULAR - 55.9017).abs() < 1e-4);
+    assert_eq!(f64v.q_regular * BOUND_MARGIN / KAPPA_SINGULAR, 108.0);
     assert_eq!(f32v.cos_regular, 1e-5);
     // q_singular = 216 (1.01e6)^6 ~ 2.2929e38 is finite in f32 too.
     assert!((f64v.q_singular / 2.2929e38 - 1.0).abs() < 1e-4);

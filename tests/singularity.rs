@@ -368,6 +368,69 @@ fn inverse_bound_tier_agrees_with_the_svd() {
     assert!(regular > 1000 && singular > 1000 && open > 0 && open < 800);
 }
 
+/// The first tier's bounds on kappa from the Frobenius norm and the determinant
+/// (`F / (sqrt 6 |det|^(1/6)) <= kappa <= F^6 / (108 |det|)`, [`bound_flags`]) hold on
+/// matrices U diag(sigma) V^T with random orthogonal U, V and random spectra over twelve
+/// decades, and the upper one is attained (to rounding) at the spectrum of its derivation,
+/// sigma^2 proportional to (1/3, 1/6, 1/6, 1/6, 1/6) with sigma_6 -> 0, so no smaller
+/// divisor than 108 is valid; the former 5^(5/2) = 55.9 was looser by 1.93. The regular flag
+/// is set exactly where the upper bound is at most 1e6 / 1.01.
+#[test]
+fn first_tier_bounds_hold_and_the_upper_one_is_tight() {
+    use hsm_gpu::error_model::{bound_flags, BOUND_MARGIN, KAPPA_UPPER_DIVISOR};
+    use hsm_gpu::math::{Mat6, Vec6};
+    let mut r = rng(43);
+    let orthogonal = |r: &mut rand_xoshiro::Xoshiro256PlusPlus| {
+        Mat6::from_fn(|_, _| rand::Rng::random_range(r, -1.0..1.0))
+            .qr()
+            .q()
+    };
+    let mut tightest: f64 = 0.0;
+    for k in 0..3000 {
+        let sigma: [f64; 6] = if k == 0 {
+            // The extremal spectrum.
+            let f2: f64 = 1.0;
+            [f2 / 3.0, f2 / 6.0, f2 / 6.0, f2 / 6.0, f2 / 6.0, 1e-16].map(f64::sqrt)
+        } else {
+            std::array::from_fn(|_| 10f64.powf(rand::Rng::random_range(&mut r, -12.0..0.0)))
+        };
+        let m = orthogonal(&mut r)
+            * Mat6::from_diagonal(&Vec6::from_column_slice(&sigma))
+            * orthogonal(&mut r).transpose();
+        let kappa = condition_number(&m);
+        let f2 = m.norm_squared();
+        let inv_det = 1.0 / m.determinant().abs();
+        // Relative rounding of the determinant of such a matrix: up to ~kappa eps.
+        let slack = 1.0 + 1e-6;
+        let upper = f2 * f2 * f2 * inv_det / KAPPA_UPPER_DIVISOR;
+        let lower = f2.sqrt() / (6f64.sqrt() * inv_det.powf(-1.0 / 6.0));
+        if kappa < 1e12 {
+            assert!(
+                kappa <= upper * slack,
+                "kappa {kappa:e} above its bound {upper:e}"
+            );
+            assert!(
+                kappa * slack >= lower,
+                "kappa {kappa:e} below its bound {lower:e}"
+            );
+        }
+        if k > 0 {
+            tightest = tightest.max(kappa / upper);
+        } else {
+            assert!(
+                (kappa / upper - 1.0).abs() < 1e-6,
+                "extremal: {kappa:e} of {upper:e}"
+            );
+        }
+        let (regular, _) = bound_flags(f2, inv_det);
+        assert_eq!(
+            regular,
+            f2 * f2 * f2 * inv_det <= KAPPA_UPPER_DIVISOR * (KAPPA_SINGULAR / BOUND_MARGIN)
+        );
+    }
+    assert!(tightest < 1.0, "{tightest}");
+}
+
 /// The second tier's inverse ([`hsm_gpu::fast::inverse_frobenius2`], Gauss-Jordan with partial
 /// pivoting) gives the squared Frobenius norm of the library's LU inverse on random matrices
 /// (entries of both signs and mixed scales, as in G) to 1e-14 kappa_F relative (both inverses

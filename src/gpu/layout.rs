@@ -157,20 +157,20 @@ pub const WS_ACCURACY_OPEN: u32 = 0b1000;
 /// The code of a point whose status the device leaves to the host.
 pub const WS_OPEN: u32 = 0b1111;
 
-/// 5^(5/2) = 25 sqrt 5: the AM-GM constant of the upper bound on the condition number in
-/// [`crate::error_model::bound_flags`], kappa <= F^6 / (5^(5/2) |det|).
-const AM_GM: f64 = 55.901_699_437_494_74;
+/// The divisor of the upper bound on the condition number in
+/// [`crate::error_model::bound_flags`], kappa <= F^6 / (108 |det|).
+const KAPPA_DIVISOR: f64 = crate::error_model::KAPPA_UPPER_DIVISOR;
 
 /// The singularity verdict the shaders take on q = F^6 / |det Gs| (Gs: G with its moment columns
 /// divided by the platform length, F^2 its squared Frobenius norm) and min |c_i|, per precision.
 ///
 /// * f64: Type I singular when min |c_i| < [`SINGULAR_COS`]; regular when q <= `q_regular` =
-///   5^(5/2) [`KAPPA_SINGULAR`] / [`BOUND_MARGIN`] (then kappa <= 1e6 / 1.01 for certain);
+///   108 [`KAPPA_SINGULAR`] / [`BOUND_MARGIN`] (then kappa <= 1e6 / 1.01 for certain);
 ///   singular when q > `q_singular` = 216 ([`KAPPA_SINGULAR`] [`BOUND_MARGIN`])^6 (then
 ///   kappa > 1.01e6 for certain): the fast engine's [`crate::error_model::bound_flags`] exactly.
 ///   Anything else (NaN included) is [`STATUS_UNDECIDED`].
 /// * f32: the device never calls a pose singular (`decides_singular` false). Regular when
-///   q <= 5^(5/2) [`KAPPA_SINGULAR`] / 2 and min |c_i| >= 1e-5 (`cos_regular`): an f32 det of
+///   q <= 108 [`KAPPA_SINGULAR`] / 2 and min |c_i| >= 1e-5 (`cos_regular`): an f32 det of
 ///   the scaled G carries a relative error of about kappa * 1e-7 (<= 5e-2 below the bound), so
 ///   a factor 2 on the bound keeps the regular verdict certain, and |c_i| >= 1e-5 is four
 ///   decades above f32's rounding of c (~1e-7 relative to |a| |n| = 1) and of
@@ -198,14 +198,14 @@ impl DeviceVerdict {
             Precision::F64 => DeviceVerdict {
                 cos_singular: SINGULAR_COS,
                 cos_regular: SINGULAR_COS,
-                q_regular: AM_GM * (KAPPA_SINGULAR / BOUND_MARGIN),
+                q_regular: KAPPA_DIVISOR * (KAPPA_SINGULAR / BOUND_MARGIN),
                 q_singular,
                 decides_singular: true,
             },
             Precision::F32 => DeviceVerdict {
                 cos_singular: 0.0,
                 cos_regular: F32_COS_REGULAR,
-                q_regular: AM_GM * (KAPPA_SINGULAR / F32_MARGIN),
+                q_regular: KAPPA_DIVISOR * (KAPPA_SINGULAR / F32_MARGIN),
                 q_singular,
                 decides_singular: false,
             },
@@ -235,7 +235,7 @@ pub const F32_COS_REGULAR: f64 = 1e-5;
 ///   ~S u / (s l) and n's own by ~u, so G's entries carry a relative error below `delta` =
 ///   `rounding` max_i (1 + (M / l) (1 + l / s) + S / (s l)), `rounding` = 8 u. A perturbation
 ///   of relative size `delta` changes |det| by a factor within 1 +- 6 kappa `delta` and the
-///   rows of G^-1 by a relative kappa `delta`, with kappa <= q / 5^(5/2) (the upper bound of
+///   rows of G^-1 by a relative kappa `delta`, with kappa <= q / 108 (the upper bound of
 ///   [`crate::error_model::bound_flags`]): a regular verdict also needs 6 kappa_ub `delta` <=
 ///   `det_change` (0.5: with the factor 2 of [`F32_MARGIN`] the exact q is still below the f64
 ///   bound), min |c_i| must clear its thresholds by 2 `delta`, and the f64 device's singular
@@ -288,7 +288,7 @@ pub fn workspace_u32_constants() -> [(&'static str, u32); 7] {
 }
 
 /// The `real` constants of the workspace kernel in the header at `precision`: the margins of
-/// [`WorkspaceMargins::of`] and the AM-GM constant of the condition number's upper bound.
+/// [`WorkspaceMargins::of`] and the divisor of the condition number's upper bound.
 pub fn workspace_real_constants(precision: Precision) -> [(&'static str, f64); 6] {
     let m = WorkspaceMargins::of(precision);
     [
@@ -297,7 +297,7 @@ pub fn workspace_real_constants(precision: Precision) -> [(&'static str, f64); 6
         ("WS_DET_CHANGE", m.det_change),
         ("WS_SINGULAR_DELTA", m.singular_delta),
         ("WS_ACCURACY_BAND", m.accuracy_band),
-        ("WS_AM_GM", AM_GM),
+        ("WS_KAPPA_DIVISOR", KAPPA_DIVISOR),
     ]
 }
 
