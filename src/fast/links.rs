@@ -498,21 +498,21 @@ fn limit_only(
 ) -> RegionLinkClearance {
     let mut out = RegionLinkClearance::NONE;
     let rows: [&[f64]; CHAINS] = [0, 1, 2, 3, 4, 5].map(|i| &lambda[i * npad..][..npad]);
-    let mut first = None;
+    let reachable = |p: usize| rows.iter().all(|row| !row[p].is_nan());
+    let first = (0..points)
+        .flat_map(|k| (0..nrot).map(move |r| (k, r)))
+        .find(|&(k, r)| reachable(k * nr + r))
+        .map(|(k, r)| k * nrot + r);
     let mut unreachable = 0;
     for k in 0..points {
-        let at = k * nr;
+        let run = rows.map(|row| &row[k * nr..][..nrot]);
         for r in 0..nrot {
-            let p = at + r;
             // No short cut: six compares and ORs, which the loop vectorises.
             let mut none = false;
-            for row in &rows {
-                none |= row[p].is_nan();
+            for row in &run {
+                none |= row[r].is_nan();
             }
             unreachable += usize::from(none);
-            if !none && first.is_none() {
-                first = Some(k * nrot + r);
-            }
         }
     }
     if let Some(pose) = first {
