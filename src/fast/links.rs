@@ -65,6 +65,9 @@ pub struct LinkScratch {
     /// `capsules[i * points + k]`: link i over the rotations at point k as a reference
     /// segment and a radius ([`Capsule`]; None where chain i has no root there).
     capsules: Vec<Option<Capsule>>,
+    /// `ranges[i * points + k]`: the smallest and largest travel of slider i at point k
+    /// (reversed infinities where chain i has no root there).
+    ranges: Vec<(f64, f64)>,
     /// `least[k][p]`: the smallest e2 of the link-to-rail (k = 0) and link-to-link (k = 1)
     /// pairs at pose p.
     least: [Vec<f64>; 2],
@@ -304,12 +307,24 @@ fn links_generic<const N: usize>(
     // The capsules' reference rotation (the region's middle one, no rotation for an odd
     // number of levels).
     let r0 = nrot / 2;
+    // Every range first, back to back: their folds are independent, so they overlap (each
+    // followed by the work that waits for it, they took twice as long).
+    let mut rboxes = [[(0.0, 0.0); 3]; CHAINS];
+    for (rbox, [rx, ry, rz]) in rboxes.iter_mut().zip(&rb_all) {
+        *rbox = [range(rx), range(ry), range(rz)];
+    }
+    s.ranges.clear();
+    for i in 0..CHAINS {
+        for k in 0..points.len() {
+            s.ranges.push(range(&s.lambda[i * npad + k * nr..][..nr]));
+        }
+    }
     for i in 0..CHAINS {
         // Rotations beyond nrot repeat the first ones. (No `std::array::from_fn` in this
         // function: its closures are compiled apart, for the baseline target, not for the
         // build's vector ISA.)
         let [rx, ry, rz] = rb_all[i];
-        let rbox = [range(rx), range(ry), range(rz)];
+        let rbox = rboxes[i];
         let rb0: V3 = [rx[r0], ry[r0], rz[r0]];
         // The largest displacement: the square root of the largest square (the rounded square
         // root is monotone, so that is the largest of the rounded square roots).
@@ -324,7 +339,7 @@ fn links_generic<const N: usize>(
         // root, the unreachable poses included, so the box is if anything too large: still a
         // bound) and its platform joints OC + R B'_i. None where chain i has no root there.
         for (k, oc) in points.iter().enumerate() {
-            let (lmin, lmax) = range(&s.lambda[i * npad + k * nr..][..nr]);
+            let (lmin, lmax) = s.ranges[i * points.len() + k];
             s.capsules.push((lmin <= lmax).then(|| {
                 let mid = 0.5 * (lmin + lmax);
                 let (a0, a) = (&g.a0[i], &g.a[i]);
