@@ -25,7 +25,7 @@
 //! 4. the region minimum, in pose order, visiting only the poses whose smallest distance is
 //!    below the running minimum (no other pose can change it); where no pair was measured at
 //!    any point (most designs), the limit at the first reachable pose, with no walk
-//!    ([`limit_only`]: the walk took about a fifth of the rule).
+//!    (`limit_only`: the walk took about a fifth of the rule).
 //!
 //! Step 4 keeps the result of measuring every pose in turn ([`Rails::link_clearance`] with the
 //! running minimum as the limit): the first pose of a tie, at a pose the first pair of
