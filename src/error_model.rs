@@ -114,7 +114,7 @@ pub enum BoundVerdict {
 /// x_k = sigma_k^2, the numerator x_1 (x_2 x_3 x_4 x_5)^(1/2) under x_1 + ... + x_5 <= F^2 is
 /// largest (weighted AM-GM, weights 1, 1/2, 1/2, 1/2, 1/2) at x_1 = F^2 / 3 and
 /// x_2 = ... = x_5 = F^2 / 6, where it is F^6 / (3 * 36). The bound is attained there (with
-/// sigma_6 -> 0), so no smaller divisor holds for every matrix. (Until 2026-12-15 the engines
+/// sigma_6 -> 0), so no larger divisor holds for every matrix. (Until 2026-12-15 the engines
 /// took 5^(5/2) = 55.9, from sigma_1 <= F and sigma_1 ... sigma_5 <= (F^2 / 5)^(5/2) apart:
 /// a bound about twice as loose, which left 1.7 times as many poses to the second tier.)
 pub const KAPPA_UPPER_DIVISOR: Real = 108.0;

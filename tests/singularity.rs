@@ -317,6 +317,13 @@ fn count_verdict_changes_against_the_old_test() {
     );
 }
 
+/// A random orthogonal 6 x 6 matrix (the Q of a uniform random matrix).
+fn random_orthogonal(r: &mut rand_xoshiro::Xoshiro256PlusPlus) -> hsm_gpu::math::Mat6 {
+    hsm_gpu::math::Mat6::from_fn(|_, _| rand::Rng::random_range(r, -1.0..1.0))
+        .qr()
+        .q()
+}
+
 /// The second tier of the fast verdict (kappa_F = ||G||_F ||G^-1||_F) never disagrees with
 /// the SVD where it decides: matrices U diag(sigma) V^T with random orthogonal U, V and
 /// condition numbers log-uniform over 1e3 .. 1e9 (around the 1e6 threshold), singular values
@@ -329,11 +336,6 @@ fn inverse_bound_tier_agrees_with_the_svd() {
     use hsm_gpu::fast::inverse_bound_verdict;
     use hsm_gpu::math::Mat6;
     let mut r = rng(41);
-    let orthogonal = |r: &mut rand_xoshiro::Xoshiro256PlusPlus| {
-        Mat6::from_fn(|_, _| rand::Rng::random_range(r, -1.0..1.0))
-            .qr()
-            .q()
-    };
     let (mut regular, mut singular, mut open) = (0, 0, 0);
     for k in 0..4000 {
         let kappa = 10f64.powf(rand::Rng::random_range(&mut r, 3.0..9.0));
@@ -342,9 +344,9 @@ fn inverse_bound_tier_agrees_with_the_svd() {
             1 => std::array::from_fn(|i| if i < 5 { 1.0 } else { 1.0 / kappa }),
             _ => std::array::from_fn(|i| if i == 0 { 1.0 } else { 1.0 / kappa }),
         };
-        let m = orthogonal(&mut r)
+        let m = random_orthogonal(&mut r)
             * Mat6::from_diagonal(&hsm_gpu::math::Vec6::from_column_slice(&sigma))
-            * orthogonal(&mut r).transpose();
+            * random_orthogonal(&mut r).transpose();
         let svd = condition_number(&m);
         match inverse_bound_verdict(&m) {
             BoundVerdict::Regular => {
@@ -372,7 +374,7 @@ fn inverse_bound_tier_agrees_with_the_svd() {
 /// (`F / (sqrt 6 |det|^(1/6)) <= kappa <= F^6 / (108 |det|)`, [`bound_flags`]) hold on
 /// matrices U diag(sigma) V^T with random orthogonal U, V and random spectra over twelve
 /// decades, and the upper one is attained (to rounding) at the spectrum of its derivation,
-/// sigma^2 proportional to (1/3, 1/6, 1/6, 1/6, 1/6) with sigma_6 -> 0, so no smaller
+/// sigma^2 proportional to (1/3, 1/6, 1/6, 1/6, 1/6) with sigma_6 -> 0, so no larger
 /// divisor than 108 is valid; the former 5^(5/2) = 55.9 was looser by 1.93. The regular flag
 /// is set exactly where the upper bound is at most 1e6 / 1.01.
 #[test]
@@ -380,11 +382,6 @@ fn first_tier_bounds_hold_and_the_upper_one_is_tight() {
     use hsm_gpu::error_model::{bound_flags, BOUND_MARGIN, KAPPA_UPPER_DIVISOR};
     use hsm_gpu::math::{Mat6, Vec6};
     let mut r = rng(43);
-    let orthogonal = |r: &mut rand_xoshiro::Xoshiro256PlusPlus| {
-        Mat6::from_fn(|_, _| rand::Rng::random_range(r, -1.0..1.0))
-            .qr()
-            .q()
-    };
     let mut tightest: f64 = 0.0;
     for k in 0..3000 {
         let sigma: [f64; 6] = if k == 0 {
@@ -394,9 +391,9 @@ fn first_tier_bounds_hold_and_the_upper_one_is_tight() {
         } else {
             std::array::from_fn(|_| 10f64.powf(rand::Rng::random_range(&mut r, -12.0..0.0)))
         };
-        let m = orthogonal(&mut r)
+        let m = random_orthogonal(&mut r)
             * Mat6::from_diagonal(&Vec6::from_column_slice(&sigma))
-            * orthogonal(&mut r).transpose();
+            * random_orthogonal(&mut r).transpose();
         let kappa = condition_number(&m);
         let f2 = m.norm_squared();
         let inv_det = 1.0 / m.determinant().abs();
