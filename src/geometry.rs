@@ -45,11 +45,12 @@ impl Geometry {
         let radial = (d.r_a * d.r_a - d.h * d.h / 4.0).sqrt();
         let (sb, cb) = d.beta.sin_cos();
         let (sa, ca) = d.alpha.sin_cos();
-        // The pairs' directions, each shared by its two chains (one sin_cos per pair).
-        let dirs = [0.0, 1.0, 2.0].map(|k: Real| ((120.0 as Real).to_radians() * k).sin_cos());
+        // Pair k's direction, shared by its two chains (one sin_cos per pair).
+        let thetas = [0.0, 1.0, 2.0].map(|k: Real| (120.0 as Real).to_radians() * k);
+        let dirs = thetas.map(Real::sin_cos);
         for i in 0..CHAINS {
             let (k, s) = pair_and_side(i);
-            let theta = (120.0 as Real).to_radians() * k as Real;
+            let theta = thetas[k];
             let (st, ct) = dirs[k];
             let u = Vec3::new(ct, st, 0.0);
             let t = Vec3::new(-st, ct, 0.0);

@@ -290,13 +290,16 @@ fn links_generic<const N: usize>(
     }
     // Whether every chain has a root at (padded) pose p.
     let reachable = |lambda: &[f64], p: usize| (0..CHAINS).all(|i| !lambda[i * npad + p].is_nan());
-    let any_reachable =
-        (0..points.len()).any(|k| (k * nr..k * nr + nrot).any(|p| reachable(&s.lambda, p)));
-    if !any_reachable {
+    // The first reachable pose (region order), which step 4 records where nothing is measured.
+    let first_reachable = (0..points.len())
+        .flat_map(|k| (0..nrot).map(move |r| (k, r)))
+        .find(|&(k, r)| reachable(&s.lambda, k * nr + r))
+        .map(|(k, r)| k * nrot + r);
+    let Some(first_reachable) = first_reachable else {
         s.capsules.clear();
         out.unreachable = npose;
         return out;
-    }
+    };
     // 2. Boxes. Rounding is monotone, so the box of fl(OC + R B'_i) over a point's rotations
     // is fl(OC + box of R B'_i), and that of fl(A0 + lambda a) is spanned by the extreme
     // travels: exactly the boxes of the computed points.
@@ -443,7 +446,7 @@ fn links_generic<const N: usize>(
     }
     // 4. The region minimum in pose order.
     if s.blocks.is_empty() {
-        return limit_only(&s.lambda, npad, nr, nrot, points.len(), below);
+        return limit_only(&s.lambda, npad, nr, nrot, first_reachable, below);
     }
     // Pose `pose` = k nrot + r of point k at rotation r, padded index p = k nr + r (kept
     // without divisions).
@@ -499,27 +502,24 @@ fn links_generic<const N: usize>(
 
 /// Step 4 where no pair was measured at any point (no pair comes within the limit anywhere:
 /// nearly every design): what the pose-order walk gives then, without its per-pose tests.
-/// The first reachable pose records the limit (as the walk measures it there, the square
-/// root of its square) for both kinds of pair, no later pose can change it, and the
-/// unreachable poses are counted. `lambda` and the indices as in [`links_generic`].
+/// The first reachable pose (`first`, a region pose) records the limit (as the walk measures
+/// it there, the square root of its square) for both kinds of pair, no later pose can change
+/// it, and the unreachable poses are counted. `lambda` and the indices as in
+/// [`links_generic`].
 #[inline(always)]
 fn limit_only(
     lambda: &[f64],
     npad: usize,
     nr: usize,
     nrot: usize,
-    points: usize,
+    first: usize,
     below: f64,
 ) -> RegionLinkClearance {
     let mut out = RegionLinkClearance::NONE;
     let rows: [&[f64]; CHAINS] = [0, 1, 2, 3, 4, 5].map(|i| &lambda[i * npad..][..npad]);
-    let reachable = |p: usize| rows.iter().all(|row| !row[p].is_nan());
-    let first = (0..points)
-        .flat_map(|k| (0..nrot).map(move |r| (k, r)))
-        .find(|&(k, r)| reachable(k * nr + r))
-        .map(|(k, r)| k * nrot + r);
     let mut unreachable = 0;
-    for k in 0..points {
+    for k in 0..npad / nr {
+        // Point k (npad is nr times the point count).
         let run = rows.map(|row| &row[k * nr..][..nrot]);
         for r in 0..nrot {
             // No short cut: six compares and ORs, which the loop vectorises.
@@ -530,13 +530,11 @@ fn limit_only(
             unreachable += usize::from(none);
         }
     }
-    if let Some(pose) = first {
-        let limit = (below * below).sqrt();
-        let mut c = LinkClearance::NONE;
-        c.link_rail.distance = limit;
-        c.link_link.distance = limit;
-        out.record(pose, Some(&c));
-    }
+    let limit = (below * below).sqrt();
+    let mut c = LinkClearance::NONE;
+    c.link_rail.distance = limit;
+    c.link_link.distance = limit;
+    out.record(first, Some(&c));
     out.unreachable = unreachable;
     out
 }

@@ -9,7 +9,9 @@
 use crate::accuracy::PoseStatus;
 use crate::constraints::ConstraintKind;
 use crate::engine::Precision;
-use crate::error_model::{columns, BOUND_MARGIN, KAPPA_SINGULAR, SINGULAR_COS};
+use crate::error_model::{
+    columns, BOUND_MARGIN, KAPPA_SINGULAR, KAPPA_UPPER_DIVISOR, SINGULAR_COS,
+};
 use crate::math::{CHAINS, ERROR_SOURCES, POSE_COMPONENTS};
 use crate::montecarlo::DRAWS_PER_TRIAL;
 use bytemuck::{Pod, Zeroable};
@@ -157,10 +159,6 @@ pub const WS_ACCURACY_OPEN: u32 = 0b1000;
 /// The code of a point whose status the device leaves to the host.
 pub const WS_OPEN: u32 = 0b1111;
 
-/// The divisor of the upper bound on the condition number in
-/// [`crate::error_model::bound_flags`], kappa <= F^6 / (108 |det|).
-const KAPPA_DIVISOR: f64 = crate::error_model::KAPPA_UPPER_DIVISOR;
-
 /// The singularity verdict the shaders take on q = F^6 / |det Gs| (Gs: G with its moment columns
 /// divided by the platform length, F^2 its squared Frobenius norm) and min |c_i|, per precision.
 ///
@@ -198,14 +196,14 @@ impl DeviceVerdict {
             Precision::F64 => DeviceVerdict {
                 cos_singular: SINGULAR_COS,
                 cos_regular: SINGULAR_COS,
-                q_regular: KAPPA_DIVISOR * (KAPPA_SINGULAR / BOUND_MARGIN),
+                q_regular: KAPPA_UPPER_DIVISOR * (KAPPA_SINGULAR / BOUND_MARGIN),
                 q_singular,
                 decides_singular: true,
             },
             Precision::F32 => DeviceVerdict {
                 cos_singular: 0.0,
                 cos_regular: F32_COS_REGULAR,
-                q_regular: KAPPA_DIVISOR * (KAPPA_SINGULAR / F32_MARGIN),
+                q_regular: KAPPA_UPPER_DIVISOR * (KAPPA_SINGULAR / F32_MARGIN),
                 q_singular,
                 decides_singular: false,
             },
@@ -297,7 +295,7 @@ pub fn workspace_real_constants(precision: Precision) -> [(&'static str, f64); 6
         ("WS_DET_CHANGE", m.det_change),
         ("WS_SINGULAR_DELTA", m.singular_delta),
         ("WS_ACCURACY_BAND", m.accuracy_band),
-        ("WS_KAPPA_DIVISOR", KAPPA_DIVISOR),
+        ("WS_KAPPA_DIVISOR", KAPPA_UPPER_DIVISOR),
     ]
 }
 
