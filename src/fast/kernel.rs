@@ -578,8 +578,8 @@ pub struct RegionTables {
     has_travel: bool,
     /// `weight[p]`: how many region poses pose p stands for, its point's weight (1, or 2 for
     /// a mirror pair: [`crate::region::MIRROR_HALF`]), 0 for padding; per pose, so that the
-    /// census divides nothing.
-    weight: Vec<usize>,
+    /// census divides nothing; u64, as the census's counts (bit arithmetic on the lanes' codes).
+    weight: Vec<u64>,
 }
 
 impl RegionTables {
@@ -618,7 +618,7 @@ impl RegionTables {
             has_travel: false,
             weight: weights
                 .iter()
-                .flat_map(|&w| std::iter::repeat_n(w, nrot))
+                .flat_map(|&w| std::iter::repeat_n(w as u64, nrot))
                 .chain(std::iter::repeat_n(0, opad - npose))
                 .collect(),
         }
@@ -724,9 +724,9 @@ fn census_generic<const N: usize, const TRAVEL: bool>(
     };
     // The census's counts per lane, summed at the end (integers and a maximum: the order does
     // not matter), so that recording a batch takes no branch.
-    let mut unreachable = [0usize; N];
-    let mut singular = [0usize; N];
-    let mut out_of_stroke = [0usize; N];
+    let mut unreachable = [0u64; N];
+    let mut singular = [0u64; N];
+    let mut out_of_stroke = [0u64; N];
     let mut excess = [0.0f64; N];
     let mut geaf_lane = [0.0f64; N];
     let (mut p, mut s) = (0, 0);
@@ -739,20 +739,23 @@ fn census_generic<const N: usize, const TRAVEL: bool>(
         }
         // Padding lanes (past the last pose) weigh 0.
         let w = run::<_, N>(&t.weight, p);
+        // In bit arithmetic on the codes, no branch and no bool: the same operation on every
+        // lane, which LLVM turns into vector instructions (written with `if`, it became about
+        // 300 scalar instructions and a branch per lane, a quarter of the batch's).
         for j in 0..N {
             let (c, wj) = (e.code[j], w[j]);
-            let reach = c & code::UNREACHABLE == 0;
-            let counts = |bit: u64| if reach && c & bit != 0 { wj } else { 0 };
-            unreachable[j] += if reach { 0 } else { wj };
-            singular[j] += counts(code::SINGULAR);
-            out_of_stroke[j] += counts(code::OUT_OF_STROKE);
+            // All ones where the lane is unreachable, else zero; then the bits of its code.
+            let unreach = (c & code::UNREACHABLE).wrapping_neg();
+            let bit = |b: u64| ((c & b) >> b.trailing_zeros()).wrapping_neg() & !unreach;
+            unreachable[j] += wj & unreach;
+            singular[j] += wj & bit(code::SINGULAR);
+            out_of_stroke[j] += wj & bit(code::OUT_OF_STROKE);
+            let reach = unreach == 0;
             let x = sel(reach, e.excess[j], 0.0);
             excess[j] = sel(x > excess[j], x, excess[j]);
-        }
-        for j in 0..N {
-            let eaf = sel(e.code[j] & code::UNREACHABLE != 0, f64::INFINITY, e.eaf[j]);
+            let eaf = sel(reach, e.eaf[j], f64::INFINITY);
             // + 0.0 for a padding lane leaves the sum as it is (it is never -0.0).
-            geaf_lane[j] += sel(w[j] > 0, w[j] as f64 * eaf, 0.0);
+            geaf_lane[j] += sel(wj > 0, wj as f64 * eaf, 0.0);
         }
         p += N;
         s += N;
@@ -766,10 +769,10 @@ fn census_generic<const N: usize, const TRAVEL: bool>(
     }
     let acc = GeafResult {
         geaf,
-        poses: t.weight.iter().sum(),
-        unreachable: unreachable.iter().sum(),
-        out_of_stroke: out_of_stroke.iter().sum(),
-        singular: singular.iter().sum(),
+        poses: t.weight.iter().sum::<u64>() as usize,
+        unreachable: unreachable.iter().sum::<u64>() as usize,
+        out_of_stroke: out_of_stroke.iter().sum::<u64>() as usize,
+        singular: singular.iter().sum::<u64>() as usize,
         stroke_excess: excess.iter().fold(0.0, |m, &x| sel(x > m, x, m)),
     };
     acc.finish()
