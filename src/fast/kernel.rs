@@ -613,7 +613,7 @@ impl RegionTables {
             rb: vec![0.0; 3 * CHAINS * stride],
             oc: vec![0.0; 3 * opad],
             // LANES more, so that a point's run of whole batches is in bounds
-            // (`travel_run`).
+            // (`travel_table`).
             lambda: vec![0.0; CHAINS * opad + LANES],
             has_travel: false,
             weight: weights
@@ -632,18 +632,21 @@ impl RegionTables {
     /// # Panics
     /// If the last census did not keep them ([`RegionTables::has_travel`]).
     pub fn travel(&self, i: usize, k: usize) -> &[f64] {
-        &self.travel_run(i, k)[..self.nrot]
+        let (lambda, row) = self.travel_table();
+        &lambda[i * row + k * self.nrot..][..self.nrot]
     }
 
-    /// [`RegionTables::travel`] and the values that follow it in the table up to whole
-    /// batches (nrot rounded up to a multiple of [`LANES`]; those past nrot are not this
-    /// point's), for copies in whole vectors.
+    /// The whole travel table of the last census and its row length: slider i's travel at
+    /// pose p (point k, rotation r: p = k nrot + r) at `i * row + p`, then [`LANES`] more
+    /// values, so that the link rule reads each point's travels in place in whole vectors
+    /// (the values past the point's are another point's or padding, which it never reads as
+    /// travels).
     ///
     /// # Panics
     /// If the last census did not keep them ([`RegionTables::has_travel`]).
-    pub fn travel_run(&self, i: usize, k: usize) -> &[f64] {
+    pub fn travel_table(&self) -> (&[f64], usize) {
         assert!(self.has_travel, "the last census kept no travels");
-        &self.lambda[i * self.opad + k * self.nrot..][..self.nrot.next_multiple_of(LANES)]
+        (&self.lambda, self.opad)
     }
 
     /// Component c of R_r B'_i at every rotation r of the last [`RegionTables::fill`], then

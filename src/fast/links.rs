@@ -6,8 +6,8 @@
 //! region's poses that LLVM vectorises (and that [`region_links_in`] compiles for the kernel's
 //! SIMD builds):
 //! 1. the inverse kinematics of every chain at every pose (the sliders' travel), or the
-//!    census's travels where it ran first on the same region ([`RegionTables::travel`]: the
-//!    same arithmetic, so the same values);
+//!    census's travels where it ran first on the same region, read in place
+//!    ([`RegionTables::travel_table`]: the same arithmetic, so the same values);
 //! 2. a box around each link at each region point (over the point's rotations: its platform
 //!    joints' box is the point plus that of the rotated joint, its slider's the rail between
 //!    the extreme travels), and their union over the region, which rules out the pairs that
@@ -51,7 +51,8 @@ use crate::math::CHAINS;
 pub struct LinkScratch {
     /// `rb[(3 i + c) * nr + r]`: component c of R_r B'_i.
     rb: Vec<f64>,
-    /// `lambda[i * npad + p]`: slider i's travel at pose p (NaN where chain i has no root;
+    /// `lambda[i * npad + p]`: slider i's travel at pose p where the census did not keep
+    /// them (NaN where chain i has no root;
     /// npad = nr times the point count).
     lambda: Vec<f64>,
     /// `(q, k)`: the q-th pair at point k, for each block of `e2` (in pair order, then point
@@ -110,18 +111,24 @@ pub fn capsules_apart(c: &Capsule, q0: &V3, q1: &V3, radius: f64, below: f64, sc
     d - c.radius - radius > below + CAPSULE_SLACK * (below + scale)
 }
 
-/// The smallest and largest of `v` (of whole [`LANES`]), NaNs left out (infinite, reversed,
-/// for none): compares and selects, which vectorise.
+/// The smallest and largest of `v`, NaNs left out (infinite, reversed, for none): compares and
+/// selects, which vectorise, over its whole [`LANES`], then the rest one by one.
 #[inline(always)]
 fn range(v: &[f64]) -> (f64, f64) {
     let mut lo = [f64::INFINITY; LANES];
     let mut hi = [f64::NEG_INFINITY; LANES];
-    for vs in v.chunks_exact(LANES) {
+    let chunks = v.chunks_exact(LANES);
+    let rest = chunks.remainder();
+    for vs in chunks {
         for j in 0..LANES {
             let x = vs[j];
             lo[j] = if x < lo[j] { x } else { lo[j] };
             hi[j] = if x > hi[j] { x } else { hi[j] };
         }
+    }
+    for (j, &x) in rest.iter().enumerate() {
+        lo[j] = if x < lo[j] { x } else { lo[j] };
+        hi[j] = if x > hi[j] { x } else { hi[j] };
     }
     // No NaN reaches `lo` or `hi`, so a compare and a select fold them (f64::min and max also
     // order NaNs, at three instructions each), halving the lanes at each step (three dependent
@@ -135,6 +142,30 @@ fn range(v: &[f64]) -> (f64, f64) {
         }
     }
     (lo[0], hi[0])
+}
+
+/// Each slider's travel at each region point, read where it was computed: in place in the
+/// census's tables (a point's run `nrot` after the last's) or in the scratch space (`nr`
+/// after it: [`LinkScratch`]).
+#[derive(Clone, Copy)]
+struct Travels<'a> {
+    lambda: &'a [f64],
+    /// From one slider's row to the next, and from one point's run to the next.
+    row: usize,
+    point: usize,
+    /// Rotations per point rounded up to whole [`LANES`].
+    nr: usize,
+}
+
+impl<'a> Travels<'a> {
+    /// Slider i's travel at the rotations of point k (NaN where chain i has no root), then up
+    /// to whole [`LANES`] values that are no travel at that point: those are computed on
+    /// like the others but never read as travels (no range, box, distance or verdict reads
+    /// them).
+    #[inline(always)]
+    fn run(&self, i: usize, k: usize) -> &'a [f64] {
+        &self.lambda[i * self.row + k * self.point..][..self.nr]
+    }
 }
 
 /// Three consecutive rows of length `n` from `v[at..]`.
@@ -254,46 +285,52 @@ fn links_generic<const N: usize>(
         rb_rows(4),
         rb_rows(5),
     ];
-    // 1. Inverse kinematics (B_i - A0_i as (OC + R B'_i) - A0_i, as in the census kernel).
-    s.lambda.resize(CHAINS * npad, 0.0);
+    // 1. Inverse kinematics (B_i - A0_i as (OC + R B'_i) - A0_i, as in the census kernel),
+    // or the census's travels where it ran: the same arithmetic, so the same values, read in
+    // place (copying them cost about 3,000 instructions a design, a tenth of the rule's time).
     let l2 = g.l * g.l;
-    for (i, &[rx, ry, rz]) in rb_all.iter().enumerate() {
-        let (a, a0) = (&g.a[i], &g.a0[i]);
-        for (k, oc) in points.iter().enumerate() {
-            let lam = &mut s.lambda[i * npad + k * nr..][..nr];
-            if let Some(t) = census {
-                // The census's travels: the same arithmetic, so the same values. Padding
-                // rotations get none (NaN: no range, box or distance reads them). Copied in
-                // whole vectors of fixed size, which LLVM does not turn into calls to
-                // `memcpy` (a call per copy of a few values cost about 3 % of the engine).
-                let run = t.travel_run(i, k);
-                for c in 0..nr / LANES {
-                    let v: [f64; LANES] = run[c * LANES..][..LANES].try_into().expect("LANES");
-                    lam[c * LANES..][..LANES].copy_from_slice(&v);
-                }
-                for x in &mut lam[nrot..] {
-                    *x = f64::NAN;
-                }
-                continue;
-            }
-            for r in 0..nr {
-                let d = [
-                    oc[0] + rx[r] - a0[0],
-                    oc[1] + ry[r] - a0[1],
-                    oc[2] + rz[r] - a0[2],
-                ];
-                let (ad, disc) = loop_discriminant(a, &d, l2);
-                let real = disc >= 0.0;
-                lam[r] = if real { ad - disc.sqrt() } else { f64::NAN };
+    let travels = match census {
+        Some(t) => {
+            let (lambda, row) = t.travel_table();
+            Travels {
+                lambda,
+                row,
+                point: nrot,
+                nr,
             }
         }
-    }
-    // Whether every chain has a root at (padded) pose p.
-    let reachable = |lambda: &[f64], p: usize| (0..CHAINS).all(|i| !lambda[i * npad + p].is_nan());
+        None => {
+            s.lambda.resize(CHAINS * npad, 0.0);
+            for (i, &[rx, ry, rz]) in rb_all.iter().enumerate() {
+                let (a, a0) = (&g.a[i], &g.a0[i]);
+                for (k, oc) in points.iter().enumerate() {
+                    let lam = &mut s.lambda[i * npad + k * nr..][..nr];
+                    for r in 0..nr {
+                        let d = [
+                            oc[0] + rx[r] - a0[0],
+                            oc[1] + ry[r] - a0[1],
+                            oc[2] + rz[r] - a0[2],
+                        ];
+                        let (ad, disc) = loop_discriminant(a, &d, l2);
+                        let real = disc >= 0.0;
+                        lam[r] = if real { ad - disc.sqrt() } else { f64::NAN };
+                    }
+                }
+            }
+            Travels {
+                lambda: &s.lambda,
+                row: npad,
+                point: nr,
+                nr,
+            }
+        }
+    };
+    // Whether every chain has a root at rotation r of point k.
+    let reachable = |k: usize, r: usize| (0..CHAINS).all(|i| !travels.run(i, k)[r].is_nan());
     // The first reachable pose (region order), which step 4 records where nothing is measured.
     let first_reachable = (0..points.len())
         .flat_map(|k| (0..nrot).map(move |r| (k, r)))
-        .find(|&(k, r)| reachable(&s.lambda, k * nr + r))
+        .find(|&(k, r)| reachable(k, r))
         .map(|(k, r)| k * nrot + r);
     let Some(first_reachable) = first_reachable else {
         s.capsules.clear();
@@ -319,7 +356,7 @@ fn links_generic<const N: usize>(
     s.ranges.clear();
     for i in 0..CHAINS {
         for k in 0..points.len() {
-            s.ranges.push(range(&s.lambda[i * npad + k * nr..][..nr]));
+            s.ranges.push(range(&travels.run(i, k)[..nrot]));
         }
     }
     for i in 0..CHAINS {
@@ -399,13 +436,9 @@ fn links_generic<const N: usize>(
         k.clear();
         k.resize(npad, f64::INFINITY);
     }
-    let lambda = &s.lambda;
-    let chain = |i: usize| {
-        let rbi = rb_all[i];
-        (&g.a0[i], &g.a[i], &lambda[i * npad..][..npad], rbi)
-    };
+    let chain = |i: usize| (&g.a0[i], &g.a[i], rb_all[i]);
     for (q, pair) in pairs.iter().enumerate() {
-        let (a0i, ai, lami, [xi, yi, zi]) = chain(pair.first);
+        let (a0i, ai, [xi, yi, zi]) = chain(pair.first);
         let least = &mut s.least[usize::from(!pair.rail)][..npad];
         let j = pair.second;
         let (boxes, capsules) = (&s.boxes, &s.capsules);
@@ -420,7 +453,7 @@ fn links_generic<const N: usize>(
             let from = s.e2.len();
             s.e2.resize(from + nr, 0.0);
             let (e2, least) = (&mut s.e2[from..], &mut least[at..][..nr]);
-            let lami = &lami[at..][..nr];
+            let lami = travels.run(pair.first, k);
             if pair.rail {
                 let (start, rail, inv_rail) = (*rails.start(j), *rails.rail(j), rails.inv_len2());
                 for r in 0..nr {
@@ -431,8 +464,8 @@ fn links_generic<const N: usize>(
                     least[r] = if x < least[r] { x } else { least[r] };
                 }
             } else {
-                let (a0j, aj, lamj, [xj, yj, zj]) = chain(j);
-                let lamj = &lamj[at..][..nr];
+                let (a0j, aj, [xj, yj, zj]) = chain(j);
+                let lamj = travels.run(j, k);
                 for r in 0..nr {
                     let (si, vi) = link_at(a0i, ai, lami[r], oc, [xi[r], yi[r], zi[r]]);
                     let (sj, vj) = link_at(a0j, aj, lamj[r], oc, [xj[r], yj[r], zj[r]]);
@@ -446,7 +479,7 @@ fn links_generic<const N: usize>(
     }
     // 4. The region minimum in pose order.
     if s.blocks.is_empty() {
-        return limit_only(&s.lambda, npad, nr, nrot, first_reachable, below);
+        return limit_only(&travels, points.len(), nrot, first_reachable, below);
     }
     // Pose `pose` = k nrot + r of point k at rotation r, padded index p = k nr + r (kept
     // without divisions).
@@ -459,7 +492,7 @@ fn links_generic<const N: usize>(
             (k, r + 1)
         };
         let p = k * nr + r;
-        if !reachable(&s.lambda, p) {
+        if !reachable(k, r) {
             out.record(pose, None);
             continue;
         }
@@ -504,30 +537,29 @@ fn links_generic<const N: usize>(
 /// nearly every design): what the pose-order walk gives then, without its per-pose tests.
 /// The first reachable pose (`first`, a region pose) records the limit (as the walk measures
 /// it there, the square root of its square) for both kinds of pair, no later pose can change
-/// it, and the unreachable poses are counted. `lambda` and the indices as in
-/// [`links_generic`].
+/// it, and the unreachable poses of the `points` x `nrot` are counted.
 #[inline(always)]
 fn limit_only(
-    lambda: &[f64],
-    npad: usize,
-    nr: usize,
+    travels: &Travels<'_>,
+    points: usize,
     nrot: usize,
     first: usize,
     below: f64,
 ) -> RegionLinkClearance {
     let mut out = RegionLinkClearance::NONE;
-    let rows: [&[f64]; CHAINS] = [0, 1, 2, 3, 4, 5].map(|i| &lambda[i * npad..][..npad]);
-    let mut unreachable = 0;
-    for k in 0..npad / nr {
-        // Point k (npad is nr times the point count).
-        let run = rows.map(|row| &row[k * nr..][..nrot]);
-        for r in 0..nrot {
-            // No short cut: six compares and ORs, which the loop vectorises.
-            let mut none = false;
-            for row in &run {
-                none |= row[r].is_nan();
+    // Per lane, in whole vectors: no short cut, the lanes past nrot masked out.
+    let mut unreachable = [0u64; LANES];
+    for k in 0..points {
+        let runs = [0, 1, 2, 3, 4, 5].map(|i| travels.run(i, k));
+        for c in 0..travels.nr / LANES {
+            for (j, count) in unreachable.iter_mut().enumerate() {
+                let r = c * LANES + j;
+                let mut none = false;
+                for run in &runs {
+                    none |= run[r].is_nan();
+                }
+                *count += u64::from(none & (r < nrot));
             }
-            unreachable += usize::from(none);
         }
     }
     let limit = (below * below).sqrt();
@@ -535,7 +567,7 @@ fn limit_only(
     c.link_rail.distance = limit;
     c.link_link.distance = limit;
     out.record(first, Some(&c));
-    out.unreachable = unreachable;
+    out.unreachable = unreachable.iter().sum::<u64>() as usize;
     out
 }
 
