@@ -402,8 +402,19 @@ fn mm(quantity: Quantity, value: Real, limit: Real) -> Measure {
 /// The constraints that do not need the region poses, measured: both bounds of every free
 /// variable (in [`Var::ALL`] order), R_0 >= R_B, then the pair and between-pairs chords.
 pub fn static_measures(p: &Problem, g: &Geometry) -> Vec<Measure> {
+    let mut out = Vec::with_capacity(STATIC_MEASURES);
+    static_measures_into(p, g, &mut out);
+    out
+}
+
+/// How many measures [`static_measures`] gives.
+pub const STATIC_MEASURES: usize = 2 * Var::ALL.len() + 4;
+
+/// [`static_measures`] into `out` (cleared first), so that a caller that assesses many
+/// designs reuses one buffer instead of allocating one per design.
+pub fn static_measures_into(p: &Problem, g: &Geometry, out: &mut Vec<Measure>) {
     let d = &p.design;
-    let mut out = Vec::with_capacity(2 * Var::ALL.len() + 3);
+    out.clear();
     for var in Var::ALL {
         let [lo, hi] = p.bounds.of(var);
         let value = d.get(var);
@@ -432,7 +443,6 @@ pub fn static_measures(p: &Problem, g: &Geometry) -> Vec<Measure> {
         chains: Some([gap.first, gap.second]),
         ..mm(Quantity::RailGap, gap.distance, p.limits.actuator_width)
     });
-    out
 }
 
 /// The stroke sides of the workspace constraint, measured over the region poses that have an
@@ -470,7 +480,17 @@ pub fn workspace_measures(p: &Problem, g: &Geometry) -> Vec<Measure> {
 /// violations derived from [`static_measures`]: a bound (two sides) is reported once per
 /// variable, the other constraints once per side that fails.
 pub fn static_violations(p: &Problem, g: &Geometry) -> Vec<Violation> {
-    let measures = static_measures(p, g);
+    static_violations_with(p, g, &mut Vec::with_capacity(STATIC_MEASURES))
+}
+
+/// [`static_violations`] with `measures` as the buffer of its measures
+/// ([`static_measures_into`]), reused from design to design by the fast engine.
+pub fn static_violations_with(
+    p: &Problem,
+    g: &Geometry,
+    measures: &mut Vec<Measure>,
+) -> Vec<Violation> {
+    static_measures_into(p, g, measures);
     let mut v = Vec::new();
     for sides in measures.chunk_by(|a, b| a.kind() == b.kind()) {
         if let ConstraintKind::Bound(var) = sides[0].kind() {

@@ -729,3 +729,30 @@ fn link_capsules_hold_at_every_rotation_of_their_point() {
         "{checked} positions, {capsules} capsules"
     );
 }
+
+/// The static constraints with one measure buffer reused from design to design (the fast
+/// engine's [`static_violations_with`]) give, design after design, what a fresh buffer gives:
+/// the same violations, and exactly [`STATIC_MEASURES`] measures each (its capacity, so the
+/// buffer never grows).
+#[test]
+fn static_violations_with_a_reused_buffer_equal_fresh_ones() {
+    use hsm_gpu::constraints::{
+        static_measures, static_violations, static_violations_with, STATIC_MEASURES,
+    };
+    let b = base();
+    let mut buffer = Vec::new();
+    let mut violated = 0;
+    for d in random_designs(&b, 2_000, 7) {
+        let (p, g) = (b.with_design(d), Geometry::from_design(&d));
+        let fresh = static_violations(&p, &g);
+        assert_eq!(static_violations_with(&p, &g, &mut buffer), fresh);
+        assert_eq!(buffer.len(), STATIC_MEASURES);
+        assert_eq!(static_measures(&p, &g).len(), STATIC_MEASURES);
+        violated += usize::from(!fresh.is_empty());
+    }
+    // Both kinds of design were seen.
+    assert!(
+        violated > 100 && violated < 1_900,
+        "{violated} of 2000 violate a static constraint"
+    );
+}

@@ -24,7 +24,7 @@
 
 use crate::accuracy::{GeafResult, PoseStatus};
 use crate::collision::RegionLinkClearance;
-use crate::constraints::static_violations;
+use crate::constraints::{static_violations_with, Measure, STATIC_MEASURES};
 use crate::design::{Design, Problem, RegionSpec};
 use crate::engine::{check_pairs, Assessment, EafValue, Engine, PositionGrid, Precision};
 use crate::error::EngineError;
@@ -465,6 +465,8 @@ pub struct Assessor {
     tables: RegionTables,
     links: LinkScratch,
     rotations: Vec<[V3; 3]>,
+    /// The static constraints' measures of the last design (a buffer, not a result).
+    measures: Vec<Measure>,
 }
 
 impl Assessor {
@@ -477,6 +479,7 @@ impl Assessor {
             tables: RegionTables::weighted(&rotations, &MIRROR_HALF.map(|(_, w)| w)),
             links: LinkScratch::default(),
             rotations,
+            measures: Vec::with_capacity(STATIC_MEASURES),
         }
     }
 
@@ -510,7 +513,7 @@ impl Assessor {
         let geom = Geometry::from_design(d);
         // The link rule runs only where the static constraints hold (and the workspace), so
         // only then does the census keep the travels it shares with the rule.
-        let statics = static_violations(&p, &geom);
+        let statics = static_violations_with(&p, &geom, &mut self.measures);
         let g = FlatGeometry::from_geometry(&geom);
         let census = self.census_of(&geom, &g, statics.is_empty());
         let below = p.limits.link_clearance;
