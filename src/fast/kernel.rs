@@ -576,6 +576,9 @@ pub struct RegionTables {
     /// where chain i has no root), where it kept them (`has_travel`).
     lambda: Vec<f64>,
     has_travel: bool,
+    /// Poses of the tables (each once, whatever its weight) that the last census found
+    /// unreachable.
+    unreachable: usize,
     /// `weight[p]`: how many region poses pose p stands for, its point's weight (1, or 2 for
     /// a mirror pair: [`crate::region::MIRROR_HALF`]), 0 for padding; per pose, so that the
     /// census divides nothing; u64, as the census's counts (bit arithmetic on the lanes' codes).
@@ -616,6 +619,7 @@ impl RegionTables {
             // (`travel_table`).
             lambda: vec![0.0; CHAINS * opad + LANES],
             has_travel: false,
+            unreachable: 0,
             weight: weights
                 .iter()
                 .flat_map(|&w| std::iter::repeat_n(w as u64, nrot))
@@ -654,6 +658,13 @@ impl RegionTables {
     /// the fast path's `mat_vec` does (rows of R dotted with B'_i).
     pub fn rotated_joints(&self, i: usize, c: usize) -> &[f64] {
         &self.rb[(3 * i + c) * self.stride..][..self.stride]
+    }
+
+    /// How many poses of the tables (each once, whatever its weight) the last census found
+    /// unreachable: those where some slider's travel is NaN ([`RegionTables::travel`]), which
+    /// the link rule would otherwise count again.
+    pub fn unreachable_poses(&self) -> usize {
+        self.unreachable
     }
 
     /// Whether the last census kept the sliders' travels ([`RegionTables::travel`]).
@@ -730,6 +741,8 @@ fn census_generic<const N: usize, const TRAVEL: bool>(
     let mut unreachable = [0u64; N];
     let mut singular = [0u64; N];
     let mut out_of_stroke = [0u64; N];
+    // Unreachable poses of the tables, each counted once (padding lanes, of weight 0, not).
+    let mut unreachable_once = [0u64; N];
     let mut excess = [0.0f64; N];
     let mut geaf_lane = [0.0f64; N];
     let (mut p, mut s) = (0, 0);
@@ -751,6 +764,8 @@ fn census_generic<const N: usize, const TRAVEL: bool>(
             let unreach = (c & code::UNREACHABLE).wrapping_neg();
             let bit = |b: u64| ((c & b) >> b.trailing_zeros()).wrapping_neg() & !unreach;
             unreachable[j] += wj & unreach;
+            // 1 where wj > 0 (the weights are small), else 0.
+            unreachable_once[j] += unreach & ((wj | wj.wrapping_neg()) >> 63);
             singular[j] += wj & bit(code::SINGULAR);
             out_of_stroke[j] += wj & bit(code::OUT_OF_STROKE);
             let reach = unreach == 0;
@@ -766,6 +781,7 @@ fn census_generic<const N: usize, const TRAVEL: bool>(
             s -= nrot;
         }
     }
+    t.unreachable = unreachable_once.iter().sum::<u64>() as usize;
     let mut geaf = 0.0;
     for x in geaf_lane {
         geaf += x;

@@ -368,12 +368,23 @@ fn links_generic<const N: usize>(
         let rb0: V3 = [rx[r0], ry[r0], rz[r0]];
         // The largest displacement: the square root of the largest square (the rounded square
         // root is monotone, so that is the largest of the rounded square roots).
-        let mut swing2 = 0.0;
-        for r in 0..nrot {
-            let e = [rx[r] - rb0[0], ry[r] - rb0[1], rz[r] - rb0[2]];
-            let x = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
-            swing2 = if x > swing2 { x } else { swing2 };
+        // Over whole vectors: the rotations past nrot repeat the first ones.
+        let mut lanes = [0.0; LANES];
+        for c in 0..nr / LANES {
+            let (x, y, z) = (
+                &rx[c * LANES..][..LANES],
+                &ry[c * LANES..][..LANES],
+                &rz[c * LANES..][..LANES],
+            );
+            for j in 0..LANES {
+                let e = [x[j] - rb0[0], y[j] - rb0[1], z[j] - rb0[2]];
+                let x = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
+                lanes[j] = if x > lanes[j] { x } else { lanes[j] };
+            }
         }
+        let swing2 = lanes
+            .iter()
+            .fold(0.0, |m: f64, &x| if x > m { x } else { m });
         let swing = swing2.sqrt();
         // The link at each point: its sliders over the point's rotations (where chain i has a
         // root, the unreachable poses included, so the box is if anything too large: still a
@@ -479,7 +490,12 @@ fn links_generic<const N: usize>(
     }
     // 4. The region minimum in pose order.
     if s.blocks.is_empty() {
-        return limit_only(&travels, points.len(), nrot, first_reachable, below);
+        // The census counted the unreachable poses where it ran (the same travels).
+        let unreachable = census.map_or_else(
+            || count_unreachable(&travels, points.len(), nrot),
+            RegionTables::unreachable_poses,
+        );
+        return limit_only(first_reachable, unreachable, below);
     }
     // Pose `pose` = k nrot + r of point k at rotation r, padded index p = k nr + r (kept
     // without divisions).
@@ -536,17 +552,23 @@ fn links_generic<const N: usize>(
 /// Step 4 where no pair was measured at any point (no pair comes within the limit anywhere:
 /// nearly every design): what the pose-order walk gives then, without its per-pose tests.
 /// The first reachable pose (`first`, a region pose) records the limit (as the walk measures
-/// it there, the square root of its square) for both kinds of pair, no later pose can change
-/// it, and the unreachable poses of the `points` x `nrot` are counted.
+/// it there, the square root of its square) for both kinds of pair, and no later pose can
+/// change it; `unreachable` poses.
 #[inline(always)]
-fn limit_only(
-    travels: &Travels<'_>,
-    points: usize,
-    nrot: usize,
-    first: usize,
-    below: f64,
-) -> RegionLinkClearance {
+fn limit_only(first: usize, unreachable: usize, below: f64) -> RegionLinkClearance {
     let mut out = RegionLinkClearance::NONE;
+    let limit = (below * below).sqrt();
+    let mut c = LinkClearance::NONE;
+    c.link_rail.distance = limit;
+    c.link_link.distance = limit;
+    out.record(first, Some(&c));
+    out.unreachable = unreachable;
+    out
+}
+
+/// The poses of the `points` x `nrot` where some slider has no travel.
+#[inline(always)]
+fn count_unreachable(travels: &Travels<'_>, points: usize, nrot: usize) -> usize {
     // Per lane, in whole vectors: no short cut, the lanes past nrot masked out.
     let mut unreachable = [0u64; LANES];
     for k in 0..points {
@@ -562,13 +584,7 @@ fn limit_only(
             }
         }
     }
-    let limit = (below * below).sqrt();
-    let mut c = LinkClearance::NONE;
-    c.link_rail.distance = limit;
-    c.link_link.distance = limit;
-    out.record(first, Some(&c));
-    out.unreachable = unreachable.iter().sum::<u64>() as usize;
-    out
+    unreachable.iter().sum::<u64>() as usize
 }
 
 super::kernel::multiversion! {
