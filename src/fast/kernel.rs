@@ -1,8 +1,8 @@
 //! The batched pose kernel: [`LANES`] poses of one design at a time, one pose per SIMD lane, and
 //! its runtime-selected builds ([`Kernel`]).
 //!
-//! The pose arithmetic is written once, branch-free ([`eval_lane`]: unreachable chains computed
-//! on with a clamped discriminant and masked), and applied to [`LANES`] independent poses in a
+//! The pose arithmetic is written once, branch-free ([`eval_lane`]: an unreachable chain's
+//! NaN root computed on, and the lane's result masked), and applied to [`LANES`] independent poses in a
 //! loop over structure-of-arrays inputs read in place from the region tables, which LLVM's loop
 //! vectoriser turns into one vector instruction per operation for all lanes. The determinant is
 //! the Schur complement of the force block of three chains ([`abs_inv_det6`]): straight-line
@@ -250,14 +250,16 @@ fn chain<const I: usize>(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS], s: &mut L
     ];
     let l2 = g.l * g.l;
     let (ad, disc) = loop_discriminant(a, &d, l2);
-    let real = disc >= 0.0;
-    s.reachable &= real;
-    let root = sel(real, disc, 0.0).sqrt();
+    s.reachable &= disc >= 0.0;
+    // NaN where the chain has no root (disc < 0, or NaN), and so is its travel: no select. The
+    // lane's other values are then meaningless, and its code says so (unreachable); a NaN
+    // never wins the compares below.
+    let root = disc.sqrt();
     let lambda = ad - root;
     // The travel's range over the chains; the excess beyond [0, lambda_max] follows from it.
     s.lambda_min = sel(lambda < s.lambda_min, lambda, s.lambda_min);
     s.lambda_max = sel(lambda > s.lambda_max, lambda, s.lambda_max);
-    s.lambda[I] = sel(real, lambda, f64::NAN);
+    s.lambda[I] = lambda;
     let n = [
         fused(-lambda, a[0], d[0]),
         fused(-lambda, a[1], d[1]),
