@@ -158,9 +158,21 @@ impl Clearance {
 /// (chains i and i + 1 mod 6), as segments A_i,0 -> A_i,1. Zero when two rails cross.
 pub fn actuator_spacing(g: &Geometry) -> Clearance {
     let ends: [(Vec3, Vec3); CHAINS] = std::array::from_fn(|i| (g.a0[i], g.rail_end(i)));
+    let boxes = ends.map(|(a, b)| (a.inf(&b), a.sup(&b)));
     let mut out = Clearance::NONE;
     for i in 0..CHAINS {
         let j = (i + 1) % CHAINS;
+        // Two rails whose boxes are farther apart than the smallest distance so far cannot
+        // come closer than it: skipped, with a slack far above the rounding of either
+        // distance. The result is the same (`keep_min` takes only a smaller distance).
+        let gap2 = (boxes[i].0 - boxes[j].1)
+            .sup(&(boxes[j].0 - boxes[i].1))
+            .sup(&Vec3::zeros())
+            .norm_squared();
+        let bound = out.distance * (1.0 + 1e-9) + 1e-9;
+        if gap2 > bound * bound {
+            continue;
+        }
         let d = segment_distance(&ends[i].0, &ends[i].1, &ends[j].0, &ends[j].1);
         out.keep_min(d.distance, i, j);
     }

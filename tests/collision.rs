@@ -369,3 +369,42 @@ fn link_pairs_are_each_measured_once_and_skipped_by_their_bit() {
         assert_eq!(kept, want);
     }
 }
+
+/// The rail gap skips the neighbouring rails whose boxes are farther apart than the smallest
+/// gap so far; it gives exactly what measuring all six pairs gives (distance and rails), on
+/// random designs across the bounds and on the paper's designs.
+#[test]
+fn actuator_spacing_equals_all_six_pairs_measured() {
+    use hsm_gpu::bench::random_designs;
+    use hsm_gpu::collision::Clearance;
+    let b = problem("paper_initial.toml");
+    let mut designs = random_designs(&b, 20_000, 3);
+    designs.push(b.design);
+    designs.push(problem("paper_optimum.toml").design);
+    let mut farther = 0;
+    for d in designs {
+        let g = Geometry::from_design(&d);
+        let mut want = Clearance {
+            distance: f64::INFINITY,
+            first: 0,
+            second: 0,
+        };
+        let mut measured = Vec::new();
+        for i in 0..6 {
+            let j = (i + 1) % 6;
+            let c = segment_distance(&g.a0[i], &g.rail_end(i), &g.a0[j], &g.rail_end(j));
+            measured.push(c.distance);
+            if c.distance < want.distance {
+                want = Clearance {
+                    distance: c.distance,
+                    first: i,
+                    second: j,
+                };
+            }
+        }
+        assert_eq!(actuator_spacing(&g), want, "{d:?}");
+        farther += measured.iter().filter(|&&x| x > want.distance).count();
+    }
+    // The designs have pairs farther apart than their smallest gap: those the skip may skip.
+    assert!(farther > 20_000, "{farther}");
+}
