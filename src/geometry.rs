@@ -32,16 +32,6 @@ pub fn mirror_chain(i: usize) -> usize {
     2 * ((3 - k) % 3) + (1 - j)
 }
 
-/// Each pair's angle about the z axis (0, 120 and 240 degrees) and its sine and cosine,
-/// shared by the pair's two chains: formed once, not for every design (the same values).
-static PAIR_DIRECTIONS: std::sync::LazyLock<PairDirections> = std::sync::LazyLock::new(|| {
-    let thetas = [0.0, 1.0, 2.0].map(|k: Real| (120.0 as Real).to_radians() * k);
-    (thetas, thetas.map(Real::sin_cos))
-});
-
-/// The pairs' angles and their (sine, cosine).
-type PairDirections = ([Real; 3], [(Real, Real); 3]);
-
 impl Geometry {
     /// The nominal geometry of MODEL.md.
     pub fn from_design(d: &Design) -> Geometry {
@@ -55,7 +45,9 @@ impl Geometry {
         let radial = (d.r_a * d.r_a - d.h * d.h / 4.0).sqrt();
         let (sb, cb) = d.beta.sin_cos();
         let (sa, ca) = d.alpha.sin_cos();
-        let (thetas, dirs) = &*PAIR_DIRECTIONS;
+        // Pair k's direction, shared by its two chains (one sin_cos per pair).
+        let thetas = [0.0, 1.0, 2.0].map(|k: Real| (120.0 as Real).to_radians() * k);
+        let dirs = thetas.map(Real::sin_cos);
         for i in 0..CHAINS {
             let (k, s) = pair_and_side(i);
             let theta = thetas[k];
