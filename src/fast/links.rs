@@ -51,9 +51,8 @@ use crate::math::CHAINS;
 pub struct LinkScratch {
     /// `rb[(3 i + c) * nr + r]`: component c of R_r B'_i.
     rb: Vec<f64>,
-    /// `lambda[i * npad + p]`: slider i's travel at pose p where the census did not keep
-    /// them (NaN where chain i has no root;
-    /// npad = nr times the point count).
+    /// `lambda[i * npad + p]`: slider i's travel at pose p (NaN where chain i has no root;
+    /// npad = nr times the point count), where the census did not keep the travels.
     lambda: Vec<f64>,
     /// `(q, k)`: the q-th pair at point k, for each block of `e2` (in pair order, then point
     /// order): the points where the pair may come within the limit.
@@ -150,8 +149,9 @@ fn range(v: &[f64]) -> (f64, f64) {
 #[derive(Clone, Copy)]
 struct Travels<'a> {
     lambda: &'a [f64],
-    /// From one slider's row to the next, and from one point's run to the next.
+    /// From one slider's row to the next.
     row: usize,
+    /// From one point's run to the next.
     point: usize,
     /// Rotations per point rounded up to whole [`LANES`].
     nr: usize,
