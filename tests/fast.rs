@@ -670,7 +670,8 @@ fn region_links_equal_the_reference_below_the_limit() {
 /// The bound the link rule's pruning rests on: at every rotation of a region point, link i's
 /// slider and platform joint (by the model's inverse kinematics) lie within its capsule's
 /// radius of the capsule's two ends, so every point of the link lies within the radius of the
-/// capsule's segment.
+/// capsule's segment. (The rule builds capsules only for the links of the pairs its region
+/// boxes leave, so it runs here at a limit no pair is beyond: every link's.)
 #[test]
 fn link_capsules_hold_at_every_rotation_of_their_point() {
     use hsm_gpu::fast::{region_links_in, region_rotations, LinkScratch};
@@ -685,7 +686,7 @@ fn link_capsules_hold_at_every_rotation_of_their_point() {
             &flat,
             &points,
             &rotations,
-            50.0,
+            1e5,
             None,
             &mut scratch,
         );
@@ -727,6 +728,60 @@ fn link_capsules_hold_at_every_rotation_of_their_point() {
     assert!(
         checked > 10_000 && capsules > 500,
         "{checked} positions, {capsules} capsules"
+    );
+}
+
+/// The lines' test the capsules take first ([`hsm_gpu::fast::links::lines_apart`]) never
+/// says apart where the segments are within the gap (by the exact segment distance, to
+/// rounding of 1e-9 of their size), on
+/// random segments and on nearly parallel ones side by side (down to angles of 1e-11), and it
+/// decides
+/// some of each kind.
+#[test]
+fn lines_apart_only_where_the_segments_are() {
+    use hsm_gpu::collision::segment_distance_flat;
+    use hsm_gpu::fast::links::lines_apart;
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+    let mut point = |r: f64| -> [f64; 3] { std::array::from_fn(|_| rng.random_range(-r..r)) };
+    let (mut apart, mut near_parallel_apart, mut cases) = (0, 0, 0);
+    for n in 0..200_000 {
+        let (p0, p1) = (point(500.0), point(500.0));
+        // Every fourth pair nearly parallel and side by side (their closest points inside
+        // both, where the lines are as far apart as the segments): q1 - q0 along p1 - p0,
+        // turned by 10^-k.
+        let (q0, q1) = if n % 4 == 0 {
+            let tilt = 10f64.powi(-(n / 4 % 12) as i32);
+            let (off, e) = (point(50.0), point(1.0));
+            let q0: [f64; 3] = std::array::from_fn(|c| p0[c] + 0.1 * (p1[c] - p0[c]) + off[c]);
+            let q1 = std::array::from_fn(|c| q0[c] + 0.7 * (p1[c] - p0[c]) + tilt * 300.0 * e[c]);
+            (q0, q1)
+        } else {
+            (point(500.0), point(500.0))
+        };
+        let exact = segment_distance_flat(&p0, &p1, &q0, &q1).distance;
+        // The rounding the test may carry (the slack of the capsules' test is 1e3 times more).
+        let norm = |a: &[f64; 3], b: &[f64; 3]| {
+            ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+        };
+        let rounding = 1e-9 * (norm(&p0, &q0) + norm(&p0, &p1) + norm(&q0, &q1));
+        // Gaps below the segments' distance, which the lines may decide, and beyond it (by
+        // ten times the rounding), which they must not.
+        let beyond = exact + 10.0 * rounding;
+        for gap in [0.0, 1.0, 30.0, 0.5 * exact, 0.999 * exact, exact, beyond] {
+            cases += 1;
+            if lines_apart(&p0, &p1, &q0, &q1, gap) {
+                assert!(
+                    exact > gap - rounding,
+                    "case {n}: lines apart by more than {gap} but segments {exact} apart"
+                );
+                apart += 1;
+                near_parallel_apart += usize::from(n % 4 == 0);
+            }
+        }
+    }
+    assert!(
+        apart > cases / 10 && near_parallel_apart > 1_000,
+        "{apart} of {cases} decided, {near_parallel_apart} nearly parallel"
     );
 }
 

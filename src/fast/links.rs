@@ -8,17 +8,20 @@
 //! 1. the inverse kinematics of every chain at every pose (the sliders' travel), or the
 //!    census's travels where it ran first on the same region, read in place
 //!    ([`RegionTables::travel_table`]: the same arithmetic, so the same values);
-//! 2. a box around each link at each region point (over the point's rotations: its platform
-//!    joints' box is the point plus that of the rotated joint, its slider's the rail between
-//!    the extreme travels), and their union over the region, which rules out the pairs that
-//!    are never within the limit ([`Rails::region_skips`]); and a [`Capsule`] per link and
-//!    point: the link at the mid travel and the middle rotation, and how far the link moves
-//!    from it over the point's rotations;
+//! 2. a box around each link over the whole region (its platform joints' box is that of the
+//!    points plus that of the rotated joint, its slider's the rail between the extreme
+//!    travels over every pose), which rules out the pairs that are never within the limit
+//!    ([`Rails::region_skips`]: all but about 4 of the 45 on the benchmark's designs that
+//!    reach the rule); then, for the links of the pairs left only, a box around the link at
+//!    each region point (the same over the point's rotations) and a [`Capsule`]: the link at
+//!    the mid travel and the middle rotation, and how far the link moves from it over the
+//!    point's rotations;
 //! 3. the exact squared distance of each remaining pair at every pose
 //!    ([`distance2_known_lengths`]) but at the points where the pair's boxes are farther apart
 //!    than the limit ([`boxes_apart`]) or, failing that, its capsules ([`capsules_apart`]:
-//!    one exact segment distance less the radii); and per pose the smallest of the rail and
-//!    the link pairs; only these (pair, point) blocks are measured and stored. Boxes are
+//!    their lines' distance, else one exact segment distance, less the radii); and per pose
+//!    the smallest of the rail and the link pairs; only these (pair, point) blocks are
+//!    measured and stored. Boxes are
 //!    loose around long oblique links and rails; on the benchmark's designs that reach the
 //!    link rule the capsules rule out 94 % of the points the boxes leave (4,631 of 74,881 over
 //!    all 9 region points; no pair of them comes within the limit);
@@ -104,10 +107,39 @@ pub const CAPSULE_SLACK: f64 = 1e-6;
 /// Whether link i's capsule is more than `below` (with [`CAPSULE_SLACK`]) from the segment
 /// `q0` -> `q1` widened by `radius` (the other link's capsule, or a rail with radius 0): then
 /// the pair is farther apart than the limit at every rotation of the point.
+///
+/// The lines through the two segments first ([`lines_apart`]): no closer than the segments,
+/// and a few operations, it decides about half the pairs on the benchmark's designs (20,374
+/// of 41,671 capsule tests), so that only the others take the exact segment distance.
 #[inline(always)]
 pub fn capsules_apart(c: &Capsule, q0: &V3, q1: &V3, radius: f64, below: f64, scale: f64) -> bool {
+    let slack = CAPSULE_SLACK * (below + scale);
+    if lines_apart(&c.s, &c.b, q0, q1, below + slack + c.radius + radius) {
+        return true;
+    }
     let d = crate::collision::segment_distance_flat(&c.s, &c.b, q0, q1).distance;
-    d - c.radius - radius > below + CAPSULE_SLACK * (below + scale)
+    d - c.radius - radius > below + slack
+}
+
+/// Smallest squared sine of the angle between two segments at which [`lines_apart`] trusts
+/// their lines' distance: its rounding is then at most ~1e-9 of the segments' offset, far
+/// below [`CAPSULE_SLACK`].
+pub const LINE_SIN2_MIN: f64 = 1e-12;
+
+/// Whether the lines through the segments `p0` -> `p1` and `q0` -> `q1` are more than `gap`
+/// apart, and so the segments too: |r . n| > gap |n| with n = (p1 - p0) x (q1 - q0) and
+/// r = p0 - q0, in squares (no division, no square root). False where the segments are
+/// nearly parallel (sin^2 of their angle below [`LINE_SIN2_MIN`]), of zero length, or not
+/// finite: then it does not know.
+#[inline(always)]
+pub fn lines_apart(p0: &V3, p1: &V3, q0: &V3, q1: &V3, gap: f64) -> bool {
+    let d1 = [p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]];
+    let d2 = [q1[0] - q0[0], q1[1] - q0[1], q1[2] - q0[2]];
+    let r = [p0[0] - q0[0], p0[1] - q0[1], p0[2] - q0[2]];
+    let n = super::cross(&d1, &d2);
+    let nn = super::dot(&n, &n);
+    let rn = super::dot(&r, &n);
+    nn >= LINE_SIN2_MIN * super::dot(&d1, &d1) * super::dot(&d2, &d2) && rn * rn > gap * gap * nn
 }
 
 /// The smallest and largest of `v`, NaNs left out (infinite, reversed, for none): compares and
@@ -155,6 +187,10 @@ struct Travels<'a> {
     point: usize,
     /// Rotations per point rounded up to whole [`LANES`].
     nr: usize,
+    /// Values of a slider's row that are travels at some region pose: the census's pad its
+    /// last batch with the last pose again, the scratch space's the points' runs with their
+    /// first rotations again.
+    len: usize,
 }
 
 impl<'a> Travels<'a> {
@@ -165,6 +201,13 @@ impl<'a> Travels<'a> {
     #[inline(always)]
     fn run(&self, i: usize, k: usize) -> &'a [f64] {
         &self.lambda[i * self.row + k * self.point..][..self.nr]
+    }
+
+    /// Slider i's travel at every region pose (some more than once; NaN where chain i has no
+    /// root).
+    #[inline(always)]
+    fn all(&self, i: usize) -> &'a [f64] {
+        &self.lambda[i * self.row..][..self.len]
     }
 }
 
@@ -297,6 +340,7 @@ fn links_generic<const N: usize>(
                 row,
                 point: nrot,
                 nr,
+                len: row,
             }
         }
         None => {
@@ -322,6 +366,7 @@ fn links_generic<const N: usize>(
                 row: npad,
                 point: nr,
                 nr,
+                len: npad,
             }
         }
     };
@@ -340,26 +385,71 @@ fn links_generic<const N: usize>(
     // 2. Boxes. Rounding is monotone, so the box of fl(OC + R B'_i) over a point's rotations
     // is fl(OC + box of R B'_i), and that of fl(A0 + lambda a) is spanned by the extreme
     // travels: exactly the boxes of the computed points.
-    let mut lo = [[0.0; 3]; CHAINS];
-    let mut hi = [[0.0; 3]; CHAINS];
-    s.boxes.clear();
-    s.capsules.clear();
-    // The capsules' reference rotation (the region's middle one, no rotation for an odd
-    // number of levels).
-    let r0 = nrot / 2;
-    // Every range first, back to back: their folds are independent, so they overlap (each
-    // followed by the work that waits for it, they took twice as long).
+    //
+    // First one box per link over the whole region, from the extreme travels over every pose
+    // and the box of the points: the union of its boxes at the points below, or larger (it
+    // keeps the points where the chain has no root), so still a bound. It rules out most
+    // pairs (on the benchmark's designs that reach the rule, all but about 4 of the 45), and
+    // only the links of the pairs left get a box and a capsule at each point.
     let mut rboxes = [[(0.0, 0.0); 3]; CHAINS];
     for (rbox, [rx, ry, rz]) in rboxes.iter_mut().zip(&rb_all) {
         *rbox = [range(rx), range(ry), range(rz)];
     }
-    s.ranges.clear();
-    for i in 0..CHAINS {
-        for k in 0..points.len() {
-            s.ranges.push(range(&travels.run(i, k)[..nrot]));
+    let (mut plo, mut phi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for oc in points {
+        for c in 0..3 {
+            plo[c] = plo[c].min(oc[c]);
+            phi[c] = phi[c].max(oc[c]);
         }
     }
+    let mut lo = [[0.0; 3]; CHAINS];
+    let mut hi = [[0.0; 3]; CHAINS];
     for i in 0..CHAINS {
+        // Some pose is reachable, so every chain has a root somewhere: lmin <= lmax.
+        let (lmin, lmax) = range(travels.all(i));
+        for c in 0..3 {
+            let s0 = g.a0[i][c] + lmin * g.a[i][c];
+            let s1 = g.a0[i][c] + lmax * g.a[i][c];
+            lo[i][c] = (plo[c] + rboxes[i][c].0).min(s0).min(s1);
+            hi[i][c] = (phi[c] + rboxes[i][c].1).max(s0).max(s1);
+        }
+    }
+    let skip = rails.region_skips(&lo, &hi, [below, below]);
+    let mut pairs = [LinkPair {
+        first: 0,
+        second: 0,
+        rail: true,
+    }; LINK_PAIRS];
+    let mut npairs = 0;
+    // The links of the pairs left.
+    let mut needed = [false; CHAINS];
+    for p in Rails::pairs(skip) {
+        pairs[npairs] = p;
+        npairs += 1;
+        needed[p.first] = true;
+        needed[p.second] |= !p.rail;
+    }
+    let pairs = &pairs[..npairs];
+    // Then, for those links, a box and a capsule at each point (None elsewhere: never read).
+    // The capsules' reference rotation (the region's middle one, no rotation for an odd
+    // number of levels).
+    let r0 = nrot / 2;
+    let npoints = points.len();
+    s.boxes.clear();
+    s.boxes.resize(CHAINS * npoints, None);
+    s.capsules.clear();
+    s.capsules.resize(CHAINS * npoints, None);
+    // Every range first, back to back: their folds are independent, so they overlap (each
+    // followed by the work that waits for it, they took twice as long).
+    s.ranges.clear();
+    s.ranges
+        .resize(CHAINS * npoints, (f64::INFINITY, f64::NEG_INFINITY));
+    for i in (0..CHAINS).filter(|&i| needed[i]) {
+        for k in 0..npoints {
+            s.ranges[i * npoints + k] = range(&travels.run(i, k)[..nrot]);
+        }
+    }
+    for i in (0..CHAINS).filter(|&i| needed[i]) {
         // Rotations beyond nrot repeat the first ones. (No `std::array::from_fn` in this
         // function: its closures are compiled apart, for the baseline target, not for the
         // build's vector ISA.)
@@ -390,51 +480,28 @@ fn links_generic<const N: usize>(
         // root, the unreachable poses included, so the box is if anything too large: still a
         // bound) and its platform joints OC + R B'_i. None where chain i has no root there.
         for (k, oc) in points.iter().enumerate() {
-            let (lmin, lmax) = s.ranges[i * points.len() + k];
-            s.capsules.push((lmin <= lmax).then(|| {
-                let mid = 0.5 * (lmin + lmax);
-                let (a0, a) = (&g.a0[i], &g.a[i]);
-                Capsule {
-                    s: [a0[0] + mid * a[0], a0[1] + mid * a[1], a0[2] + mid * a[2]],
-                    b: [oc[0] + rb0[0], oc[1] + rb0[1], oc[2] + rb0[2]],
-                    radius: (0.5 * (lmax - lmin)).max(swing),
-                }
-            }));
-            let b = (lmin <= lmax).then(|| {
-                let mut b = ([0.0; 3], [0.0; 3]);
-                for c in 0..3 {
-                    let s0 = g.a0[i][c] + lmin * g.a[i][c];
-                    let s1 = g.a0[i][c] + lmax * g.a[i][c];
-                    b.0[c] = (oc[c] + rbox[c].0).min(s0).min(s1);
-                    b.1[c] = (oc[c] + rbox[c].1).max(s0).max(s1);
-                }
-                b
-            });
-            s.boxes.push(b);
-        }
-        // Over the region: the union (some pose is reachable, so every chain has a root
-        // somewhere); the platform joints' box is that of the points plus rbox.
-        let (mut l, mut h) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-        for b in s.boxes[i * points.len()..].iter().flatten() {
-            for c in 0..3 {
-                l[c] = l[c].min(b.0[c]);
-                h[c] = h[c].max(b.1[c]);
+            let at = i * npoints + k;
+            let (lmin, lmax) = s.ranges[at];
+            if lmin > lmax {
+                continue;
             }
+            let mid = 0.5 * (lmin + lmax);
+            let (a0, a) = (&g.a0[i], &g.a[i]);
+            s.capsules[at] = Some(Capsule {
+                s: [a0[0] + mid * a[0], a0[1] + mid * a[1], a0[2] + mid * a[2]],
+                b: [oc[0] + rb0[0], oc[1] + rb0[1], oc[2] + rb0[2]],
+                radius: (0.5 * (lmax - lmin)).max(swing),
+            });
+            let mut b = ([0.0; 3], [0.0; 3]);
+            for c in 0..3 {
+                let s0 = a0[c] + lmin * a[c];
+                let s1 = a0[c] + lmax * a[c];
+                b.0[c] = (oc[c] + rbox[c].0).min(s0).min(s1);
+                b.1[c] = (oc[c] + rbox[c].1).max(s0).max(s1);
+            }
+            s.boxes[at] = Some(b);
         }
-        (lo[i], hi[i]) = (l, h);
     }
-    let skip = rails.region_skips(&lo, &hi, [below, below]);
-    let mut pairs = [LinkPair {
-        first: 0,
-        second: 0,
-        rail: true,
-    }; LINK_PAIRS];
-    let mut npairs = 0;
-    for p in Rails::pairs(skip) {
-        pairs[npairs] = p;
-        npairs += 1;
-    }
-    let pairs = &pairs[..npairs];
     // 3. Each pair's distance, its links' sliders S_i and vectors B_i - S_i formed on the way.
     // Every link is l long (to rounding, at a pose with a root; the others are never read),
     // so 1 / |B_i - S_i|^2 is 1 / l^2: the candidates' parameters move by ~1e-16 relative,
