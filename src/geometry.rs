@@ -45,20 +45,23 @@ impl Geometry {
         let radial = (d.r_a * d.r_a - d.h * d.h / 4.0).sqrt();
         let (sb, cb) = d.beta.sin_cos();
         let (sa, ca) = d.alpha.sin_cos();
+        // The platform joints' half spread: each joint's angle theta_k + s psi / 2 by the angle
+        // sum, one sin_cos for the six (a sin_cos each took 3 % of the fast engine's time).
+        let (sp, cp) = (d.psi / 2.0).sin_cos();
         // Pair k's direction, shared by its two chains (one sin_cos per pair).
         let thetas = [0.0, 1.0, 2.0].map(|k: Real| (120.0 as Real).to_radians() * k);
         let dirs = thetas.map(Real::sin_cos);
         for i in 0..CHAINS {
             let (k, s) = pair_and_side(i);
-            let theta = thetas[k];
             let (st, ct) = dirs[k];
             let u = Vec3::new(ct, st, 0.0);
             let t = Vec3::new(-st, ct, 0.0);
             let ez = Vec3::z();
             g.a0[i] = radial * u + s * (d.h / 2.0) * t;
             g.a[i] = cb * (-ca * u + s * sa * t) + sb * ez;
-            let phi = theta + s * d.psi / 2.0;
-            g.bp[i] = d.r_b * Vec3::new(phi.cos(), phi.sin(), 0.0);
+            // cos and sin of theta + s psi / 2.
+            let (cphi, sphi) = (ct * cp - s * (st * sp), st * cp + s * (ct * sp));
+            g.bp[i] = d.r_b * Vec3::new(cphi, sphi, 0.0);
         }
         g
     }
