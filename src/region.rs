@@ -89,6 +89,21 @@ pub fn mirror_orientation(r: usize, levels: usize) -> usize {
     ((n - 1 - a) * n + b) * n + (n - 1 - c)
 }
 
+/// The orientations at the centre that stand for all of them under the mirror, each with the
+/// number of the centre's orientations it stands for: the first `ceil(n / 2) n^2` in
+/// [`orientations`] order (`levels` = n per axis, theta's index a slowest). The mirror
+/// ([`mirror_orientation`]) takes theta's index a to n - 1 - a and keeps the centre, so the
+/// orientations with a below the middle stand for themselves and their images (2 each, the
+/// images past the middle), and those with a in the middle (n odd) for themselves only (1
+/// each: their images, phi -> -phi, are in the middle too). A prefix, so that the fast
+/// census's tables read them in place; 18 of the 27 at three levels.
+pub fn centre_half_orientations(levels: usize) -> Vec<usize> {
+    let n = levels;
+    (0..n.div_ceil(2) * n * n)
+        .map(|r| if 2 * (r / (n * n)) + 1 == n { 1 } else { 2 })
+        .collect()
+}
+
 /// Region centre height for the given z limits.
 pub fn centre_height(z_limits: (Real, Real), spec: &RegionSpec) -> Real {
     z_limits.0 + (z_limits.1 - z_limits.0) * spec.height_fraction

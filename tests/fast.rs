@@ -667,6 +667,89 @@ fn region_links_equal_the_reference_below_the_limit() {
     );
 }
 
+/// The link rule on the census's tables of the region's mirror half, where the centre takes
+/// only its half of the orientations (`region::centre_half_orientations`: the fast engine's
+/// layout), against the rule on the same five points at every orientation with its own
+/// kinematics: the same smallest distances (to 1e-9 relative: the mirror images' rounding)
+/// at every limit, at poses of the tables. Some minima at the centre are seen.
+#[test]
+fn region_links_on_the_centres_half_equal_those_on_every_orientation() {
+    use hsm_gpu::fast::kernel::census_keeping_travel;
+    use hsm_gpu::fast::{region_links_in, region_rotations, LinkScratch, RegionTables};
+    use hsm_gpu::region::MIRROR_HALF;
+    use hsm_gpu::region::{centre_half_orientations, mirror_half_points};
+    let b = base();
+    let rotations = region_rotations(&b.region);
+    let nrot = rotations.len();
+    let centre = centre_half_orientations(b.region.levels);
+    let mut tables = RegionTables::weighted(&rotations, &MIRROR_HALF.map(|(_, w)| w), &centre);
+    let mut scratch = LinkScratch::default();
+    let (mut compared, mut at_centre) = (0, 0);
+    for (n, _, region, flat, _) in link_rule_cases(&b, nrot) {
+        let half: Vec<[f64; 3]> = mirror_half_points(region.centre, &b.region)
+            .iter()
+            .map(|p| [p.x, p.y, p.z])
+            .collect();
+        census_keeping_travel(Kernel::detect(), &flat, &mut tables, &half);
+        for below in [50.0, 150.0, 400.0, f64::INFINITY] {
+            let all = region_links_in(
+                Kernel::detect(),
+                &flat,
+                &half,
+                &rotations,
+                below,
+                None,
+                &mut scratch,
+            );
+            let got = region_links_in(
+                Kernel::detect(),
+                &flat,
+                &half,
+                &rotations,
+                below,
+                Some(&tables),
+                &mut scratch,
+            );
+            for (x, y, pose_x, pose_y) in [
+                (
+                    all.link_rail,
+                    got.link_rail,
+                    all.link_rail_pose,
+                    got.link_rail_pose,
+                ),
+                (
+                    all.link_link,
+                    got.link_link,
+                    all.link_link_pose,
+                    got.link_link_pose,
+                ),
+            ] {
+                assert!(
+                    (x.distance - y.distance).abs() <= 1e-9 * (1.0 + x.distance),
+                    "design {n}, limit {below}: {} vs {}",
+                    x.distance,
+                    y.distance
+                );
+                compared += 1;
+                // A pose at the centre is one of its half's (the others are never measured);
+                // which pose attains a minimum may differ where poses tie to rounding (mirror
+                // images, and others: design 188 ties a centre pose with a vertex's).
+                if pose_y < nrot {
+                    assert!(
+                        pose_y < centre.len(),
+                        "design {n}, limit {below}: pose {pose_y}"
+                    );
+                }
+                at_centre += usize::from(pose_x < nrot && x.distance < below);
+            }
+        }
+    }
+    assert!(
+        compared > 100 && at_centre > 0,
+        "{compared} compared, {at_centre} at the centre"
+    );
+}
+
 /// The bound the link rule's pruning rests on: at every rotation of a region point, link i's
 /// slider and platform joint (by the model's inverse kinematics) lie within its capsule's
 /// radius of the capsule's two ends, so every point of the link lies within the radius of the

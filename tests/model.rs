@@ -210,6 +210,37 @@ fn eaf_is_invariant_under_120_degree_rotation() {
     }
 }
 
+/// The centre's half (`region::centre_half_orientations`): at 1 to 6 levels, a prefix of the
+/// orientations whose weights cover each of the centre's orientations exactly once, itself
+/// or its mirror image (`mirror_orientation`): an orientation of weight 2 has its image
+/// outside the prefix, one of weight 1 inside it; at three levels 18 of the 27.
+#[test]
+fn the_centres_half_orientations_cover_every_orientation_once() {
+    use hsm_gpu::region::{centre_half_orientations, mirror_orientation};
+    for n in 1..=6 {
+        let half = centre_half_orientations(n);
+        let nrot = n * n * n;
+        assert!(half.len() <= nrot, "{n} levels");
+        let mut covered = vec![0; nrot];
+        for (r, &w) in half.iter().enumerate() {
+            let image = mirror_orientation(r, n);
+            assert_eq!(mirror_orientation(image, n), r);
+            covered[r] += 1;
+            match w {
+                2 => {
+                    assert!(image >= half.len(), "{n} levels, orientation {r}");
+                    covered[image] += 1;
+                }
+                1 => assert!(image < half.len(), "{n} levels, orientation {r}"),
+                _ => panic!("{n} levels, orientation {r}: weight {w}"),
+            }
+        }
+        assert_eq!(covered, vec![1; nrot], "{n} levels");
+        assert_eq!(half.iter().sum::<usize>(), nrot);
+    }
+    assert_eq!(centre_half_orientations(3).len(), 18);
+}
+
 /// The mirror y -> -y that lets the fast census evaluate five region points instead of nine
 /// (`region::MIRROR_HALF`): on random designs across the bounds (and the paper's), every
 /// region pose and its image (`mirror_point`, `mirror_orientation`: M OC and M R M) have the

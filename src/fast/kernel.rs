@@ -557,25 +557,33 @@ fn batch_at<'a, const N: usize>(
 
 /// The region poses of one design laid out for the kernel: OC per pose and R B'_i per
 /// rotation, structure-of-arrays, so a batch of [`LANES`] consecutive poses is a run of
-/// contiguous loads. Pose `p` is point `p / nrot` at rotation `p % nrot` (the order of
-/// [`crate::region::Region`]); the rotation tables repeat their first `LANES` entries after the
-/// last, so a batch that wraps around into the next point still reads contiguously.
+/// contiguous loads. The first point takes the first `first` rotations (all, or the centre's
+/// half under the mirror: [`crate::region::centre_half_orientations`]), every other point all
+/// `nrot`, in the order of [`crate::region::Region`]: pose `p < first` is the first point at
+/// rotation p, pose `first + k nrot + r` point k + 1 at rotation r. The rotation tables hold
+/// the first point's rotations, then every rotation, then the first `LANES` again, so that a
+/// batch reads contiguously wherever it starts, into the next point included: entry e is
+/// rotation e for e < first, else (e - first) % nrot.
 #[derive(Debug, Clone)]
 pub struct RegionTables {
     nrot: usize,
+    /// Rotations at the first point (a prefix of the region's).
+    first: usize,
     npose: usize,
-    /// Row length of `rot` and `rb`: nrot + LANES.
+    /// Row length of `rot` and `rb`: first + nrot + LANES.
     stride: usize,
     /// Row length of `oc`: npose rounded up to whole batches.
     opad: usize,
-    /// `rot[(3 k + c) * stride + r]`: entry (k, c) of rotation r (fixed for a region).
+    /// `rot[(3 k + c) * stride + e]`: entry (k, c) of the rotation of table entry e (fixed for a
+    /// region).
     rot: Vec<f64>,
-    /// `rb[(3 i + c) * stride + r]`: component c of R_r B'_i.
+    /// `rb[(3 i + c) * stride + e]`: component c of R B'_i at the rotation of table entry e.
     rb: Vec<f64>,
     /// `oc[c * opad + p]`: component c of OC at pose p (the last pose repeated as padding).
     oc: Vec<f64>,
     /// `lambda[i * opad + p]`: slider i's travel at pose p as the last census found it (NaN
-    /// where chain i has no root), where it kept them (`has_travel`).
+    /// where chain i has no root), where it kept them (`has_travel`); then a point's run of
+    /// whole batches more.
     lambda: Vec<f64>,
     has_travel: bool,
     /// Poses of the tables (each once, whatever its weight) that the last census found
@@ -590,43 +598,77 @@ pub struct RegionTables {
 impl RegionTables {
     /// Tables for the region `rotations` (rows of R) at each of `points` points.
     pub fn new(rotations: &[[V3; 3]], points: usize) -> RegionTables {
-        RegionTables::weighted(rotations, &vec![1; points])
+        RegionTables::weighted(rotations, &vec![1; points], &vec![1; rotations.len()])
     }
 
     /// Tables for the region `rotations` at points that each stand for `weights[k]` region
-    /// points (the census counts each of their poses that many times): the mirror half of a
-    /// region ([`crate::region::MIRROR_HALF`]).
-    pub fn weighted(rotations: &[[V3; 3]], weights: &[usize]) -> RegionTables {
+    /// points (the census counts each of their poses that many times), the first of them at
+    /// its first `first.len()` rotations only, rotation r standing for `first[r]` of its poses:
+    /// the mirror half of a region ([`crate::region::MIRROR_HALF`], with the centre's half
+    /// [`crate::region::centre_half_orientations`]).
+    pub fn weighted(rotations: &[[V3; 3]], weights: &[usize], first: &[usize]) -> RegionTables {
         let nrot = rotations.len();
         let points = weights.len();
         assert!(nrot > 0 && points > 0, "an empty region");
-        let npose = nrot * points;
-        let stride = nrot + LANES;
+        assert!(
+            (1..=nrot).contains(&first.len()),
+            "the first point's rotations are a prefix of the region's"
+        );
+        let nfirst = first.len();
+        let npose = nfirst + nrot * (points - 1);
+        let stride = nfirst + nrot + LANES;
         let opad = npose.div_ceil(LANES) * LANES;
         let mut rot = vec![0.0; 9 * stride];
         for (e, row) in rot.chunks_exact_mut(stride).enumerate() {
             for (r, x) in row.iter_mut().enumerate() {
-                *x = rotations[r % nrot][e / 3][e % 3];
+                let at = if r < nfirst { r } else { (r - nfirst) % nrot };
+                *x = rotations[at][e / 3][e % 3];
             }
         }
+        let nr = nrot.next_multiple_of(LANES);
         RegionTables {
             nrot,
+            first: nfirst,
             npose,
             stride,
             opad,
             rot,
             rb: vec![0.0; 3 * CHAINS * stride],
             oc: vec![0.0; 3 * opad],
-            // LANES more, so that a point's run of whole batches is in bounds
+            // A point's run of whole batches more, so that the last point's is in bounds
             // (`travel_table`).
-            lambda: vec![0.0; CHAINS * opad + LANES],
+            lambda: vec![0.0; CHAINS * opad + nr],
             has_travel: false,
             unreachable: 0,
-            weight: weights
+            weight: first
                 .iter()
-                .flat_map(|&w| std::iter::repeat_n(w as u64, nrot))
+                .map(|&r| (weights[0] * r) as u64)
+                .chain(
+                    weights[1..]
+                        .iter()
+                        .flat_map(|&w| std::iter::repeat_n(w as u64, nrot)),
+                )
                 .chain(std::iter::repeat_n(0, opad - npose))
                 .collect(),
+        }
+    }
+
+    /// Where point k's run of poses starts in the tables' pose order.
+    #[inline(always)]
+    fn point_start(&self, k: usize) -> usize {
+        if k == 0 {
+            0
+        } else {
+            self.first + (k - 1) * self.nrot
+        }
+    }
+
+    /// Rotations at point k (the first `rotations_at(k)` of the region's).
+    pub fn rotations_at(&self, k: usize) -> usize {
+        if k == 0 {
+            self.first
+        } else {
+            self.nrot
         }
     }
 
@@ -639,14 +681,14 @@ impl RegionTables {
     /// If the last census did not keep them ([`RegionTables::has_travel`]).
     pub fn travel(&self, i: usize, k: usize) -> &[f64] {
         let (lambda, row) = self.travel_table();
-        &lambda[i * row + k * self.nrot..][..self.nrot]
+        &lambda[i * row + self.point_start(k)..][..self.rotations_at(k)]
     }
 
     /// The whole travel table of the last census and its row length: slider i's travel at
-    /// pose p (point k, rotation r: p = k nrot + r) at `i * row + p`, then [`LANES`] more
-    /// values, so that the link rule reads each point's travels in place in whole vectors
-    /// (the values past the point's are another point's or padding, which it never reads as
-    /// travels).
+    /// pose p (in the tables' order: [`RegionTables`]) at `i * row + p`, then a point's run of
+    /// whole [`LANES`] more, so that the link rule reads each point's travels in place in
+    /// whole vectors (the values past the point's are another point's or padding, which it
+    /// never reads as travels).
     ///
     /// # Panics
     /// If the last census did not keep them ([`RegionTables::has_travel`]).
@@ -659,7 +701,7 @@ impl RegionTables {
     /// the first [`LANES`] rotations again (index r for rotation r % nrot), computed as
     /// the fast path's `mat_vec` does (rows of R dotted with B'_i).
     pub fn rotated_joints(&self, i: usize, c: usize) -> &[f64] {
-        &self.rb[(3 * i + c) * self.stride..][..self.stride]
+        &self.rb[(3 * i + c) * self.stride + self.first..][..self.nrot + LANES]
     }
 
     /// How many poses of the tables (each once, whatever its weight) the last census found
@@ -679,7 +721,7 @@ impl RegionTables {
         self.nrot
     }
 
-    /// Region poses.
+    /// Poses of the tables (the region's, or its mirror half's).
     pub fn poses(&self) -> usize {
         self.npose
     }
@@ -688,7 +730,11 @@ impl RegionTables {
     /// tables were made for). Inlined into the kernel builds, so the loops use their ISA.
     #[inline(always)]
     pub fn fill(&mut self, bp: &[V3; CHAINS], points: &[V3]) {
-        assert_eq!(points.len() * self.nrot, self.npose, "point count");
+        assert_eq!(
+            self.first + (points.len() - 1) * self.nrot,
+            self.npose,
+            "point count"
+        );
         let stride = self.stride;
         for (k, row) in self.rb.chunks_exact_mut(stride).enumerate() {
             // Component c of R B'_i, for every rotation: row c of R dotted with B'_i, in the
@@ -704,7 +750,8 @@ impl RegionTables {
             }
         }
         for (c, row) in self.oc.chunks_exact_mut(self.opad).enumerate() {
-            for (run, pt) in row.chunks_mut(self.nrot).zip(points) {
+            row[..self.first].fill(points[0][c]);
+            for (run, pt) in row[self.first..].chunks_mut(self.nrot).zip(&points[1..]) {
                 run.fill(pt[c]);
             }
             // Padding (lanes past the last pose): the last point.
@@ -728,6 +775,8 @@ fn census_generic<const N: usize, const TRAVEL: bool>(
     t.fill(&g.bp, points);
     t.has_travel = TRAVEL;
     let (nrot, npose, stride, opad) = (t.nrot, t.npose, t.stride, t.opad);
+    // Past the first point's rotations and one run of all, a table entry wraps back by nrot.
+    let wrap = t.first + nrot;
     // Each table row sliced once, so a batch's loads need one bounds check per row.
     let oc_rows: [&[f64]; 3] = std::array::from_fn(|c| &t.oc[c * opad..][..opad]);
     let rb_rows: [[&[f64]; 3]; CHAINS] =
@@ -779,7 +828,7 @@ fn census_generic<const N: usize, const TRAVEL: bool>(
         }
         p += N;
         s += N;
-        while s >= nrot {
+        while s >= wrap {
             s -= nrot;
         }
     }

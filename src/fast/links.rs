@@ -176,14 +176,16 @@ fn range(v: &[f64]) -> (f64, f64) {
 }
 
 /// Each slider's travel at each region point, read where it was computed: in place in the
-/// census's tables (a point's run `nrot` after the last's) or in the scratch space (`nr`
-/// after it: [`LinkScratch`]).
+/// census's tables (a point's run `nrot` after the last's, the first point's its rotations:
+/// [`RegionTables`]) or in the scratch space (`nr` after it: [`LinkScratch`]).
 #[derive(Clone, Copy)]
 struct Travels<'a> {
     lambda: &'a [f64],
     /// From one slider's row to the next.
     row: usize,
-    /// From one point's run to the next.
+    /// From the first point's run to the second's.
+    first: usize,
+    /// From one point's run to the next after that.
     point: usize,
     /// Rotations per point rounded up to whole [`LANES`].
     nr: usize,
@@ -200,7 +202,12 @@ impl<'a> Travels<'a> {
     /// them).
     #[inline(always)]
     fn run(&self, i: usize, k: usize) -> &'a [f64] {
-        &self.lambda[i * self.row + k * self.point..][..self.nr]
+        let start = if k == 0 {
+            0
+        } else {
+            self.first + (k - 1) * self.point
+        };
+        &self.lambda[i * self.row + start..][..self.nr]
     }
 
     /// Slider i's travel at every region pose (some more than once; NaN where chain i has no
@@ -294,9 +301,14 @@ fn links_generic<const N: usize>(
     // R B'_i at every (padded) rotation: the census's rows in place where it ran (the same
     // arithmetic, `mat_vec`, so the same values; its padding repeats the first rotations, as
     // here), else computed into the scratch space.
+    // Rotations at each point: the first `first_rotations` at the first (the census's tables
+    // may hold the centre's half only: `RegionTables::rotations_at`), all at the others. The
+    // pose of point k at rotation r is still numbered k nrot + r.
+    let first_rotations = census.map_or(nrot, |t| t.rotations_at(0));
+    let rotations_at = |k: usize| if k == 0 { first_rotations } else { nrot };
     if let Some(t) = census {
         assert!(
-            t.rotations() == nrot && t.poses() == npose,
+            t.rotations() == nrot && t.poses() == first_rotations + nrot * (points.len() - 1),
             "the census tables of another region"
         );
     } else {
@@ -338,6 +350,7 @@ fn links_generic<const N: usize>(
             Travels {
                 lambda,
                 row,
+                first: first_rotations,
                 point: nrot,
                 nr,
                 len: row,
@@ -364,6 +377,7 @@ fn links_generic<const N: usize>(
             Travels {
                 lambda: &s.lambda,
                 row: npad,
+                first: nr,
                 point: nr,
                 nr,
                 len: npad,
@@ -374,7 +388,7 @@ fn links_generic<const N: usize>(
     let reachable = |k: usize, r: usize| (0..CHAINS).all(|i| !travels.run(i, k)[r].is_nan());
     // The first reachable pose (region order), which step 4 records where nothing is measured.
     let first_reachable = (0..points.len())
-        .flat_map(|k| (0..nrot).map(move |r| (k, r)))
+        .flat_map(|k| (0..rotations_at(k)).map(move |r| (k, r)))
         .find(|&(k, r)| reachable(k, r))
         .map(|(k, r)| k * nrot + r);
     let Some(first_reachable) = first_reachable else {
@@ -446,7 +460,7 @@ fn links_generic<const N: usize>(
         .resize(CHAINS * npoints, (f64::INFINITY, f64::NEG_INFINITY));
     for i in (0..CHAINS).filter(|&i| needed[i]) {
         for k in 0..npoints {
-            s.ranges[i * npoints + k] = range(&travels.run(i, k)[..nrot]);
+            s.ranges[i * npoints + k] = range(&travels.run(i, k)[..rotations_at(k)]);
         }
     }
     for i in (0..CHAINS).filter(|&i| needed[i]) {
@@ -564,16 +578,10 @@ fn links_generic<const N: usize>(
         );
         return limit_only(first_reachable, unreachable, below);
     }
-    // Pose `pose` = k nrot + r of point k at rotation r, padded index p = k nr + r (kept
-    // without divisions).
-    let (mut next_k, mut next_r) = (0, 0);
-    for pose in 0..npose {
-        let (k, r) = (next_k, next_r);
-        (next_k, next_r) = if r + 1 == nrot {
-            (k + 1, 0)
-        } else {
-            (k, r + 1)
-        };
+    // Pose `pose` = k nrot + r of point k at rotation r (its rotations only), padded index
+    // p = k nr + r.
+    for (k, r) in (0..points.len()).flat_map(|k| (0..rotations_at(k)).map(move |r| (k, r))) {
+        let pose = k * nrot + r;
         let p = k * nr + r;
         if !reachable(k, r) {
             out.record(pose, None);

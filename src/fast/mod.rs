@@ -7,9 +7,10 @@
 //! region's rotations (computed once per [`Engine::assess`] call, shared by all designs and all
 //! region points) into reusable tables, and runs the kernel over them. It evaluates the
 //! region's mirror half only ([`MIRROR_HALF`]: the centre and the four vertices below it in y,
-//! every rotation at each, the vertices counted twice), since every nominal design is
-//! symmetric about the xz plane and the region is closed under that mirror: 5 x 27 poses stand
-//! for the 243, for the census and for the link rule. [`eval_pose`] is the
+//! the vertices counted twice at every rotation, the centre, its own image, at its half of the
+//! rotations, [`centre_half_orientations`]), since every nominal design is symmetric about the
+//! xz plane and the region is closed under that mirror: 18 + 4 x 27 poses stand for the 243,
+//! for the census and for the link rule. [`eval_pose`] is the
 //! kernel's arithmetic on a single pose (used for `eaf_pairs`); [`eval_pose_pivoting`] is the
 //! ordinary elimination with partial pivoting and divisions ([`det6`]), the kernel's fallback
 //! where its Schur determinant cannot be trusted; where only its singularity bounds
@@ -36,7 +37,9 @@ use crate::geometry::Geometry;
 use crate::kinematics::Pose;
 use crate::math::CHAINS;
 use crate::montecarlo::McReport;
-use crate::region::{centre_height, mirror_half_points, region_pose_of_half, MIRROR_HALF};
+use crate::region::{
+    centre_half_orientations, centre_height, mirror_half_points, region_pose_of_half, MIRROR_HALF,
+};
 use rayon::prelude::*;
 
 pub mod exact;
@@ -476,7 +479,11 @@ impl Assessor {
         Assessor {
             base: *base,
             kernel,
-            tables: RegionTables::weighted(&rotations, &MIRROR_HALF.map(|(_, w)| w)),
+            tables: RegionTables::weighted(
+                &rotations,
+                &MIRROR_HALF.map(|(_, w)| w),
+                &centre_half_orientations(base.region.levels),
+            ),
             links: LinkScratch::default(),
             rotations,
             measures: Vec::with_capacity(STATIC_MEASURES),
@@ -559,21 +566,31 @@ fn whole_region_links(
 }
 
 /// Region census of one design by the scalar [`eval_pose`] (the batched kernel's yardstick),
-/// over the region's mirror half as the kernel takes it ([`MIRROR_HALF`]), its EAF summed in
-/// the kernel's order.
+/// over the region's mirror half as the kernel takes it ([`MIRROR_HALF`], the centre at its
+/// half of the orientations, [`centre_half_orientations`]), its EAF summed in the kernel's
+/// order.
 pub fn region_census(g: &FlatGeometry, p: &Problem, geom: &Geometry) -> Option<GeafResult> {
     let points = half_points_of(geom, &p.region)?;
     let rbs: Vec<[V3; CHAINS]> = region_rotations(&p.region)
         .iter()
         .map(|r| g.bp.each_ref().map(|b| mat_vec(r, b)))
         .collect();
+    let centre = centre_half_orientations(p.region.levels);
     let mut acc = GeafResult::empty();
     // EAF summed as the kernel sums it: pose q into partial sum q % LANES, then the partial
     // sums in order.
     let mut sums = [0.0; LANES];
     let mut q = 0;
-    for (oc, (_, times)) in points.iter().zip(MIRROR_HALF) {
-        for rb in &rbs {
+    for (k, (oc, (_, point_times))) in points.iter().zip(MIRROR_HALF).enumerate() {
+        for (r, rb) in rbs.iter().enumerate() {
+            let times = if k == 0 {
+                match centre.get(r) {
+                    Some(w) => point_times * w,
+                    None => break,
+                }
+            } else {
+                point_times
+            };
             let e = eval_pose(g, oc, rb);
             acc.record_times(times, e.status, e.in_stroke, e.stroke_excess, e.eaf);
             sums[q % LANES] += times as f64 * e.eaf;
