@@ -833,7 +833,7 @@ fn lines_apart_only_where_the_segments_are() {
         // both, where the lines are as far apart as the segments): q1 - q0 along p1 - p0,
         // turned by 10^-k.
         let (q0, q1) = if n % 4 == 0 {
-            let tilt = 10f64.powi(-(n / 4 % 12) as i32);
+            let tilt = 10f64.powi(-(n / 4 % 12));
             let (off, e) = (point(50.0), point(1.0));
             let q0: [f64; 3] = std::array::from_fn(|c| p0[c] + 0.1 * (p1[c] - p0[c]) + off[c]);
             let q1 = std::array::from_fn(|c| q0[c] + 0.7 * (p1[c] - p0[c]) + tilt * 300.0 * e[c]);
