@@ -2,9 +2,9 @@
 //! its runtime-selected builds ([`Kernel`]).
 //!
 //! The pose arithmetic is written once, branch-free ([`eval_lane`]: an unreachable chain's
-//! NaN root computed on, and the lane's result masked), and applied to [`LANES`] independent poses in a
-//! loop over structure-of-arrays inputs read in place from the region tables, which LLVM's loop
-//! vectoriser turns into one vector instruction per operation for all lanes. The determinant is
+//! NaN root computed on, and the lane's result masked), and applied to [`LANES`] independent
+//! poses in a loop over structure-of-arrays inputs read in place from the region tables, which
+//! LLVM's loop vectoriser turns into one vector instruction per operation for all lanes. The determinant is
 //! the Schur complement of the force block of three chains ([`abs_inv_det6`]): straight-line
 //! code with no pivot choice, so the 8-lane build keeps it in registers; the rare lanes whose
 //! block is ill-conditioned go to the pivoting elimination ([`super::det6`]).

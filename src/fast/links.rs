@@ -21,10 +21,10 @@
 //!    than the limit ([`boxes_apart`]) or, failing that, its capsules ([`capsules_apart`]:
 //!    their lines' distance, else one exact segment distance, less the radii); and per pose
 //!    the smallest of the rail and the link pairs; only these (pair, point) blocks are
-//!    measured and stored. Boxes are
-//!    loose around long oblique links and rails; on the benchmark's designs that reach the
-//!    link rule the capsules rule out 94 % of the points the boxes leave (4,631 of 74,881 over
-//!    all 9 region points; no pair of them comes within the limit);
+//!    measured and stored. Boxes are loose around long oblique links and rails; on the
+//!    benchmark's designs that reach the link rule the capsules rule out 94 % of the points
+//!    the boxes leave (4,631 of 74,881 over all 9 region points; no pair of them comes within
+//!    the limit);
 //! 4. the region minimum, in pose order, visiting only the poses whose smallest distance is
 //!    below the running minimum (no other pose can change it); where no pair was measured at
 //!    any point (most designs), the limit at the first reachable pose, with no walk
@@ -189,9 +189,9 @@ struct Travels<'a> {
     point: usize,
     /// Rotations per point rounded up to whole [`LANES`].
     nr: usize,
-    /// Values of a slider's row that are travels at some region pose: the census's pad its
-    /// last batch with the last pose again, the scratch space's the points' runs with their
-    /// first rotations again.
+    /// Values of a slider's row that are travels at some region pose: the census's tables pad
+    /// their last batch with the last pose again, the scratch space pads each point's run with
+    /// its first rotations again.
     len: usize,
 }
 
@@ -216,6 +216,21 @@ impl<'a> Travels<'a> {
     fn all(&self, i: usize) -> &'a [f64] {
         &self.lambda[i * self.row..][..self.len]
     }
+}
+
+/// The box of link i: its slider over the travels `lmin..=lmax` along the rail from `a0` in
+/// the direction `a`, and its platform joints over the box `joints_lo..=joints_hi`. Rounding
+/// is monotone, so the slider's box is spanned by the two extreme travels' positions.
+#[inline(always)]
+fn link_box(a0: &V3, a: &V3, (lmin, lmax): (f64, f64), joints_lo: V3, joints_hi: V3) -> (V3, V3) {
+    let mut b = ([0.0; 3], [0.0; 3]);
+    for c in 0..3 {
+        let s0 = a0[c] + lmin * a[c];
+        let s1 = a0[c] + lmax * a[c];
+        b.0[c] = joints_lo[c].min(s0).min(s1);
+        b.1[c] = joints_hi[c].max(s0).max(s1);
+    }
+    b
 }
 
 /// Three consecutive rows of length `n` from `v[at..]`.
@@ -298,14 +313,17 @@ fn links_generic<const N: usize>(
     let rails = Rails::new(&g.a0, &g.a, g.lambda_max);
     let nr = nrot.next_multiple_of(LANES);
     let npad = nr * points.len();
-    // R B'_i at every (padded) rotation: the census's rows in place where it ran (the same
-    // arithmetic, `mat_vec`, so the same values; its padding repeats the first rotations, as
-    // here), else computed into the scratch space.
     // Rotations at each point: the first `first_rotations` at the first (the census's tables
     // may hold the centre's half only: `RegionTables::rotations_at`), all at the others. The
     // pose of point k at rotation r is still numbered k nrot + r.
     let first_rotations = census.map_or(nrot, |t| t.rotations_at(0));
     let rotations_at = |k: usize| if k == 0 { first_rotations } else { nrot };
+    // (point, rotation) of every pose, in region order.
+    let region_poses =
+        || (0..points.len()).flat_map(move |k| (0..rotations_at(k)).map(move |r| (k, r)));
+    // R B'_i at every (padded) rotation: the census's rows in place where it ran (the same
+    // arithmetic, `mat_vec`, so the same values; its padding repeats the first rotations, as
+    // here), else computed into the scratch space.
     if let Some(t) = census {
         assert!(
             t.rotations() == nrot && t.poses() == first_rotations + nrot * (points.len() - 1),
@@ -387,8 +405,7 @@ fn links_generic<const N: usize>(
     // Whether every chain has a root at rotation r of point k.
     let reachable = |k: usize, r: usize| (0..CHAINS).all(|i| !travels.run(i, k)[r].is_nan());
     // The first reachable pose (region order), which step 4 records where nothing is measured.
-    let first_reachable = (0..points.len())
-        .flat_map(|k| (0..rotations_at(k)).map(move |r| (k, r)))
+    let first_reachable = region_poses()
         .find(|&(k, r)| reachable(k, r))
         .map(|(k, r)| k * nrot + r);
     let Some(first_reachable) = first_reachable else {
@@ -420,13 +437,16 @@ fn links_generic<const N: usize>(
     let mut hi = [[0.0; 3]; CHAINS];
     for i in 0..CHAINS {
         // Some pose is reachable, so every chain has a root somewhere: lmin <= lmax.
-        let (lmin, lmax) = range(travels.all(i));
-        for c in 0..3 {
-            let s0 = g.a0[i][c] + lmin * g.a[i][c];
-            let s1 = g.a0[i][c] + lmax * g.a[i][c];
-            lo[i][c] = (plo[c] + rboxes[i][c].0).min(s0).min(s1);
-            hi[i][c] = (phi[c] + rboxes[i][c].1).max(s0).max(s1);
-        }
+        let rbox = rboxes[i];
+        let joints_lo = [plo[0] + rbox[0].0, plo[1] + rbox[1].0, plo[2] + rbox[2].0];
+        let joints_hi = [phi[0] + rbox[0].1, phi[1] + rbox[1].1, phi[2] + rbox[2].1];
+        (lo[i], hi[i]) = link_box(
+            &g.a0[i],
+            &g.a[i],
+            range(travels.all(i)),
+            joints_lo,
+            joints_hi,
+        );
     }
     let skip = rails.region_skips(&lo, &hi, [below, below]);
     let mut pairs = [LinkPair {
@@ -506,14 +526,9 @@ fn links_generic<const N: usize>(
                 b: [oc[0] + rb0[0], oc[1] + rb0[1], oc[2] + rb0[2]],
                 radius: (0.5 * (lmax - lmin)).max(swing),
             });
-            let mut b = ([0.0; 3], [0.0; 3]);
-            for c in 0..3 {
-                let s0 = a0[c] + lmin * a[c];
-                let s1 = a0[c] + lmax * a[c];
-                b.0[c] = (oc[c] + rbox[c].0).min(s0).min(s1);
-                b.1[c] = (oc[c] + rbox[c].1).max(s0).max(s1);
-            }
-            s.boxes[at] = Some(b);
+            let joints_lo = [oc[0] + rbox[0].0, oc[1] + rbox[1].0, oc[2] + rbox[2].0];
+            let joints_hi = [oc[0] + rbox[0].1, oc[1] + rbox[1].1, oc[2] + rbox[2].1];
+            s.boxes[at] = Some(link_box(a0, a, (lmin, lmax), joints_lo, joints_hi));
         }
     }
     // 3. Each pair's distance, its links' sliders S_i and vectors B_i - S_i formed on the way.
@@ -573,14 +588,14 @@ fn links_generic<const N: usize>(
     if s.blocks.is_empty() {
         // The census counted the unreachable poses where it ran (the same travels).
         let unreachable = census.map_or_else(
-            || count_unreachable(&travels, points.len(), nrot),
+            || count_unreachable(&travels, points.len(), rotations_at),
             RegionTables::unreachable_poses,
         );
         return limit_only(first_reachable, unreachable, below);
     }
     // Pose `pose` = k nrot + r of point k at rotation r (its rotations only), padded index
     // p = k nr + r.
-    for (k, r) in (0..points.len()).flat_map(|k| (0..rotations_at(k)).map(move |r| (k, r))) {
+    for (k, r) in region_poses() {
         let pose = k * nrot + r;
         let p = k * nr + r;
         if !reachable(k, r) {
@@ -641,12 +656,19 @@ fn limit_only(first: usize, unreachable: usize, below: f64) -> RegionLinkClearan
     out
 }
 
-/// The poses of the `points` x `nrot` where some slider has no travel.
+/// The poses (the first `rotations_at(k)` rotations of each of the `points` points) where some
+/// slider has no travel.
 #[inline(always)]
-fn count_unreachable(travels: &Travels<'_>, points: usize, nrot: usize) -> usize {
-    // Per lane, in whole vectors: no short cut, the lanes past nrot masked out.
+fn count_unreachable(
+    travels: &Travels<'_>,
+    points: usize,
+    rotations_at: impl Fn(usize) -> usize,
+) -> usize {
+    // Per lane, in whole vectors: no short cut, the lanes past the point's rotations masked
+    // out.
     let mut unreachable = [0u64; LANES];
     for k in 0..points {
+        let nrot = rotations_at(k);
         let runs = [0, 1, 2, 3, 4, 5].map(|i| travels.run(i, k));
         for c in 0..travels.nr / LANES {
             for (j, count) in unreachable.iter_mut().enumerate() {
