@@ -89,7 +89,7 @@ if ! echo "$devices" | grep -qi nvidia; then
         fail "the GPU engines did not run on an NVIDIA adapter (--allow-software accepts lavapipe)"
     fi
 fi
-grep -A3 '"agreement"' "$tmp/check.json" >&2 || true
+grep -A8 '"agreement"' "$tmp/check.json" >&2 || true
 
 # 2. Throughput: a large workload, warm-up, median of the repeats.
 log "timing: $designs designs, $mc_trials trials, median of $repeats"

@@ -68,24 +68,78 @@ pub struct Agreement {
     pub designs: usize,
     /// Largest |GEAF_a / GEAF_b - 1| over the designs where both are finite.
     pub max_rel_geaf_error: f64,
+    /// Designs whose GEAF error is above the tolerance ([`agreement_within`]).
+    pub beyond_tolerance: usize,
+    /// Of those, the designs whose error is within their [`conditioning_bound`]: what rounding
+    /// at the engine's precision does to a design with ill-conditioned poses, not a fault.
+    pub excused_by_conditioning: usize,
+    /// Largest GEAF error of a design beyond the tolerance and not excused (0 if none).
+    pub max_unexcused_rel_geaf_error: f64,
     /// Designs where one GEAF is finite and the other not.
     pub finiteness_mismatches: usize,
     /// Designs whose feasibility verdicts differ.
     pub verdict_mismatches: usize,
 }
 
-/// How far the assessments `a` are from `b` (the same designs in the same order).
+impl Agreement {
+    /// Whether every design beyond the tolerance is excused by its conditioning.
+    pub fn geaf_agrees(&self) -> bool {
+        self.beyond_tolerance == self.excused_by_conditioning
+    }
+}
+
+/// How far the assessments `a` are from `b` (the same designs in the same order), with no
+/// tolerance and no design excused.
 pub fn agreement(a: &[crate::engine::Assessment], b: &[crate::engine::Assessment]) -> Agreement {
+    agreement_with(a, b, 0.0, &|_| None)
+}
+
+/// [`agreement`] of an engine working at unit roundoff `unit_roundoff` (`a`: its assessments
+/// of `designs` on `base`) with f64 assessments `b`, GEAF held to `tolerance` relative: a
+/// design beyond it is excused where its error is within its [`conditioning_bound`] (computed
+/// for those designs only, by the reference model).
+pub fn agreement_within(
+    base: &Problem,
+    designs: &[Design],
+    a: &[crate::engine::Assessment],
+    b: &[crate::engine::Assessment],
+    tolerance: f64,
+    unit_roundoff: f64,
+) -> Agreement {
+    agreement_with(a, b, tolerance, &|k| {
+        conditioning_bound(base, &designs[k], unit_roundoff)
+    })
+}
+
+fn agreement_with(
+    a: &[crate::engine::Assessment],
+    b: &[crate::engine::Assessment],
+    tolerance: f64,
+    bound: &dyn Fn(usize) -> Option<f64>,
+) -> Agreement {
     let mut out = Agreement {
         designs: a.len().min(b.len()),
         max_rel_geaf_error: 0.0,
+        beyond_tolerance: 0,
+        excused_by_conditioning: 0,
+        max_unexcused_rel_geaf_error: 0.0,
         finiteness_mismatches: 0,
         verdict_mismatches: 0,
     };
-    for (x, y) in a.iter().zip(b) {
+    for (k, (x, y)) in a.iter().zip(b).enumerate() {
         match (x.geaf_value(), y.geaf_value()) {
             (Some(p), Some(q)) => {
-                out.max_rel_geaf_error = out.max_rel_geaf_error.max((p / q - 1.0).abs())
+                let e = (p / q - 1.0).abs();
+                out.max_rel_geaf_error = out.max_rel_geaf_error.max(e);
+                // A NaN error is beyond any tolerance and never excused.
+                if !(e <= tolerance) {
+                    out.beyond_tolerance += 1;
+                    if bound(k).is_some_and(|m| e <= m) {
+                        out.excused_by_conditioning += 1;
+                    } else {
+                        out.max_unexcused_rel_geaf_error = out.max_unexcused_rel_geaf_error.max(e);
+                    }
+                }
             }
             (None, None) => {}
             _ => out.finiteness_mismatches += 1,
@@ -93,6 +147,48 @@ pub fn agreement(a: &[crate::engine::Assessment], b: &[crate::engine::Assessment
         out.verdict_mismatches += usize::from(x.feasible() != y.feasible());
     }
     out
+}
+
+/// Unit roundoff of f32 arithmetic (2^-24).
+pub const F32_UNIT_ROUNDOFF: f64 = 5.960_464_477_539_063e-8;
+
+/// Unit roundoff of f64 arithmetic (2^-53).
+pub const F64_UNIT_ROUNDOFF: f64 = 1.110_223_024_625_156_5e-16;
+
+/// Multiple of kappa u that [`conditioning_bound`] allows a pose's EAF. An engine forms each
+/// entry of G from the pose in a few dozen operations, each rounded to u relative, and det G
+/// moves by up to about kappa times their relative error (kappa: G's condition number). The
+/// worst bench design seen (1.9e-3 in f32 at two poses of kappa 2.3e4) moved by 1.4 kappa u.
+pub const CONDITION_FACTOR: f64 = 10.0;
+
+/// How far rounding at unit roundoff `u` may move the GEAF of design `d` (on `base`'s
+/// region), relative: [`CONDITION_FACTOR`] u sum_p kappa_p EAF_p / sum_p EAF_p over its region
+/// poses, with kappa_p the condition number of G scaled by the platform length (the
+/// singularity verdict's measure, by SVD) and EAF_p the reference's (SVD). None where the
+/// design has no region or some pose is unreachable or singular (an infinite GEAF has no
+/// relative error). For most designs it is far below f32's 1e-3 (kappa ~ 1e1..1e3); a design
+/// with poses near a singularity (kappa ~ 1e4..5e5) has an f32 GEAF that no f32 engine can
+/// give more closely.
+pub fn conditioning_bound(base: &Problem, d: &Design, u: f64) -> Option<f64> {
+    use crate::error_model::{
+        condition_number, platform_length, plucker_matrix, scaled_plucker_matrix,
+    };
+    let g = crate::geometry::Geometry::from_design(d);
+    let region = crate::region::Region::new(&g, &base.region)?;
+    let (mut weighted, mut sum) = (0.0, 0.0);
+    for pose in &region.poses {
+        let sol = crate::kinematics::inverse(&g, pose).ok()?;
+        let gm = plucker_matrix(&sol, &pose.position);
+        let kappa = condition_number(&scaled_plucker_matrix(&gm, platform_length(&sol)));
+        let eaf = crate::accuracy::eaf_svd(&g, pose).eaf;
+        if !(eaf.is_finite() && kappa.is_finite()) {
+            return None;
+        }
+        weighted += kappa * eaf;
+        sum += eaf;
+    }
+    let m = CONDITION_FACTOR * u * weighted / sum;
+    m.is_finite().then_some(m)
 }
 
 /// Largest |mc / analytic - 1| of a Monte Carlo report's six 3-sigma components.

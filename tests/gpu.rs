@@ -615,6 +615,30 @@ fn check_generated_designs(e: &hsm_gpu::gpu::GpuEngine, tol: f64) {
     }
 }
 
+/// `bench --check`'s f32 comparison on the first 2,143 bench designs: GPU f32 against the fast
+/// CPU engine, every design within 1e-3 of its GEAF but those excused by their conditioning,
+/// and one of them (design 2142, two poses at kappa 2.3e4) really beyond 1e-3: f32 rounding,
+/// which the check must not call a fault (it did before, failing `scripts/gpu-bench.sh` at
+/// its 5,000 check designs).
+fn f32_geaf_agrees_up_to_each_designs_conditioning() {
+    use hsm_gpu::bench::{agreement_within, random_designs, F32_UNIT_ROUNDOFF, SEED};
+    let Some(e) = gpu_f32() else { return };
+    let base = Problem::new(Design::paper_initial());
+    let designs = random_designs(&base, 2143, SEED);
+    let cpu = hsm_gpu::fast::FastEngine::new()
+        .assess(&base, &designs)
+        .unwrap();
+    let gpu = e.assess(&base, &designs).unwrap();
+    let g = agreement_within(&base, &designs, &gpu, &cpu, 1e-3, F32_UNIT_ROUNDOFF);
+    eprintln!("f32 against the fast CPU engine: {g:?}");
+    assert!(g.geaf_agrees(), "{g:?}");
+    assert!(
+        g.beyond_tolerance >= 1 && g.max_rel_geaf_error > 1e-3,
+        "design 2142 beyond 1e-3 in f32: {g:?}"
+    );
+    assert_eq!(g.verdict_mismatches + g.finiteness_mismatches, 0, "{g:?}");
+}
+
 fn generated_designs_equal_host_built_ones() {
     if let Some(e) = gpu_f32() {
         check_generated_designs(e, 1e-5);
@@ -1021,6 +1045,12 @@ fn main() -> std::process::ExitCode {
             "gpu_f64::sweep_map_cells_match_the_reference",
             gpu_f64::sweep_map_cells_match_the_reference,
             Needs::F64,
+            false,
+        ),
+        (
+            "gpu_f32::geaf_agrees_up_to_each_designs_conditioning",
+            f32_geaf_agrees_up_to_each_designs_conditioning,
+            Needs::F32,
             false,
         ),
         (

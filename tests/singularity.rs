@@ -461,3 +461,66 @@ fn gauss_jordan_inverse_norm_equals_the_lu_inverse() {
     }
     assert_eq!(inverse_frobenius2(&rows), None);
 }
+
+/// The bench's worst f32 design (design 2142 of the seeded workload: two region poses at
+/// kappa 2.3e4, whose EAF is a hundred times the region's mean): its conditioning bound
+/// covers the 1.5e-3 an f32 engine gives there, the paper's optimum's stays far below 1e-3,
+/// and f64's stays below the 1e-9 f64 engines are held to. An error beyond the tolerance is
+/// excused on the ill-conditioned design only.
+#[test]
+fn conditioning_bound_excuses_only_ill_conditioned_designs() {
+    use hsm_gpu::bench::{
+        agreement_within, conditioning_bound, random_designs, F32_UNIT_ROUNDOFF, F64_UNIT_ROUNDOFF,
+        SEED,
+    };
+    use hsm_gpu::design::Problem;
+    let base = Problem::new(Design::paper_initial());
+    let worst = random_designs(&base, 2143, SEED)[2142];
+    let good = Design::paper_optimum();
+    let bound = |d: &Design, u: f64| conditioning_bound(&base, d, u).expect("a finite GEAF");
+    let (worst32, good32) = (
+        bound(&worst, F32_UNIT_ROUNDOFF),
+        bound(&good, F32_UNIT_ROUNDOFF),
+    );
+    assert!(
+        (2e-3..3e-2).contains(&worst32),
+        "ill-conditioned design: f32 bound {worst32:e}"
+    );
+    assert!(good32 < 1e-4, "paper optimum: f32 bound {good32:e}");
+    let worst64 = bound(&worst, F64_UNIT_ROUNDOFF);
+    assert!(worst64 < 1e-10, "f64 bound {worst64:e}");
+
+    let designs = [worst, good];
+    let exact = FastEngine::new().assess(&base, &designs).unwrap();
+    // Both GEAFs off by 1.5e-3: beyond 1e-3 on both, excused on the ill-conditioned one only.
+    let off = |scale: [f64; 2]| {
+        let mut a = exact.clone();
+        for (x, s) in a.iter_mut().zip(scale) {
+            x.geaf.geaf *= s;
+        }
+        agreement_within(&base, &designs, &a, &exact, 1e-3, F32_UNIT_ROUNDOFF)
+    };
+    let both = off([1.0015, 1.0015]);
+    assert_eq!(
+        (both.beyond_tolerance, both.excused_by_conditioning),
+        (2, 1),
+        "{both:?}"
+    );
+    assert!(!both.geaf_agrees());
+    assert!(
+        (both.max_unexcused_rel_geaf_error / 1.5e-3 - 1.0).abs() < 1e-9,
+        "{both:?}"
+    );
+    let worst_only = off([1.0015, 1.0]);
+    assert!(worst_only.geaf_agrees(), "{worst_only:?}");
+    assert_eq!(worst_only.excused_by_conditioning, 1);
+    // Beyond its bound, not even the ill-conditioned design is excused.
+    let far = off([1.0 + 2.0 * worst32, 1.0]);
+    assert!(!far.geaf_agrees(), "{far:?}");
+    // Within the tolerance nothing needs excusing.
+    let near = off([1.0005, 0.9995]);
+    assert_eq!(
+        (near.beyond_tolerance, near.excused_by_conditioning),
+        (0, 0)
+    );
+}

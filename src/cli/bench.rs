@@ -5,7 +5,8 @@ use anyhow::Result;
 use clap::Args;
 use hsm_gpu::backend::{self, Backend};
 use hsm_gpu::bench::{
-    agreement, measure, measure_timed, random_designs, EngineFigures, DESIGNS, SEED,
+    agreement_within, measure, measure_timed, random_designs, EngineFigures, DESIGNS,
+    F32_UNIT_ROUNDOFF, F64_UNIT_ROUNDOFF, SEED,
 };
 use hsm_gpu::design::Problem;
 use hsm_gpu::engine::{Engine, Precision, ReferenceEngine};
@@ -31,7 +32,10 @@ pub struct BenchArgs {
     /// 1 when a check fails.
     #[arg(long)]
     check: bool,
-    /// --check: largest relative GEAF error accepted (f32; f64 engines are held to 1e-9).
+    /// --check: largest relative GEAF error accepted (f32; f64 engines are held to 1e-9). A
+    /// design beyond it passes where its error is within 10 u times the EAF-weighted mean
+    /// condition number of its region poses (u: the precision's unit roundoff): rounding at
+    /// poses near a singularity, not a fault.
     #[arg(long, default_value_t = 1e-3)]
     geaf_tolerance: f64,
     /// --check: largest share of designs whose verdict may differ (f32; f64: none).
@@ -148,21 +152,24 @@ pub fn run(a: &BenchArgs) -> Result<()> {
             match (&cpu_out, t.gpu.is_some()) {
                 (None, false) => cpu_out = Some(out),
                 (Some(cpu), true) => {
-                    let g = agreement(&out, cpu);
-                    let (geaf_tol, verdict_tol) = match f.precision {
-                        Precision::F32 => (a.geaf_tolerance, a.verdict_tolerance),
-                        Precision::F64 => (1e-9, 0.0),
+                    let (geaf_tol, verdict_tol, u) = match f.precision {
+                        Precision::F32 => {
+                            (a.geaf_tolerance, a.verdict_tolerance, F32_UNIT_ROUNDOFF)
+                        }
+                        Precision::F64 => (1e-9, 0.0, F64_UNIT_ROUNDOFF),
                     };
+                    let g = agreement_within(&base, &designs, &out, cpu, geaf_tol, u);
                     let allowed = (verdict_tol * g.designs as f64).floor() as usize;
                     if g.max_rel_geaf_error.is_nan()
-                        || g.max_rel_geaf_error > geaf_tol
+                        || !g.geaf_agrees()
                         || g.verdict_mismatches > allowed
                         || g.finiteness_mismatches > allowed
                     {
                         failures.push(format!(
-                            "{} {:?} vs cpu: GEAF error {:.3e} (tolerance {geaf_tol:e}), {} verdict and {} finiteness mismatches of {} designs (allowed {allowed})",
-                            f.name, f.precision, g.max_rel_geaf_error, g.verdict_mismatches,
-                            g.finiteness_mismatches, g.designs
+                            "{} {:?} vs cpu: {} of {} designs beyond the GEAF tolerance {geaf_tol:e} and not excused by their conditioning (worst {:.3e}; {} excused, largest error {:.3e}), {} verdict and {} finiteness mismatches (allowed {allowed})",
+                            f.name, f.precision, g.beyond_tolerance - g.excused_by_conditioning,
+                            g.designs, g.max_unexcused_rel_geaf_error, g.excused_by_conditioning,
+                            g.max_rel_geaf_error, g.verdict_mismatches, g.finiteness_mismatches
                         ));
                     }
                     checks.push(serde_json::json!({
