@@ -235,8 +235,9 @@ pub struct Lane {
 ///
 ///   EAF = sqrt(prod (c_i^2 + 3)) / |det G| = sqrt(prod (disc_i + 3 l^2)) / |det G'|:
 ///
-/// the powers of l cancel, and no row is scaled. The Type I test is on sqrt(disc) (no product
-/// with a_i, no |c_i|), and |n_i| = 1, so the force block's squared Frobenius norm is 6 (no
+/// the powers of l cancel, and no row is scaled. The Type I test is on disc itself,
+/// |c_i| l = sqrt(disc) >= SINGULAR_COS l as disc >= (SINGULAR_COS l)^2 (no product with a_i, no
+/// |c_i|; the two differ only within a rounding of the threshold), and |n_i| = 1, so the force block's squared Frobenius norm is 6 (no
 /// sum). All of it is exact up to the rounding of |a_i| and of n'_i, relative ~1e-16, far
 /// inside the margins of the verdicts ([`crate::error_model::BOUND_MARGIN`]).
 #[inline(always)]
@@ -251,6 +252,10 @@ fn chain<const I: usize>(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS], s: &mut L
     let l2 = g.l * g.l;
     let (ad, disc) = loop_discriminant(a, &d, l2);
     s.reachable &= disc >= 0.0;
+    // The Type I test's smallest disc, taken at once: on the root it waited for the square
+    // root, and LLVM kept every chain's root for it until the end of the batch, spilled (the
+    // census took about 4 % longer).
+    s.min_disc = sel(disc < s.min_disc, disc, s.min_disc);
     // NaN where the chain has no root (disc < 0, or NaN), and so is its travel: no select. The
     // lane's other values are then meaningless, and its code says so (unreachable); a NaN
     // never wins the compares below.
@@ -265,8 +270,6 @@ fn chain<const I: usize>(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS], s: &mut L
         fused(-lambda, a[1], d[1]),
         fused(-lambda, a[2], d[2]),
     ];
-    // c_i l = root >= 0
-    s.min_root = sel(root < s.min_root, root, s.min_root);
     s.num *= disc + 3.0 * l2;
     // n' x (OC - B_i) = (R B'_i) x n'
     let w = [
@@ -286,8 +289,8 @@ struct LaneState {
     num: f64,
     /// Sum of |n'_i x B_iC|^2 = l^2 sum |n_i x B_iC|^2 (the moment block, mm^4).
     ww: f64,
-    /// Smallest sqrt(disc_i) = l |c_i|.
-    min_root: f64,
+    /// Smallest disc_i = (l c_i)^2.
+    min_disc: f64,
     /// Smallest and largest slider travel.
     lambda_min: f64,
     lambda_max: f64,
@@ -311,7 +314,7 @@ pub fn eval_lane_travel(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> (Lane, 
         reachable: true,
         num: 1.0,
         ww: 0.0,
-        min_root: f64::INFINITY,
+        min_disc: f64::INFINITY,
         lambda_min: f64::INFINITY,
         lambda_max: f64::NEG_INFINITY,
         lambda: [0.0; CHAINS],
@@ -344,7 +347,7 @@ pub fn eval_lane_travel(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS]) -> (Lane, 
         CHAINS as f64 + s.ww * (1.0 / (l * l * (len * len))),
         inv_det * ((l * l) * (l * l) * (l * l) * (len * len * len)),
     );
-    let type1 = !(s.min_root >= SINGULAR_COS * l);
+    let type1 = !(s.min_disc >= (SINGULAR_COS * l) * (SINGULAR_COS * l));
     let singular = type1 || bound_singular;
     let undecided = !type1 && !bound_regular && !bound_singular;
     let e = s.num.sqrt() * inv_det;
