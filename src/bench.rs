@@ -88,16 +88,10 @@ impl Agreement {
     }
 }
 
-/// How far the assessments `a` are from `b` (the same designs in the same order), with no
-/// tolerance and no design excused.
-pub fn agreement(a: &[crate::engine::Assessment], b: &[crate::engine::Assessment]) -> Agreement {
-    agreement_with(a, b, 0.0, &|_| None)
-}
-
-/// [`agreement`] of an engine working at unit roundoff `unit_roundoff` (`a`: its assessments
-/// of `designs` on `base`) with f64 assessments `b`, GEAF held to `tolerance` relative: a
-/// design beyond it is excused where its error is within its [`conditioning_bound`] (computed
-/// for those designs only, by the reference model).
+/// How far the assessments `a` of an engine working at unit roundoff `unit_roundoff` (of
+/// `designs` on `base`) are from the f64 assessments `b` of the same designs, GEAF held to
+/// `tolerance` relative: a design beyond it is excused where its error is within its
+/// [`conditioning_bound`] (computed for those designs only, by the reference model).
 pub fn agreement_within(
     base: &Problem,
     designs: &[Design],
@@ -105,17 +99,6 @@ pub fn agreement_within(
     b: &[crate::engine::Assessment],
     tolerance: f64,
     unit_roundoff: f64,
-) -> Agreement {
-    agreement_with(a, b, tolerance, &|k| {
-        conditioning_bound(base, &designs[k], unit_roundoff)
-    })
-}
-
-fn agreement_with(
-    a: &[crate::engine::Assessment],
-    b: &[crate::engine::Assessment],
-    tolerance: f64,
-    bound: &dyn Fn(usize) -> Option<f64>,
 ) -> Agreement {
     let mut out = Agreement {
         designs: a.len().min(b.len()),
@@ -134,7 +117,8 @@ fn agreement_with(
                 // A NaN error is beyond any tolerance and never excused.
                 if !(e <= tolerance) {
                     out.beyond_tolerance += 1;
-                    if bound(k).is_some_and(|m| e <= m) {
+                    if conditioning_bound(base, &designs[k], unit_roundoff).is_some_and(|m| e <= m)
+                    {
                         out.excused_by_conditioning += 1;
                     } else {
                         out.max_unexcused_rel_geaf_error = out.max_unexcused_rel_geaf_error.max(e);
@@ -170,16 +154,15 @@ pub const CONDITION_FACTOR: f64 = 10.0;
 /// with poses near a singularity (kappa ~ 1e4..5e5) has an f32 GEAF that no f32 engine can
 /// give more closely.
 pub fn conditioning_bound(base: &Problem, d: &Design, u: f64) -> Option<f64> {
-    use crate::error_model::{
-        condition_number, platform_length, plucker_matrix, scaled_plucker_matrix,
-    };
+    use crate::error_model::{plucker_matrix, scaled_condition_number};
     let g = crate::geometry::Geometry::from_design(d);
     let region = crate::region::Region::new(&g, &base.region)?;
     let (mut weighted, mut sum) = (0.0, 0.0);
     for pose in &region.poses {
         let sol = crate::kinematics::inverse(&g, pose).ok()?;
-        let gm = plucker_matrix(&sol, &pose.position);
-        let kappa = condition_number(&scaled_plucker_matrix(&gm, platform_length(&sol)));
+        let kappa = scaled_condition_number(&sol, &plucker_matrix(&sol, &pose.position));
+        // A second inverse kinematics inside: cheap beside the SVD of E, on the few designs
+        // beyond the tolerance.
         let eaf = crate::accuracy::eaf_svd(&g, pose).eaf;
         if !(eaf.is_finite() && kappa.is_finite()) {
             return None;

@@ -84,8 +84,13 @@ pub fn is_singular(sol: &IkSolution, g: &Mat6) -> bool {
     if sol.c.iter().any(|c| !(c.abs() >= SINGULAR_COS)) {
         return true;
     }
-    let kappa = condition_number(&scaled_plucker_matrix(g, platform_length(sol)));
-    !(kappa <= KAPPA_SINGULAR)
+    !(scaled_condition_number(sol, g) <= KAPPA_SINGULAR)
+}
+
+/// The singularity verdict's measure: the condition number of G (of the solved pose `sol`)
+/// with its moment columns divided by [`platform_length`], by SVD.
+pub fn scaled_condition_number(sol: &IkSolution, g: &Mat6) -> Real {
+    condition_number(&scaled_plucker_matrix(g, platform_length(sol)))
 }
 
 /// [`is_singular`] for callers that have det G at hand (the determinant EAF path). The verdict

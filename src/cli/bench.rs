@@ -160,8 +160,8 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                     };
                     let g = agreement_within(&base, &designs, &out, cpu, geaf_tol, u);
                     let allowed = (verdict_tol * g.designs as f64).floor() as usize;
-                    if g.max_rel_geaf_error.is_nan()
-                        || !g.geaf_agrees()
+                    // A NaN error counts as beyond the tolerance and never excused.
+                    if !g.geaf_agrees()
                         || g.verdict_mismatches > allowed
                         || g.finiteness_mismatches > allowed
                     {

@@ -236,9 +236,9 @@ pub struct Lane {
 ///   EAF = sqrt(prod (c_i^2 + 3)) / |det G| = sqrt(prod (disc_i + 3 l^2)) / |det G'|:
 ///
 /// the powers of l cancel, and no row is scaled. The Type I test is on disc itself,
-/// |c_i| l = sqrt(disc) >= SINGULAR_COS l as disc >= (SINGULAR_COS l)^2 (no product with a_i, no
-/// |c_i|; the two differ only within a rounding of the threshold), and |n_i| = 1, so the force block's squared Frobenius norm is 6 (no
-/// sum). All of it is exact up to the rounding of |a_i| and of n'_i, relative ~1e-16, far
+/// |c_i| l = sqrt(disc) >= SINGULAR_COS l as disc >= (SINGULAR_COS l)^2 (no product with a_i,
+/// no |c_i|; the two differ only within a rounding of the threshold), and |n_i| = 1, so the
+/// force block's squared Frobenius norm is 6 (no sum). All of it is exact up to the rounding of |a_i| and of n'_i, relative ~1e-16, far
 /// inside the margins of the verdicts ([`crate::error_model::BOUND_MARGIN`]).
 #[inline(always)]
 fn chain<const I: usize>(g: &FlatGeometry, oc: &V3, rb: &[V3; CHAINS], s: &mut LaneState) {

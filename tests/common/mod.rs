@@ -7,9 +7,7 @@ pub mod conformance;
 use hsm_gpu::design::{Bounds, Design};
 use hsm_gpu::engine::Precision;
 use hsm_gpu::error::EngineError;
-use hsm_gpu::error_model::{
-    condition_number, platform_length, plucker_matrix, scaled_plucker_matrix,
-};
+use hsm_gpu::error_model::{plucker_matrix, scaled_condition_number};
 use hsm_gpu::geometry::Geometry;
 use hsm_gpu::gpu::{GpuEngine, GpuOptions};
 use hsm_gpu::kinematics::{inverse, Pose};
@@ -90,7 +88,7 @@ pub fn boundary(d: &Design, p: &Pose) -> Boundary {
     }
     if let Ok(sol) = inverse(&g, p) {
         let gm = plucker_matrix(&sol, &p.position);
-        out.kappa = condition_number(&scaled_plucker_matrix(&gm, platform_length(&sol)));
+        out.kappa = scaled_condition_number(&sol, &gm);
         out.min_c = sol.c.iter().fold(f64::INFINITY, |m, c| m.min(c.abs()));
     }
     out
