@@ -217,6 +217,14 @@ impl Engine for Fallback {
     ) -> Result<crate::exact::ExactReport, EngineError> {
         self.call(|e| e.montecarlo_exact(problem, trials, seed, scale, progress))
     }
+    fn volumes(
+        &self,
+        designs: &[Design],
+        spec: &crate::room::VolumeSpec,
+        accuracy: &crate::position_error::PositionAccuracy,
+    ) -> Result<Vec<crate::room::ColumnVolume>, EngineError> {
+        self.call(|e| e.volumes(designs, spec, accuracy))
+    }
     fn position_statuses(
         &self,
         design: &Design,

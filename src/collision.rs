@@ -24,18 +24,21 @@ use crate::region::Region;
 /// A point as a plain array.
 pub type P3 = [f64; 3];
 
+/// a - b.
 #[inline(always)]
-fn sub(a: &P3, b: &P3) -> P3 {
+pub fn sub(a: &P3, b: &P3) -> P3 {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 
+/// a . b.
 #[inline(always)]
-fn dot(a: &P3, b: &P3) -> f64 {
+pub fn dot(a: &P3, b: &P3) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
+/// p + s d.
 #[inline(always)]
-fn at(p: &P3, d: &P3, s: f64) -> P3 {
+pub fn at(p: &P3, d: &P3, s: f64) -> P3 {
     [p[0] + s * d[0], p[1] + s * d[1], p[2] + s * d[2]]
 }
 

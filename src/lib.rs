@@ -35,6 +35,7 @@ pub mod philox;
 pub mod plot;
 pub mod position_error;
 pub mod region;
+pub mod room;
 pub mod sweep;
 pub mod table;
 pub mod tolerance;

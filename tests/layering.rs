@@ -32,6 +32,7 @@ const LAYERS: &[(&str, &[&str])] = &[
             "error_groups",
             "tolerance",
             "position_error",
+            "room",
         ],
     ),
     ("engines", &["engine", "fast", "gpu"]),

@@ -27,6 +27,7 @@ use crate::kinematics::Pose;
 use crate::math::{Real, Vec3};
 use crate::montecarlo::McReport;
 use crate::position_error::PositionAccuracy;
+use crate::room::{ColumnVolume, VolumeSpec};
 use serde::Serialize;
 
 /// EAF and status of one (design, pose) sample.
@@ -254,6 +255,19 @@ pub trait Engine: Send + Sync {
             })
             .collect())
     }
+    /// The room of each design at R = I by columns ([`crate::room::columns`]): the volumes of
+    /// MODEL.md's accuracy-room front (reachable and in stroke; free of link interference at
+    /// `spec`'s clearance; with a limit, within it by `accuracy`, the design file's budget), in
+    /// the designs' order. The default is the f64 column kernel on the host, a design per
+    /// rayon task on the calling pool.
+    fn volumes(
+        &self,
+        designs: &[Design],
+        spec: &VolumeSpec,
+        accuracy: &PositionAccuracy,
+    ) -> Result<Vec<ColumnVolume>, EngineError> {
+        Ok(crate::room::columns::volumes(designs, spec, accuracy))
+    }
     /// Exact-kinematics Monte Carlo (MODEL.md) of one problem with every error multiplied by
     /// `scale`: dX_exact of the perturbed machine beside E d_eps from the same draws. The
     /// default is the f64 reference path ([`crate::exact::montecarlo::run`]) on the calling
@@ -338,6 +352,14 @@ impl<E: Engine + ?Sized> Engine for std::sync::Arc<E> {
         max_error_um: Real,
     ) -> Result<Vec<(PoseStatus, bool)>, EngineError> {
         (**self).accurate_positions(design, angles, grid, accuracy, max_error_um)
+    }
+    fn volumes(
+        &self,
+        designs: &[Design],
+        spec: &VolumeSpec,
+        accuracy: &PositionAccuracy,
+    ) -> Result<Vec<ColumnVolume>, EngineError> {
+        (**self).volumes(designs, spec, accuracy)
     }
     fn montecarlo_exact(
         &self,

@@ -764,6 +764,14 @@ impl Engine for FastEngine {
     ) -> Result<Vec<PoseStatus>, EngineError> {
         Ok(self.run(|| workspace::position_statuses(self.kernel, design, angles, grid)))
     }
+    fn volumes(
+        &self,
+        designs: &[Design],
+        spec: &crate::room::VolumeSpec,
+        accuracy: &crate::position_error::PositionAccuracy,
+    ) -> Result<Vec<crate::room::ColumnVolume>, EngineError> {
+        Ok(self.run(|| crate::room::columns::volumes(designs, spec, accuracy)))
+    }
     fn montecarlo_exact(
         &self,
         problem: &Problem,

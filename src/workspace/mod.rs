@@ -18,7 +18,8 @@
 //! one hook, [`interferes`].
 
 pub mod accuracy;
-pub mod bounds;
+/// The box that contains the workspace (it lives with the room's geometry, [`crate::room`]).
+pub use crate::room::bounds;
 pub mod grid;
 pub mod interference;
 
