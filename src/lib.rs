@@ -31,6 +31,7 @@ pub mod math;
 pub mod montecarlo;
 pub mod optimise;
 pub mod paper;
+pub mod pareto;
 pub mod philox;
 pub mod plot;
 pub mod position_error;

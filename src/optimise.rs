@@ -127,7 +127,8 @@ pub struct OptimiseResult {
     pub margins: Vec<Margin>,
 }
 
-fn to_unit(p: &Problem, d: &Design) -> Vec<f64> {
+/// Bound-scaled coordinates (the box [0, 1]^6) of design `d`'s free variables.
+pub(crate) fn to_unit(p: &Problem, d: &Design) -> Vec<f64> {
     Var::ALL
         .iter()
         .map(|&v| {
@@ -138,7 +139,7 @@ fn to_unit(p: &Problem, d: &Design) -> Vec<f64> {
 }
 
 /// The free variables (file units, [`Var::ALL`] order) of bound-scaled point `u`.
-fn unit_values(p: &Problem, u: &[f64]) -> [f64; 6] {
+pub(crate) fn unit_values(p: &Problem, u: &[f64]) -> [f64; 6] {
     std::array::from_fn(|k| {
         let [lo, hi] = p.bounds.of(Var::ALL[k]);
         lo + u[k].clamp(0.0, 1.0) * (hi - lo)

@@ -37,7 +37,10 @@ const LAYERS: &[(&str, &[&str])] = &[
     ),
     ("engines", &["engine", "fast", "gpu"]),
     ("backend", &["backend"]),
-    ("jobs", &["optimise", "sweep", "bench", "workspace"]),
+    (
+        "jobs",
+        &["optimise", "sweep", "bench", "workspace", "pareto"],
+    ),
     ("rendering", &["plot"]),
 ];
 

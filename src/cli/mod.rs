@@ -5,6 +5,7 @@ mod eaf;
 mod geaf;
 mod montecarlo;
 mod optimise;
+mod pareto;
 mod progress;
 mod reproduce;
 mod sweep;
@@ -93,6 +94,9 @@ enum Command {
     Workspace(workspace::WorkspaceArgs),
     /// Error-source contributions and the cost-optimal tolerances for an accuracy target.
     Tolerance(tolerance::ToleranceArgs),
+    /// The front of GEAF against the collision-free workspace volume (the accuracy-room
+    /// trade-off), checked by the reference engine.
+    Pareto(pareto::ParetoArgs),
 }
 
 #[derive(Clone, Copy, ValueEnum, Debug, PartialEq, Eq)]
@@ -233,6 +237,7 @@ pub fn main() -> Result<()> {
         Command::Merge(a) => sweep::run_merge(&a),
         Command::Workspace(a) => workspace::run(&a),
         Command::Tolerance(a) => tolerance::run(&a),
+        Command::Pareto(a) => pareto::run(&a),
     }
 }
 

@@ -52,9 +52,9 @@ use crate::math::{Mat3, Real, Vec3, CHAINS};
 use crate::position_error::PositionAccuracy;
 use serde::Serialize;
 
-/// Default columns per side of the box (N): the volume within 0.5 % of the 512-column value
+/// Default columns per side of the box (N): the volume within 0.1 % of the 512-column value
 /// on the paper designs (measured in the tests).
-pub const DEFAULT_COLUMNS: usize = 64;
+pub const DEFAULT_COLUMNS: usize = 32;
 /// Fewest and most columns per side.
 pub const MIN_COLUMNS: usize = 4;
 pub const MAX_COLUMNS: usize = 2048;

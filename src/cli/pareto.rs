@@ -1,0 +1,350 @@
+//! `hsm-gpu pareto`: the front of GEAF against the collision-free workspace volume.
+
+use super::optimise::design_json;
+use super::{bad, engine_json, load_problem, num, print_json, EngineArgs};
+use anyhow::{Context, Result};
+use clap::{Args, ValueEnum};
+use hsm_gpu::design::{Design, Problem, Var};
+use hsm_gpu::pareto::{pareto, FrontDesign, Method, ParetoOptions, ParetoResult, MM3_PER_M3};
+use hsm_gpu::room::{column_volume, VolumeSpec};
+use std::path::{Path, PathBuf};
+
+/// Most designs a search may evaluate.
+pub const MAX_EVALS: usize = 10_000_000;
+/// Most volume levels (and half NSGA-II's population).
+pub const MAX_POINTS: usize = 1000;
+
+#[derive(Clone, Copy, ValueEnum, Debug, PartialEq, Eq)]
+pub enum MethodArg {
+    /// A CMA-ES run to the least GEAF, then NSGA-II seeded with its designs.
+    Hybrid,
+    /// Epsilon-constraint CMA-ES runs over volume levels, warm-started from their neighbours.
+    EpsCmaes,
+    /// NSGA-II (the comparison).
+    Nsga2,
+}
+
+#[derive(Args, Debug)]
+pub struct ParetoArgs {
+    /// Start design (TOML); its bounds, region, limits and budget define the problem. Default:
+    /// the paper's initial design.
+    #[arg(long)]
+    design: Option<PathBuf>,
+    /// 3 sigma limits x,y,z (um): the room is then the accuracy-constrained volume V_T.
+    #[arg(long)]
+    max_error: Option<String>,
+    /// Volume levels of the search (the front's resolution).
+    #[arg(long, default_value_t = 40)]
+    points: usize,
+    /// Designs evaluated.
+    #[arg(long, default_value_t = 10_000)]
+    evals: usize,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Search method.
+    #[arg(long, value_enum, default_value = "hybrid")]
+    method: MethodArg,
+    /// Columns per side of the search's volumes (the check uses 4 times as many).
+    #[arg(long, default_value_t = hsm_gpu::room::columns::DEFAULT_COLUMNS)]
+    columns: usize,
+    /// Write front.csv, front.json and front.png here.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// One JSON object on stdout.
+    #[arg(long)]
+    json: bool,
+    #[command(flatten)]
+    engine: EngineArgs,
+}
+
+/// Parse `x,y,z` limits (um).
+pub fn parse_max_error(s: &str) -> Result<[f64; 3]> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        return Err(bad(format!(
+            "--max-error needs 3 comma-separated numbers x,y,z (um), got {}",
+            parts.len()
+        )));
+    }
+    let mut v = [0.0f64; 3];
+    for (k, p) in parts.iter().enumerate() {
+        let name = ["x", "y", "z"][k];
+        v[k] = p
+            .parse()
+            .map_err(|_| bad(format!("--max-error: {name} = `{p}` is not a number")))?;
+        if !(v[k].is_finite() && v[k] > 0.0 && v[k] <= 1e6) {
+            return Err(bad(format!(
+                "--max-error: {name} = {} must be a positive number of um, at most 1e6",
+                v[k]
+            )));
+        }
+    }
+    Ok(v)
+}
+
+/// The paper's optimum beside the front: its room and the front's best design with at least
+/// as much.
+#[derive(Debug, Clone, Copy)]
+pub struct PaperComparison {
+    pub paper_geaf: f64,
+    pub paper_room_m3: f64,
+    pub best: Option<FrontDesign>,
+}
+
+impl PaperComparison {
+    pub fn of(problem: &Problem, r: &ParetoResult, max_error: Option<[f64; 3]>) -> Self {
+        let paper = problem.with_design(Design::paper_optimum());
+        let a = hsm_gpu::engine::assess_reference(&paper, hsm_gpu::accuracy::EafMethod::Svd);
+        let spec = VolumeSpec {
+            columns: r.check_columns,
+            link_clearance: problem.limits.link_clearance,
+            max_error_um: max_error,
+        };
+        let pa = hsm_gpu::position_error::PositionAccuracy::new(&problem.budget);
+        let v = column_volume(&paper.design, &spec, Some(&pa));
+        let room = v.volume_accurate_mm3.unwrap_or(v.volume_collision_free_mm3) / MM3_PER_M3;
+        PaperComparison {
+            paper_geaf: a.geaf.geaf,
+            paper_room_m3: room,
+            best: r.best_with_room(room).copied(),
+        }
+    }
+
+    pub fn json(&self) -> serde_json::Value {
+        match &self.best {
+            Some(b) => serde_json::json!({
+                "design": design_json(&b.design),
+                "geaf": b.geaf,
+                "volume_m3": b.volume_m3,
+                "room_m3": b.room_m3(),
+                "paper_optimum_geaf": num(self.paper_geaf),
+                "paper_optimum_room_m3": self.paper_room_m3,
+                "geaf_ratio": num(b.geaf / self.paper_geaf),
+            }),
+            None => serde_json::Value::Null,
+        }
+    }
+}
+
+fn front_json(r: &ParetoResult) -> Vec<serde_json::Value> {
+    r.front
+        .iter()
+        .map(|d| {
+            let mut o = serde_json::json!({
+                "design": design_json(&d.design),
+                "geaf": d.geaf,
+                "volume_m3": d.volume_m3,
+            });
+            if let Some(v) = d.volume_accurate_m3 {
+                o["volume_accurate_m3"] = serde_json::json!(v);
+            }
+            o
+        })
+        .collect()
+}
+
+/// The `--json` object (and front.json).
+pub fn result_json(
+    r: &ParetoResult,
+    cmp: &PaperComparison,
+    engine: Option<serde_json::Value>,
+) -> serde_json::Value {
+    serde_json::json!({
+        "method": r.method.name(),
+        "front": front_json(r),
+        "hypervolume": r.hypervolume,
+        "search_hypervolume": r.search_hypervolume,
+        "reference_point": r.reference_point,
+        "evaluations": r.evaluations,
+        "seconds": r.seconds,
+        "rejected": r.rejected,
+        "columns": r.columns,
+        "check_columns": r.check_columns,
+        "dominates_paper_optimum": cmp.json(),
+        "history": r.history,
+        "engine": engine,
+    })
+}
+
+/// front.csv: the design table, GEAF and the volumes, one row per front design.
+fn write_front_csv(path: &Path, r: &ParetoResult) -> Result<()> {
+    let mut header: Vec<String> = Var::ALL.iter().map(|v| v.name().to_string()).collect();
+    header.extend(
+        [
+            "r_a",
+            "lambda_max",
+            "geaf",
+            "volume_m3",
+            "volume_accurate_m3",
+        ]
+        .map(String::from),
+    );
+    let rows: Vec<Vec<String>> = r
+        .front
+        .iter()
+        .map(|d| {
+            let mut row: Vec<String> = Var::ALL
+                .iter()
+                .map(|&v| d.design.get(v).to_string())
+                .collect();
+            row.push(d.design.r_a.to_string());
+            row.push(d.design.lambda_max.to_string());
+            row.push(format!("{:e}", d.geaf));
+            row.push(d.volume_m3.to_string());
+            row.push(
+                d.volume_accurate_m3
+                    .map_or(String::new(), |v| v.to_string()),
+            );
+            row
+        })
+        .collect();
+    super::write_csv(path, &header, &rows)
+}
+
+/// Run the search with a progress line on stderr.
+pub fn run_search(
+    start: &Problem,
+    a: &EngineArgs,
+    opts: &ParetoOptions,
+) -> Result<(ParetoResult, super::Selection)> {
+    let sel = a.select()?;
+    let pb = super::progress::Progress::spinner("pareto");
+    let r = pareto(start, sel.engine.as_ref(), opts, |h| {
+        pb.message(format!(
+            "evaluations {} front {} hypervolume {:.4}",
+            h.evaluations, h.front, h.hypervolume
+        ));
+    })?;
+    pb.finish();
+    Ok((r, sel))
+}
+
+pub fn options(a: &ParetoArgs) -> Result<ParetoOptions> {
+    if !(1..=MAX_EVALS).contains(&a.evals) {
+        return Err(bad(format!(
+            "--evals: must be in [1, {MAX_EVALS}], got {}",
+            a.evals
+        )));
+    }
+    if !(2..=MAX_POINTS).contains(&a.points) {
+        return Err(bad(format!(
+            "--points: must be in [2, {MAX_POINTS}], got {}",
+            a.points
+        )));
+    }
+    let (lo, hi) = (
+        hsm_gpu::room::columns::MIN_COLUMNS,
+        hsm_gpu::room::columns::MAX_COLUMNS / 4,
+    );
+    if !(lo..=hi).contains(&a.columns) {
+        return Err(bad(format!(
+            "--columns: must be in [{lo}, {hi}], got {}",
+            a.columns
+        )));
+    }
+    Ok(ParetoOptions {
+        method: match a.method {
+            MethodArg::Hybrid => Method::Hybrid,
+            MethodArg::EpsCmaes => Method::EpsilonCmaes,
+            MethodArg::Nsga2 => Method::Nsga2,
+        },
+        evals: a.evals,
+        points: a.points,
+        seed: a.seed,
+        max_error_um: a.max_error.as_deref().map(parse_max_error).transpose()?,
+        columns: a.columns,
+        check_columns: 4 * a.columns,
+    })
+}
+
+pub fn run(a: &ParetoArgs) -> Result<()> {
+    let start = match &a.design {
+        Some(p) => load_problem(p)?,
+        None => Problem::new(Design::paper_initial()),
+    };
+    let opts = options(a)?;
+    if let Some(dir) = &a.out {
+        if dir == Path::new("-") {
+            return Err(bad(
+                "--out: a folder is needed (front.csv, front.json, front.png), not -",
+            ));
+        }
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    let (r, sel) = run_search(&start, &a.engine, &opts)?;
+    let cmp = PaperComparison::of(&start, &r, opts.max_error_um);
+    let json = result_json(&r, &cmp, Some(engine_json(&sel)));
+    if let Some(dir) = &a.out {
+        write_front_csv(&dir.join("front.csv"), &r)?;
+        hsm_gpu::io::write_atomic(
+            &dir.join("front.json"),
+            serde_json::to_string_pretty(&json)?.as_bytes(),
+        )
+        .with_context(|| format!("writing {}", dir.join("front.json").display()))?;
+    }
+    if a.json {
+        return print_json(&json);
+    }
+    print_text(&r, &cmp, a.out.as_deref());
+    Ok(())
+}
+
+fn print_text(r: &ParetoResult, cmp: &PaperComparison, out: Option<&Path>) {
+    println!(
+        "accuracy-room front ({}): {} designs, checked by the reference engine ({} rejected)",
+        r.method.name(),
+        r.front.len(),
+        r.rejected
+    );
+    println!(
+        "{:>12} {:>10} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",
+        "GEAF", "V (m^3)", "h", "beta", "psi", "l", "r_b", "alpha"
+    );
+    // At most about 20 rows: every k-th design and the last.
+    let k = r.front.len().div_ceil(20).max(1);
+    for (i, d) in r.front.iter().enumerate() {
+        if i % k != 0 && i + 1 != r.front.len() {
+            continue;
+        }
+        let v = d.design.free_vector();
+        println!(
+            "{:>12.4e} {:>10.4} {:>8.1} {:>8.2} {:>8.2} {:>8.1} {:>8.1} {:>8.2}",
+            d.geaf,
+            d.room_m3(),
+            v[0],
+            v[1],
+            v[2],
+            v[3],
+            v[4],
+            v[5]
+        );
+    }
+    println!(
+        "hypervolume {:.4} (decades x m^3, reference point log10 GEAF = {}, V = {})",
+        r.hypervolume, r.reference_point[0], r.reference_point[1]
+    );
+    match &cmp.best {
+        Some(b) => println!(
+            "paper optimum: GEAF {:.4e} at {:.4} m^3; the front's best with at least that room: \
+             GEAF {:.4e} at {:.4} m^3 ({:.3}x the paper's GEAF)",
+            cmp.paper_geaf,
+            cmp.paper_room_m3,
+            b.geaf,
+            b.room_m3(),
+            b.geaf / cmp.paper_geaf
+        ),
+        None => println!(
+            "paper optimum: GEAF {:.4e} at {:.4} m^3; no front design has that much room",
+            cmp.paper_geaf, cmp.paper_room_m3
+        ),
+    }
+    println!(
+        "{} evaluations in {:.1} s (volumes on {} columns per side, checked on {})",
+        r.evaluations, r.seconds, r.columns, r.check_columns
+    );
+    if let Some(dir) = out {
+        for f in ["front.csv", "front.json", "front.png"] {
+            println!("wrote {}", dir.join(f).display());
+        }
+    }
+}
