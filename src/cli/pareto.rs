@@ -82,32 +82,75 @@ pub fn parse_max_error(s: &str) -> Result<[f64; 3]> {
     Ok(v)
 }
 
-/// The paper's optimum beside the front: its room and the front's best design with at least
-/// as much.
+/// The paper's designs beside the front (GEAF by the reference engine, room on the check's
+/// grid, under the problem's region, limits and budget), and the front's best design with at
+/// least the paper optimum's room.
 #[derive(Debug, Clone, Copy)]
 pub struct PaperComparison {
+    pub initial_geaf: f64,
+    pub initial_room_m3: f64,
     pub paper_geaf: f64,
     pub paper_room_m3: f64,
     pub best: Option<FrontDesign>,
 }
 
+/// GEAF (reference engine) and room (m^3, on `columns`) of `d` under `problem`.
+fn geaf_and_room(
+    problem: &Problem,
+    d: Design,
+    columns: usize,
+    max_error: Option<[f64; 3]>,
+) -> (f64, f64) {
+    let p = problem.with_design(d);
+    let a = hsm_gpu::engine::assess_reference(&p, hsm_gpu::accuracy::EafMethod::Svd);
+    let spec = VolumeSpec {
+        columns,
+        link_clearance: problem.limits.link_clearance,
+        max_error_um: max_error,
+    };
+    let pa = hsm_gpu::position_error::PositionAccuracy::new(&problem.budget);
+    let v = column_volume(&d, &spec, Some(&pa));
+    (
+        a.geaf.geaf,
+        v.volume_accurate_mm3.unwrap_or(v.volume_collision_free_mm3) / MM3_PER_M3,
+    )
+}
+
 impl PaperComparison {
     pub fn of(problem: &Problem, r: &ParetoResult, max_error: Option<[f64; 3]>) -> Self {
-        let paper = problem.with_design(Design::paper_optimum());
-        let a = hsm_gpu::engine::assess_reference(&paper, hsm_gpu::accuracy::EafMethod::Svd);
-        let spec = VolumeSpec {
-            columns: r.check_columns,
-            link_clearance: problem.limits.link_clearance,
-            max_error_um: max_error,
-        };
-        let pa = hsm_gpu::position_error::PositionAccuracy::new(&problem.budget);
-        let v = column_volume(&paper.design, &spec, Some(&pa));
-        let room = v.volume_accurate_mm3.unwrap_or(v.volume_collision_free_mm3) / MM3_PER_M3;
+        let (ig, iv) = geaf_and_room(problem, Design::paper_initial(), r.check_columns, max_error);
+        let (pg, pv) = geaf_and_room(problem, Design::paper_optimum(), r.check_columns, max_error);
         PaperComparison {
-            paper_geaf: a.geaf.geaf,
-            paper_room_m3: room,
-            best: r.best_with_room(room).copied(),
+            initial_geaf: ig,
+            initial_room_m3: iv,
+            paper_geaf: pg,
+            paper_room_m3: pv,
+            best: r.best_with_room(pv).copied(),
         }
+    }
+
+    /// The figure's markers: the paper's two designs and the front's GEAF end.
+    pub fn markers<'a>(&self, r: &'a ParetoResult) -> Vec<hsm_gpu::plot::FrontMarker<'a>> {
+        let mut m = vec![
+            hsm_gpu::plot::FrontMarker {
+                label: "paper initial",
+                geaf: self.initial_geaf,
+                room_m3: self.initial_room_m3,
+            },
+            hsm_gpu::plot::FrontMarker {
+                label: "paper optimum",
+                geaf: self.paper_geaf,
+                room_m3: self.paper_room_m3,
+            },
+        ];
+        if let Some(d) = r.front.first() {
+            m.push(hsm_gpu::plot::FrontMarker {
+                label: "GEAF optimum",
+                geaf: d.geaf,
+                room_m3: d.room_m3(),
+            });
+        }
+        m
     }
 
     pub fn json(&self) -> serde_json::Value {
@@ -281,12 +324,30 @@ pub fn run(a: &ParetoArgs) -> Result<()> {
             serde_json::to_string_pretty(&json)?.as_bytes(),
         )
         .with_context(|| format!("writing {}", dir.join("front.json").display()))?;
+        plot_front(
+            &dir.join("front.png"),
+            &r,
+            &cmp,
+            opts.max_error_um.is_some(),
+        )?;
     }
     if a.json {
         return print_json(&json);
     }
     print_text(&r, &cmp, a.out.as_deref());
     Ok(())
+}
+
+/// front.png.
+pub fn plot_front(
+    path: &Path,
+    r: &ParetoResult,
+    cmp: &PaperComparison,
+    accurate: bool,
+) -> Result<()> {
+    let room = if accurate { "V_T" } else { "V" };
+    hsm_gpu::plot::front_png(path, r, &cmp.markers(r), room)
+        .with_context(|| format!("writing {}", path.display()))
 }
 
 fn print_text(r: &ParetoResult, cmp: &PaperComparison, out: Option<&Path>) {

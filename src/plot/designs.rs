@@ -32,6 +32,11 @@ pub fn designs_size(n: usize) -> (u32, u32) {
     )
 }
 
+/// Colours of the rails, the links and sliders, and the platform.
+const RAIL: RGBColor = RGBColor(150, 150, 150);
+const LINK: RGBColor = RGBColor(31, 119, 180);
+const PLATFORM: RGBColor = RGBColor(230, 120, 20);
+
 /// The horizontal coordinate of the side view.
 fn side_u(p: &Vec3) -> f64 {
     let a = SIDE_VIEW_AZIMUTH.to_radians();
@@ -68,9 +73,7 @@ fn drawing(d: &Design) -> Drawing {
 pub fn designs_png(path: &Path, designs: &[(&str, Design)]) -> Result<(), PlotError> {
     let size = designs_size(designs.len());
     render(path, size, |root| {
-        let rail = RGBColor(150, 150, 150);
-        let link = RGBColor(31, 119, 180);
-        let plat = RGBColor(230, 120, 20);
+        let (rail, link, plat) = (RAIL, LINK, PLATFORM);
         // one scale for every design, as in the paper's figure
         let drawings: Vec<Drawing> = designs.iter().map(|(_, d)| drawing(d)).collect();
         let mut reach: f64 = 1.0;
@@ -99,78 +102,7 @@ pub fn designs_png(path: &Path, designs: &[(&str, Design)]) -> Result<(), PlotEr
             let (top, rest) = col.split_vertically(DESIGN_PANEL);
             let (side, footer) = rest.split_vertically(DESIGN_SIDE);
 
-            // top view
-            let mut c = ChartBuilder::on(&top)
-                .caption(format!("{label}: top view"), font(18))
-                .margin(10)
-                .x_label_area_size(36)
-                .y_label_area_size(56)
-                .build_cartesian_2d(-reach..reach, -reach..reach)?;
-            c.configure_mesh()
-                .x_desc("x [mm]")
-                .y_desc("y [mm]")
-                .x_label_formatter(&|v| format!("{v:.0}"))
-                .y_label_formatter(&|v| format!("{v:.0}"))
-                .x_labels(5)
-                .y_labels(5)
-                .label_style(font(12))
-                .axis_desc_style(font(13))
-                .light_line_style(RGBColor(240, 240, 240))
-                .draw()?;
-            let circle: Vec<(f64, f64)> = (0..=120)
-                .map(|t| {
-                    let a = t as f64 / 120.0 * std::f64::consts::TAU;
-                    (d.r_a * a.cos(), d.r_a * a.sin())
-                })
-                .collect();
-            c.draw_series(std::iter::once(PathElement::new(
-                circle,
-                RGBColor(170, 170, 170).stroke_width(1),
-            )))?;
-            if let Some((_, b, _)) = &dr.pose {
-                let hex: Vec<(f64, f64)> = b.iter().map(|p| (p.x, p.y)).collect();
-                c.draw_series(std::iter::once(Polygon::new(
-                    hex.clone(),
-                    plat.mix(0.25).filled(),
-                )))?;
-                let mut outline = hex;
-                outline.push(outline[0]);
-                c.draw_series(std::iter::once(PathElement::new(
-                    outline,
-                    plat.stroke_width(2),
-                )))?;
-            }
-            for i in 0..CHAINS {
-                c.draw_series(std::iter::once(PathElement::new(
-                    vec![(dr.a0[i].x, dr.a0[i].y), (dr.a1[i].x, dr.a1[i].y)],
-                    rail.stroke_width(6),
-                )))?;
-                c.draw_series(std::iter::once(Rectangle::new(
-                    [
-                        (dr.a0[i].x - reach * 0.012, dr.a0[i].y - reach * 0.012),
-                        (dr.a0[i].x + reach * 0.012, dr.a0[i].y + reach * 0.012),
-                    ],
-                    RGBColor(60, 60, 60).filled(),
-                )))?;
-            }
-            if let Some((s, b, _)) = &dr.pose {
-                for i in 0..CHAINS {
-                    c.draw_series(std::iter::once(PathElement::new(
-                        vec![(s[i].x, s[i].y), (b[i].x, b[i].y)],
-                        link.stroke_width(2),
-                    )))?;
-                    c.draw_series(std::iter::once(Circle::new(
-                        (s[i].x, s[i].y),
-                        5,
-                        link.filled(),
-                    )))?;
-                    c.draw_series(std::iter::once(Circle::new(
-                        (b[i].x, b[i].y),
-                        4,
-                        plat.filled(),
-                    )))?;
-                }
-            }
+            top_view(&top, &format!("{label}: top view"), d, &dr, reach, 18)?;
 
             // side view
             let mut c = ChartBuilder::on(&side)
@@ -290,6 +222,117 @@ pub fn designs_png(path: &Path, designs: &[(&str, Design)]) -> Result<(), PlotEr
         design_legend(&strip, rail, link, plat)?;
         Ok(())
     })
+}
+
+/// The top view (x-y) of one design on `area`, on the square [-reach, reach]^2 (mm): the r_a
+/// circle, the rails from A_i,0 (square) to A_i,1, the sliders and links at the region-centre
+/// pose and the platform hexagon.
+fn top_view<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    caption: &str,
+    d: &Design,
+    dr: &Drawing,
+    reach: f64,
+    caption_px: u32,
+) -> super::style::DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let rail = RAIL;
+    let link = LINK;
+    let plat = PLATFORM;
+    let mut c = ChartBuilder::on(area)
+        .caption(caption, font(caption_px))
+        .margin(10)
+        .x_label_area_size(36)
+        .y_label_area_size(56)
+        .build_cartesian_2d(-reach..reach, -reach..reach)?;
+    c.configure_mesh()
+        .x_desc("x [mm]")
+        .y_desc("y [mm]")
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .x_labels(5)
+        .y_labels(5)
+        .label_style(font(12))
+        .axis_desc_style(font(13))
+        .light_line_style(RGBColor(240, 240, 240))
+        .draw()?;
+    let circle: Vec<(f64, f64)> = (0..=120)
+        .map(|t| {
+            let a = t as f64 / 120.0 * std::f64::consts::TAU;
+            (d.r_a * a.cos(), d.r_a * a.sin())
+        })
+        .collect();
+    c.draw_series(std::iter::once(PathElement::new(
+        circle,
+        RGBColor(170, 170, 170).stroke_width(1),
+    )))?;
+    if let Some((_, b, _)) = &dr.pose {
+        let hex: Vec<(f64, f64)> = b.iter().map(|p| (p.x, p.y)).collect();
+        c.draw_series(std::iter::once(Polygon::new(
+            hex.clone(),
+            plat.mix(0.25).filled(),
+        )))?;
+        let mut outline = hex;
+        outline.push(outline[0]);
+        c.draw_series(std::iter::once(PathElement::new(
+            outline,
+            plat.stroke_width(2),
+        )))?;
+    }
+    for i in 0..CHAINS {
+        c.draw_series(std::iter::once(PathElement::new(
+            vec![(dr.a0[i].x, dr.a0[i].y), (dr.a1[i].x, dr.a1[i].y)],
+            rail.stroke_width(6),
+        )))?;
+        c.draw_series(std::iter::once(Rectangle::new(
+            [
+                (dr.a0[i].x - reach * 0.012, dr.a0[i].y - reach * 0.012),
+                (dr.a0[i].x + reach * 0.012, dr.a0[i].y + reach * 0.012),
+            ],
+            RGBColor(60, 60, 60).filled(),
+        )))?;
+    }
+    if let Some((s, b, _)) = &dr.pose {
+        for i in 0..CHAINS {
+            c.draw_series(std::iter::once(PathElement::new(
+                vec![(s[i].x, s[i].y), (b[i].x, b[i].y)],
+                link.stroke_width(2),
+            )))?;
+            c.draw_series(std::iter::once(Circle::new(
+                (s[i].x, s[i].y),
+                5,
+                link.filled(),
+            )))?;
+            c.draw_series(std::iter::once(Circle::new(
+                (b[i].x, b[i].y),
+                4,
+                plat.filled(),
+            )))?;
+        }
+    }
+
+    Ok(())
+}
+
+/// A small top view of `d` on `area` (for the front's figure): the same drawing on the square
+/// that holds its rails, links and platform.
+pub(super) fn small_top_view<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    caption: &str,
+    d: &Design,
+) -> super::style::DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let dr = drawing(d);
+    let mut pts: Vec<Vec3> = dr.a0.iter().chain(&dr.a1).copied().collect();
+    if let Some((s, b, _)) = &dr.pose {
+        pts.extend(s.iter().chain(b));
+    }
+    let reach = 1.12 * pts.iter().map(|p| p.x.hypot(p.y)).fold(d.r_a, f64::max);
+    top_view(area, caption, d, &dr, reach, 14)
 }
 
 /// The legend strip: what each mark of the views is.

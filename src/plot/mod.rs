@@ -7,7 +7,9 @@
 //! * [`convergence_png`] ([`convergence`]): best GEAF against evaluations (log scales, restarts
 //!   marked), for the optimiser;
 //! * [`designs_png`] ([`designs`]): top and side views of HexaSlide designs at their
-//!   region-centre pose.
+//!   region-centre pose;
+//! * [`front_png`] ([`front`]): the accuracy-room front with marked and drawn designs and
+//!   its hypervolume against evaluations.
 //!
 //! [`colour`] holds viridis, the colour scale and the infeasibility shadings; `legend` the
 //! colour bar, legend and markers the maps share; [`style`] the font, rendering, PNG encoding
@@ -19,6 +21,7 @@
 pub mod colour;
 pub mod convergence;
 pub mod designs;
+pub mod front;
 mod legend;
 pub mod map;
 pub mod overview;
@@ -30,6 +33,7 @@ pub mod workspace;
 pub use colour::{viridis, ColourScale, CLIP_SHARE};
 pub use convergence::{convergence_png, convergence_restarts_png, CONVERGENCE_SIZE};
 pub use designs::{designs_png, designs_size, DESIGN_PANEL, DESIGN_SIDE};
+pub use front::{front_png, FrontMarker, FRONT_SIZE};
 pub use map::{map_png, map_png_on, MAP_SIZE};
 pub use overview::{overview_png, overview_png_on, overview_size, overview_size_of};
 pub use style::{encode_png, PlotError};
