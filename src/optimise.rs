@@ -23,6 +23,8 @@ pub use crate::constraints::{active, margins, Margin};
 use crate::design::{Design, Problem, Var};
 use crate::engine::{Assessment, Engine, LevelTable, Precision};
 use crate::error::EngineError;
+use crate::position_error::PositionAccuracy;
+use crate::room::{column_volume, VolumeSpec};
 use crate::tolerance::{allocation_cost, Mode, Target};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -57,6 +59,11 @@ pub struct OptimiseOptions {
     pub restarts: usize,
     /// Stop a run when log10(GEAF) stalls within this.
     pub tol_fun: f64,
+    /// The constraint `volume`: the collision-free workspace volume at R = I (the column
+    /// volume of [`crate::room`] on [`crate::room::columns::DEFAULT_COLUMNS`] columns per
+    /// side, within 0.5 % of the true volume on the paper designs) must be at least this
+    /// (m^3).
+    pub min_volume_m3: Option<f64>,
 }
 
 impl Default for OptimiseOptions {
@@ -68,6 +75,7 @@ impl Default for OptimiseOptions {
             max_evals: 40_000,
             restarts: 1,
             tol_fun: 1e-7,
+            min_volume_m3: None,
         }
     }
 }
@@ -87,6 +95,16 @@ pub enum OptimiseError {
         evaluations: usize,
         /// The violations of the least violated design checked (empty: none was checked).
         violations: Vec<Violation>,
+    },
+    #[error(
+        "no feasible design with a collision-free workspace volume of at least {min_m3} m^3 was \
+         found in {evaluations} evaluations (the most room of a feasible design checked: \
+         {best_m3:.4} m^3; `hsm-gpu pareto` shows the room this problem can give)"
+    )]
+    NoRoom {
+        evaluations: usize,
+        min_m3: f64,
+        best_m3: f64,
     },
 }
 
@@ -124,7 +142,58 @@ pub struct OptimiseResult {
     pub stop: String,
     pub restarts: usize,
     pub log: Vec<LogRow>,
+    /// Every constraint's margin, the volume's last with `min_volume_m3`.
     pub margins: Vec<Margin>,
+    /// With `min_volume_m3`: the best design's volume (m^3), as the constraint measures it.
+    pub volume_m3: Option<f64>,
+}
+
+/// The volume constraint of [`OptimiseOptions::min_volume_m3`].
+#[derive(Debug, Clone)]
+struct MinVolume {
+    min_m3: f64,
+    spec: VolumeSpec,
+    accuracy: PositionAccuracy,
+    /// The most room of a design that met every other constraint in the search (m^3).
+    most_seen: std::cell::Cell<f64>,
+}
+
+/// A volume margin below this share of the limit counts as active.
+const VOLUME_ACTIVE: f64 = 1e-3;
+
+impl MinVolume {
+    fn new(p: &Problem, min_m3: f64) -> MinVolume {
+        MinVolume {
+            min_m3,
+            spec: VolumeSpec {
+                link_clearance: p.limits.link_clearance,
+                ..VolumeSpec::default()
+            },
+            accuracy: PositionAccuracy::new(&p.budget),
+            most_seen: std::cell::Cell::new(0.0),
+        }
+    }
+
+    /// The shortfall's violation amount: (V_min - V) / V_min, 0 when met.
+    fn amount(&self, volume_m3: f64) -> f64 {
+        ((self.min_m3 - volume_m3) / self.min_m3).max(0.0)
+    }
+
+    /// The volume of the constraint (m^3), in f64 on the host: the same column volume as
+    /// the search's, whatever engine ran it.
+    fn check(&self, d: &Design) -> f64 {
+        column_volume(d, &self.spec, None).volume_collision_free_mm3 / 1e9
+    }
+
+    fn margin(&self, volume_m3: f64) -> Margin {
+        let margin = volume_m3 - self.min_m3;
+        Margin {
+            constraint: format!("volume >= {} m^3", self.min_m3),
+            margin,
+            unit: "m^3",
+            active: margin < VOLUME_ACTIVE * self.min_m3,
+        }
+    }
 }
 
 /// Bound-scaled coordinates (the box [0, 1]^6) of design `d`'s free variables.
@@ -170,6 +239,7 @@ fn evaluation(a: &Assessment) -> Evaluation {
 fn search(
     start: &Problem,
     objective: Objective,
+    room: Option<&MinVolume>,
     engine: &dyn Engine,
     x0: &[f64],
     cma: &CmaesOptions,
@@ -190,6 +260,25 @@ fn search(
             match engine.assess_levels(start, &table, 0..xs.len() as u64) {
                 Ok(a) => {
                     let mut evals: Vec<Evaluation> = a.iter().map(evaluation).collect();
+                    if let Some(room) = room {
+                        let met: Vec<usize> = (0..evals.len())
+                            .filter(|&k| evals[k].violation <= 0.0 && evals[k].f.is_finite())
+                            .collect();
+                        let picked: Vec<Design> = met.iter().map(|&k| designs[k]).collect();
+                        match engine.volumes(&picked, &room.spec, &room.accuracy) {
+                            Ok(v) => {
+                                for (&k, v) in met.iter().zip(&v) {
+                                    let m3 = v.volume_collision_free_mm3 / 1e9;
+                                    room.most_seen.set(room.most_seen.get().max(m3));
+                                    let amount = room.amount(m3);
+                                    evals[k].violation += amount;
+                                }
+                            }
+                            Err(e) => {
+                                failure.get_or_insert(e);
+                            }
+                        }
+                    }
                     if let Objective::ToleranceCost { target, mode } = objective {
                         evals.par_iter_mut().zip(&designs).for_each(|(e, d)| {
                             if e.violation <= 0.0 && e.f.is_finite() {
@@ -251,7 +340,17 @@ pub fn optimise(
     mut progress: impl FnMut(&LogRow),
 ) -> Result<OptimiseResult, OptimiseError> {
     let t0 = Instant::now();
-    let x0 = to_unit(start, &start.design);
+    let room = opts.min_volume_m3.map(|v| MinVolume::new(start, v));
+    let mut x0 = to_unit(start, &start.design);
+    let mut room_evals = 0;
+    if let Some(r) = &room {
+        // Room first: a start design short of it is moved to a design with it, so that the
+        // GEAF search starts feasible (from the paper's initial design, a search ranked on
+        // the summed shortfall alone stalls near 0.7 m^3 where the front reaches 3).
+        let (x, evals) = reach_room(start, r, engine, opts)?;
+        x0 = x;
+        room_evals = evals;
+    }
     let cma = CmaesOptions {
         sigma0: opts.sigma0,
         seed: opts.seed,
@@ -267,6 +366,7 @@ pub fn optimise(
     let first = search(
         start,
         opts.objective,
+        room.as_ref(),
         engine,
         &x0,
         &cma,
@@ -274,7 +374,7 @@ pub fn optimise(
         &mut log,
         &mut progress,
     )?;
-    let mut evaluations = first.evaluations;
+    let mut evaluations = first.evaluations + room_evals;
     let mut restarts = first.runs.len().saturating_sub(1);
     let mut stop = format!("{:?}", first.stop);
     // Candidates for the reference check, best first.
@@ -292,6 +392,7 @@ pub fn optimise(
         let polish = search(
             start,
             opts.objective,
+            room.as_ref(),
             polish,
             &first.best.x,
             &polish_opts,
@@ -310,12 +411,23 @@ pub fn optimise(
     // The verdict on the returned design comes from the reference path.
     let mut least: Option<Assessment> = None;
     let mut found = None;
+    // The most room of a feasible candidate that lacks it.
+    let mut most_room: f64 = 0.0;
     for d in candidates {
         let p = start.with_design(d);
         let check = crate::engine::assess_reference(&p, crate::accuracy::EafMethod::Svd);
-        if check.feasible() {
-            found = Some((p, check));
+        let volume = room.as_ref().map(|r| r.check(&d));
+        let roomy = match (&room, volume) {
+            (Some(r), Some(v)) => r.amount(v) <= 0.0,
+            _ => true,
+        };
+        if check.feasible() && roomy {
+            found = Some((p, check, volume));
             break;
+        }
+        if check.feasible() {
+            most_room = most_room.max(volume.unwrap_or(0.0));
+            continue;
         }
         if least
             .as_ref()
@@ -324,7 +436,17 @@ pub fn optimise(
             least = Some(check);
         }
     }
-    let Some((best, check)) = found else {
+    let Some((best, check, volume_m3)) = found else {
+        if let Some(r) = room
+            .as_ref()
+            .filter(|r| r.most_seen.get().max(most_room) < r.min_m3)
+        {
+            return Err(OptimiseError::NoRoom {
+                evaluations,
+                min_m3: r.min_m3,
+                best_m3: r.most_seen.get().max(most_room),
+            });
+        }
         return Err(OptimiseError::NoFeasible {
             evaluations,
             violations: least.map(|c| c.violations).unwrap_or_default(),
@@ -344,8 +466,79 @@ pub fn optimise(
         stop,
         restarts,
         log,
-        margins: margins(&best),
+        margins: {
+            let mut m = margins(&best);
+            if let (Some(r), Some(v)) = (&room, volume_m3) {
+                m.push(r.margin(v));
+            }
+            m
+        },
+        volume_m3,
     })
+}
+
+/// Share of the budget the room-first search may take.
+const ROOM_SHARE: usize = 4;
+
+/// A bound-scaled point with at least `room`'s volume that meets every other constraint, by
+/// CMA-ES maximising the volume from the start design (stopping once it is reached), and the
+/// evaluations it took; the start itself when it has the room already.
+fn reach_room(
+    start: &Problem,
+    room: &MinVolume,
+    engine: &dyn Engine,
+    opts: &OptimiseOptions,
+) -> Result<(Vec<f64>, usize), OptimiseError> {
+    let x0 = to_unit(start, &start.design);
+    let mut failure: Option<EngineError> = None;
+    let cma = CmaesOptions {
+        sigma0: opts.sigma0,
+        seed: opts.seed ^ 0x243F_6A88_85A3_08D3,
+        max_evals: (opts.max_evals / ROOM_SHARE).max(1),
+        // Enough margin that the constraint's own check meets it.
+        ftarget: Some(-room.min_m3 * 1.001),
+        tol_fun: 1e-9,
+        tol_x: 1e-10,
+        bounds: Some((vec![0.0; 6], vec![1.0; 6])),
+        ipop_restarts: 2,
+        ..CmaesOptions::default()
+    };
+    let r = minimize(
+        |xs: &[Vec<f64>]| {
+            let values: Vec<[f64; 6]> = xs.iter().map(|u| unit_values(start, u)).collect();
+            let table = LevelTable::list(start.design, &values);
+            let designs: Vec<Design> = (0..xs.len() as u64).map(|k| table.design(k)).collect();
+            let scored = engine
+                .assess_levels(start, &table, 0..xs.len() as u64)
+                .and_then(|a| {
+                    let ok: Vec<usize> = (0..a.len()).filter(|&k| a[k].feasible()).collect();
+                    let picked: Vec<Design> = ok.iter().map(|&k| designs[k]).collect();
+                    let v = engine.volumes(&picked, &room.spec, &room.accuracy)?;
+                    let mut out: Vec<Evaluation> = a
+                        .iter()
+                        .map(|a| Evaluation::new(0.0, a.violation_amount().max(1e-12)))
+                        .collect();
+                    for (&k, v) in ok.iter().zip(&v) {
+                        let m3 = v.volume_collision_free_mm3 / 1e9;
+                        room.most_seen.set(room.most_seen.get().max(m3));
+                        out[k] = Evaluation::new(-m3, 0.0);
+                    }
+                    Ok(out)
+                });
+            scored.unwrap_or_else(|e| {
+                failure.get_or_insert(e);
+                vec![Evaluation::new(f64::NAN, f64::INFINITY); xs.len()]
+            })
+        },
+        &x0,
+        &cma,
+        |_| {},
+    )?;
+    if let Some(e) = failure {
+        return Err(e.into());
+    }
+    let reached = r.best.violation <= 0.0 && -r.best.f >= room.min_m3;
+    Ok((if reached { r.best.x } else { x0 }, r.evaluations))
 }
 
 /// Step size (bound-scaled) of the f64 polish after an f32 search.

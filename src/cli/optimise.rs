@@ -52,12 +52,20 @@ pub struct OptimiseArgs {
     /// With --objective tolerance-cost: rss or worst (as in `hsm-gpu tolerance`).
     #[arg(long, value_enum, default_value = "rss")]
     mode: super::tolerance::ModeArg,
+    /// The constraint `volume`: the collision-free workspace volume at R = I must be at least
+    /// this (m^3).
+    #[arg(long)]
+    min_volume: Option<f64>,
     /// One JSON object on stdout.
     #[arg(long)]
     json: bool,
     #[command(flatten)]
     engine: EngineArgs,
 }
+
+/// Largest `--min-volume` (m^3): far beyond any machine of the file's length limit's scale
+/// that the column volume resolves.
+pub const MAX_MIN_VOLUME_M3: f64 = 1e6;
 
 /// The design as a JSON table in file units (the keys of a design file).
 pub fn design_json(d: &Design) -> serde_json::Value {
@@ -138,11 +146,19 @@ pub fn run(a: &OptimiseArgs) -> Result<()> {
             mode: a.mode.into(),
         },
     };
+    if let Some(v) = a.min_volume {
+        if !(v.is_finite() && v > 0.0 && v <= MAX_MIN_VOLUME_M3) {
+            return Err(bad(format!(
+                "--min-volume: must be a positive volume in m^3, at most {MAX_MIN_VOLUME_M3:e}, got {v}"
+            )));
+        }
+    }
     let opts = OptimiseOptions {
         objective,
         seed: a.seed,
         max_evals: a.max_evals,
         restarts: a.restarts,
+        min_volume_m3: a.min_volume,
         ..OptimiseOptions::default()
     };
     // Under the tolerance-cost objective the GEAF optimum comes first: its allocation is the
@@ -220,6 +236,8 @@ pub fn run(a: &OptimiseArgs) -> Result<()> {
             "start_geaf": hsm_gpu::engine::assess_reference(&start, hsm_gpu::accuracy::EafMethod::Svd).geaf_value(),
             "objective": match objective { Objective::Geaf => "geaf", Objective::ToleranceCost { .. } => "tolerance-cost" },
             "tolerance_cost": r.tolerance_cost,
+            "volume_m3": r.volume_m3,
+            "min_volume_m3": a.min_volume,
             "geaf_optimum": versus_geaf.as_ref().map(|(g, cost)| serde_json::json!({
                 "best": design_json(&g.best.design),
                 "geaf": g.geaf,
@@ -243,6 +261,9 @@ pub fn run(a: &OptimiseArgs) -> Result<()> {
                 r.best.design.get(v),
                 v.unit()
             );
+        }
+        if let (Some(v), Some(min)) = (r.volume_m3, a.min_volume) {
+            println!("collision-free workspace volume {v:.4} m^3 (at least {min} m^3)");
         }
         println!(
             "{} evaluations in {:.2} s ({} restart(s), stopped: {})",
