@@ -18,6 +18,16 @@ pub const POSE_COLUMNS: [&str; 6] = ["x", "y", "z", "theta", "psi", "phi"];
 pub const DESIGN_COLUMNS: [&str; 6] = ["h", "beta", "psi", "l", "r_b", "alpha"];
 /// Optional columns of a design table.
 pub const DESIGN_OPTIONAL: [&str; 2] = ["r_a", "lambda_max"];
+/// Result columns that commands write beside a design table (`geaf --designs`, `pareto`'s
+/// front.csv): a design table may carry them, so that every table a command writes loads
+/// again; they are not read.
+pub const DESIGN_RESULTS: [&str; 5] = [
+    "feasible",
+    "geaf",
+    "violations",
+    "volume_m3",
+    "volume_accurate_m3",
+];
 /// Largest |x|, |y|, |z| of a pose (mm): [`crate::design::MAX_LENGTH_MM`].
 pub const MAX_POSE_MM: f64 = crate::design::MAX_LENGTH_MM;
 /// Largest |theta|, |psi|, |phi| of a pose (degrees).
@@ -282,7 +292,12 @@ impl DesignTable {
     /// Open a design table and check its header.
     pub fn open(path: &Path, base: &Design) -> Result<DesignTable, TableError> {
         let reader = TableReader::open(path)?;
-        reader.check_header(&DESIGN_COLUMNS, &DESIGN_OPTIONAL)?;
+        let optional: Vec<&str> = DESIGN_OPTIONAL
+            .iter()
+            .chain(&DESIGN_RESULTS)
+            .copied()
+            .collect();
+        reader.check_header(&DESIGN_COLUMNS, &optional)?;
         let columns = Var::ALL.map(|v| reader.column(v.name()).expect("checked header"));
         Ok(DesignTable {
             r_a: reader.column("r_a"),
@@ -296,6 +311,12 @@ impl DesignTable {
     /// The header row.
     pub fn header(&self) -> &[String] {
         self.reader.header()
+    }
+    /// The indices of the header's input columns (all but [`DESIGN_RESULTS`]).
+    pub fn input_columns(&self) -> Vec<usize> {
+        (0..self.header().len())
+            .filter(|&k| !DESIGN_RESULTS.contains(&self.header()[k].as_str()))
+            .collect()
     }
 
     /// Read up to `max` rows into `rows` and their designs into `designs` (both cleared

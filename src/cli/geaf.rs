@@ -93,7 +93,9 @@ pub fn run(a: &GeafArgs) -> Result<()> {
             let out = a.out.as_ref().expect("clap requires --out");
             let mut table = DesignTable::open(path, &base.design)?;
             let sel = a.engine.select()?;
-            let mut header = table.header().to_vec();
+            // The input's own result columns (a table a command wrote) give way to the new ones.
+            let keep = table.input_columns();
+            let mut header: Vec<String> = keep.iter().map(|&k| table.header()[k].clone()).collect();
             header.extend(["feasible", "geaf", "violations"].map(String::from));
             let mut sink = TableOut::create(out, &header)?;
             let (mut rows, mut designs) = (Vec::new(), Vec::new());
@@ -108,7 +110,11 @@ pub fn run(a: &GeafArgs) -> Result<()> {
                 for (i, r) in valid.iter().zip(results) {
                     by_row[*i] = Some(r);
                 }
-                sink.rows(&rows, |k| match &by_row[k] {
+                let inputs: Vec<csv::StringRecord> = rows
+                    .iter()
+                    .map(|r| keep.iter().map(|&k| &r[k]).collect())
+                    .collect();
+                sink.rows(&inputs, |k| match &by_row[k] {
                     Some(res) => vec![
                         res.feasible().to_string(),
                         res.geaf_value()
