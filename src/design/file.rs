@@ -1,9 +1,9 @@
 //! The design file (CLI.md): the eight [`DesignValues`] at the top level and the optional
-//! `[region]`, `[budget]`, `[bounds]`, `[limits]`, `[cost]` and `[tolerance_limits]` tables, read with errors that name the file
+//! `[region]`, `[budget]`, `[bounds]`, `[limits]`, `[cost]`, `[tolerance_limits]` and `[task]` tables, read with errors that name the file
 //! and the key, and written with only the tables that differ from the defaults.
 
 use super::problem::{Bounds, ErrorBudget, Limits, Problem, RegionSpec};
-use super::DesignValues;
+use super::{DesignValues, TaskSpace};
 use crate::error::DesignError;
 use crate::error_groups::{CostTable, ToleranceLimits};
 use serde::de::{self, Deserializer, MapAccess, Visitor};
@@ -28,10 +28,11 @@ pub struct DesignFile {
     pub limits: Option<Limits>,
     pub cost: Option<CostTable>,
     pub tolerance_limits: Option<ToleranceLimits>,
+    pub task: Option<TaskSpace>,
 }
 
 /// Every top-level key, in file order.
-const KEYS: [&str; 14] = [
+const KEYS: [&str; 15] = [
     "r_a",
     "lambda_max",
     "h",
@@ -46,6 +47,7 @@ const KEYS: [&str; 14] = [
     "limits",
     "cost",
     "tolerance_limits",
+    "task",
 ];
 
 /// A top-level key: one of the design values (by its index in [`DesignValues::FIELDS`]) or a
@@ -69,6 +71,7 @@ enum Key {
     Limits,
     Cost,
     ToleranceLimits,
+    Task,
 }
 
 impl Key {
@@ -88,7 +91,8 @@ impl Key {
             | Key::Bounds
             | Key::Limits
             | Key::Cost
-            | Key::ToleranceLimits => return None,
+            | Key::ToleranceLimits
+            | Key::Task => return None,
         })
     }
 }
@@ -110,6 +114,7 @@ impl<'de> Visitor<'de> for DesignFileVisitor {
         let mut limits = None;
         let mut cost = None;
         let mut tolerance_limits = None;
+        let mut task = None;
         fn once<T, E: de::Error>(slot: &mut Option<T>, key: &'static str, v: T) -> Result<(), E> {
             if slot.is_some() {
                 return Err(E::duplicate_field(key));
@@ -134,6 +139,7 @@ impl<'de> Visitor<'de> for DesignFileVisitor {
                     "tolerance_limits",
                     map.next_value::<Option<_>>()?,
                 )?,
+                Key::Task => once(&mut task, "task", map.next_value::<Option<_>>()?)?,
                 _ => unreachable!("design values are handled above"),
             }
         }
@@ -150,6 +156,7 @@ impl<'de> Visitor<'de> for DesignFileVisitor {
             limits: limits.flatten(),
             cost: cost.flatten(),
             tolerance_limits: tolerance_limits.flatten(),
+            task: task.flatten(),
         })
     }
 }
@@ -169,6 +176,7 @@ impl Serialize for DesignFile {
             self.limits.is_some(),
             self.cost.is_some(),
             self.tolerance_limits.is_some(),
+            self.task.is_some(),
         ];
         let n = DesignValues::FIELDS.len() + tables.iter().filter(|t| **t).count();
         let mut st = s.serialize_struct("DesignFile", n)?;
@@ -191,6 +199,7 @@ impl Serialize for DesignFile {
         table(&mut st, "limits", &self.limits)?;
         table(&mut st, "cost", &self.cost)?;
         table(&mut st, "tolerance_limits", &self.tolerance_limits)?;
+        table(&mut st, "task", &self.task)?;
         st.end()
     }
 }
@@ -206,6 +215,7 @@ impl DesignFile {
             limits: self.limits.unwrap_or_default(),
             cost: self.cost.unwrap_or_default(),
             tolerance_limits: self.tolerance_limits.unwrap_or_default(),
+            task: self.task,
         }
     }
 
@@ -220,6 +230,7 @@ impl DesignFile {
             cost: (p.cost != CostTable::default()).then_some(p.cost),
             tolerance_limits: (p.tolerance_limits != ToleranceLimits::default())
                 .then_some(p.tolerance_limits),
+            task: p.task,
         }
     }
 }

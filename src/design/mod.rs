@@ -6,16 +6,22 @@
 //! * `mod.rs`: [`Design`] and [`Var`] (the paper's two designs are in [`crate::paper`]).
 //! * `values.rs`: [`DesignValues`], with conversions both ways.
 //! * `problem.rs`: [`Problem`] and its tables, with their validation.
+//! * `task.rs`: [`TaskSpace`], the optional `[task]` table, with its validation.
 //! * `file.rs`: the design file (TOML) layout, reading and writing.
 
 mod file;
 mod problem;
+mod task;
 mod values;
 
 pub use file::DesignFile;
 pub use problem::{
     Bounds, ErrorBudget, Limits, Problem, RegionSpec, MAX_ERROR_UM, MC_BYTES_PER_POSE,
     MC_MEMORY_LIMIT,
+};
+pub use task::{
+    circle_points, TaskShape, TaskSpace, DEFAULT_TASK_GRID, DEFAULT_TASK_LEVELS,
+    MAX_ERROR_COMPONENTS, MAX_TASK_POSES, TASK_GRID_RANGE, TASK_LEVELS_RANGE,
 };
 pub use values::DesignValues;
 

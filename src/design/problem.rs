@@ -2,7 +2,7 @@
 //! ([`ErrorBudget`]), the bounds of the free variables ([`Bounds`]) and the other limits
 //! ([`Limits`]), each with MODEL.md's defaults and its validation.
 
-use super::{Design, Var, MAX_LENGTH_MM};
+use super::{Design, TaskSpace, Var, MAX_LENGTH_MM};
 use crate::error::DesignError;
 use crate::error_groups::{CostTable, ToleranceLimits};
 use crate::math::Real;
@@ -368,6 +368,9 @@ pub struct Problem {
     pub cost: CostTable,
     /// `[tolerance_limits]`: process limits of the tolerance allocation.
     pub tolerance_limits: ToleranceLimits,
+    /// `[task]`: the task space every design must serve (the constraint `task`); None: no
+    /// such constraint.
+    pub task: Option<TaskSpace>,
 }
 
 impl Problem {
@@ -381,6 +384,7 @@ impl Problem {
             limits: Limits::default(),
             cost: CostTable::default(),
             tolerance_limits: ToleranceLimits::default(),
+            task: None,
         }
     }
 
@@ -427,6 +431,9 @@ impl Problem {
         self.bounds.validate(self.design.r_a)?;
         self.cost.validate()?;
         self.tolerance_limits.validate()?;
+        if let Some(t) = &self.task {
+            t.validate()?;
+        }
         self.limits.validate()
     }
 }
