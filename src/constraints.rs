@@ -32,11 +32,14 @@ pub enum ConstraintKind {
     /// At every region pose each link at least `link_clearance` from the other chains' rails
     /// and links.
     LinkInterference,
+    /// Every pose of the design file's `[task]` in the workspace, clear of link interference
+    /// and, with `max_error`, accurate enough ([`crate::task`]).
+    Task,
 }
 
 impl ConstraintKind {
     /// Number of constraint kinds (bounds counted per variable).
-    pub const COUNT: usize = 11;
+    pub const COUNT: usize = 12;
 
     /// Every kind in code order.
     pub const ALL: [ConstraintKind; ConstraintKind::COUNT] = [
@@ -51,6 +54,7 @@ impl ConstraintKind {
         ConstraintKind::Bound(Var::Alpha),
         ConstraintKind::ActuatorSpacing,
         ConstraintKind::LinkInterference,
+        ConstraintKind::Task,
     ];
 
     /// Stable code: the index in [`ConstraintKind::ALL`].
@@ -62,6 +66,7 @@ impl ConstraintKind {
             ConstraintKind::Bound(v) => 3 + v.index(),
             ConstraintKind::ActuatorSpacing => 9,
             ConstraintKind::LinkInterference => 10,
+            ConstraintKind::Task => 11,
         }
     }
 
@@ -84,6 +89,7 @@ impl ConstraintKind {
             ConstraintKind::Bound(Var::Alpha) => "bound_alpha",
             ConstraintKind::ActuatorSpacing => "actuator_spacing",
             ConstraintKind::LinkInterference => "link_interference",
+            ConstraintKind::Task => "task",
         }
     }
 
@@ -101,7 +107,58 @@ impl ConstraintKind {
             ConstraintKind::Bound(_) => "bounds",
             ConstraintKind::ActuatorSpacing => "actuator spacing",
             ConstraintKind::LinkInterference => "link interference",
+            ConstraintKind::Task => "task space",
         }
+    }
+}
+
+/// Why a task pose fails, in the order a machine meets the conditions (and the order of
+/// severity in which the worst failing pose is chosen): reach, stroke, singularity, link
+/// interference, accuracy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TaskReason {
+    /// Some loop equation has no real root. Margin: l minus the largest distance of a platform
+    /// joint from its rail's line (mm, negative: how far the joint is beyond the link's reach).
+    Unreachable,
+    /// A slider outside [0, lambda_max]. Margin: minus the largest travel beyond the stroke (mm).
+    OutOfStroke,
+    /// In stroke but singular. Margin: log10(KAPPA_SINGULAR / kappa) of the length-scaled G's
+    /// condition number (decades, <= 0).
+    Singular,
+    /// A link closer than `link_clearance` to another chain's rail or link. Margin: clearance
+    /// minus the limit (mm).
+    LinkInterference,
+    /// A 3 sigma above `max_error`. Margin: the limit minus the 3 sigma of the component most
+    /// beyond its limit (relative to the limit), in its unit (um or deg).
+    Accuracy,
+}
+
+impl TaskReason {
+    /// Every reason in order of severity.
+    pub const ALL: [TaskReason; 5] = [
+        TaskReason::Unreachable,
+        TaskReason::OutOfStroke,
+        TaskReason::Singular,
+        TaskReason::LinkInterference,
+        TaskReason::Accuracy,
+    ];
+
+    /// Name as written in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            TaskReason::Unreachable => "unreachable",
+            TaskReason::OutOfStroke => "out_of_stroke",
+            TaskReason::Singular => "singular",
+            TaskReason::LinkInterference => "link_interference",
+            TaskReason::Accuracy => "accuracy",
+        }
+    }
+}
+
+impl fmt::Display for TaskReason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
     }
 }
 
@@ -158,6 +215,26 @@ pub enum Violation {
         clearance: Real,
         min: Real,
     },
+    /// Some poses of the design file's `[task]` fail ([`crate::task`]).
+    Task {
+        /// Task poses tested.
+        poses: usize,
+        /// Of which failing.
+        failing: usize,
+        /// The worst failing pose ([`TaskReason`] order, then the least margin): its index in
+        /// the task's pose order ...
+        pose_index: usize,
+        /// ... the pose itself: x, y, z (mm), theta, psi, phi (deg) ...
+        pose: [Real; 6],
+        /// ... why it fails ...
+        reason: TaskReason,
+        /// ... and by how much (signed, < 0; in `unit`, see [`TaskReason`]).
+        margin: Real,
+        unit: &'static str,
+        /// The limit the margin is taken against (the link clearance, or the `max_error`
+        /// component; 0 for the workspace reasons).
+        limit: Real,
+    },
 }
 
 impl Violation {
@@ -172,6 +249,7 @@ impl Violation {
             }
             Violation::ActuatorSpacing { .. } => ConstraintKind::ActuatorSpacing,
             Violation::LinkInterference { .. } => ConstraintKind::LinkInterference,
+            Violation::Task { .. } => ConstraintKind::Task,
         }
     }
 
@@ -202,6 +280,28 @@ impl Violation {
             }
             Violation::ActuatorSpacing { gap, min, .. } => (min - gap) / min.max(1.0),
             Violation::LinkInterference { clearance, min, .. } => (min - clearance) / min.max(1.0),
+            Violation::Task {
+                poses,
+                failing,
+                reason,
+                margin,
+                limit,
+                ..
+            } => {
+                // The share of failing poses, and the worst pose's shortfall on a scale of its
+                // own: 100 mm for reach and stroke (as the workspace's stroke excess), a decade
+                // for singularity, the limit for the clearance and the accuracy.
+                let n = (*poses).max(1) as Real;
+                let shortfall = (-margin).max(0.0);
+                let scaled = match reason {
+                    TaskReason::Unreachable | TaskReason::OutOfStroke => shortfall / 100.0,
+                    TaskReason::Singular => shortfall,
+                    TaskReason::LinkInterference | TaskReason::Accuracy => {
+                        shortfall / limit.abs().max(1e-12)
+                    }
+                };
+                2.0 * *failing as Real / n + scaled.min(1e3) + 1e-3
+            }
         }
     }
 }
@@ -263,6 +363,21 @@ impl fmt::Display for Violation {
                 f,
                 "link interference: link {link} passes {clearance:.3} mm from {other} \
                  {other_chain} at region pose {pose} < {min} mm"
+            ),
+            Violation::Task {
+                poses,
+                failing,
+                pose_index,
+                pose,
+                reason,
+                margin,
+                unit,
+                ..
+            } => write!(
+                f,
+                "task: {failing} of {poses} task poses fail; worst: pose {pose_index} \
+                 ({:.3}, {:.3}, {:.3} mm; {:.3}, {:.3}, {:.3} deg) {reason}, margin {margin:.4} {unit}",
+                pose[0], pose[1], pose[2], pose[3], pose[4], pose[5]
             ),
         }
     }

@@ -37,6 +37,7 @@ pub mod position_error;
 pub mod region;
 pub mod sweep;
 pub mod table;
+pub mod task;
 pub mod tolerance;
 pub mod workspace;
 

@@ -32,6 +32,7 @@ const LAYERS: &[(&str, &[&str])] = &[
             "error_groups",
             "tolerance",
             "position_error",
+            "task",
         ],
     ),
     ("engines", &["engine", "fast", "gpu"]),

@@ -27,6 +27,7 @@ use crate::kinematics::Pose;
 use crate::math::{Real, Vec3};
 use crate::montecarlo::McReport;
 use crate::position_error::PositionAccuracy;
+use crate::task::TaskReport;
 use serde::Serialize;
 
 /// EAF and status of one (design, pose) sample.
@@ -362,6 +363,46 @@ pub fn summarise_assessed<E: Engine + ?Sized>(
 ) -> Result<LevelSummary, EngineError> {
     let a = e.assess_levels(base, table, range.clone())?;
     LevelSummary::of_assessments(table, range, top_k, &a)
+}
+
+/// The `[task]` reports of `designs` under `base` by `e`'s own statuses ([`Engine::eaf_pairs`]),
+/// the rest in f64 on the host ([`crate::task::evaluate`]); None for a design without a region
+/// and for every design when `base` has no task.
+pub fn task_reports<E: Engine + ?Sized>(
+    e: &E,
+    base: &Problem,
+    designs: &[Design],
+) -> Result<Vec<Option<TaskReport>>, EngineError> {
+    crate::task::evaluate(base, designs, |ds, ps| {
+        Ok(e.eaf_pairs(ds, ps)?.into_iter().map(|v| v.status).collect())
+    })
+}
+
+/// Add the `task` violation to the assessments `out` of `designs` (same order) where the task
+/// fails. As with the link rule ([`Assessment::from_parts`]), the task is evaluated only for
+/// the designs that satisfy every other constraint: a design that fails one is infeasible
+/// whatever its task does, and a task of thousands of poses costs far more than the region's
+/// census. Without a task in `base` this returns at once (the engines' hot path is unchanged).
+pub fn append_task<E: Engine + ?Sized>(
+    e: &E,
+    base: &Problem,
+    designs: &[Design],
+    out: &mut [Assessment],
+) -> Result<(), EngineError> {
+    if base.task.is_none() {
+        return Ok(());
+    }
+    let open: Vec<usize> = (0..designs.len().min(out.len()))
+        .filter(|&i| out[i].violations.is_empty())
+        .collect();
+    if open.is_empty() {
+        return Ok(());
+    }
+    let sub: Vec<Design> = open.iter().map(|&i| designs[i]).collect();
+    for (i, r) in open.into_iter().zip(task_reports(e, base, &sub)?) {
+        out[i].violations.extend(r.and_then(|r| r.violation()));
+    }
+    Ok(())
 }
 
 pub(crate) fn check_pairs(designs: &[Design], poses: &[Pose]) -> Result<(), EngineError> {

@@ -13,18 +13,36 @@ use crate::kinematics::Pose;
 use crate::montecarlo::McReport;
 use crate::region::Region;
 
-/// Assessment of one problem by the reference path with the given EAF method.
+/// Assessment of one problem by the reference path with the given EAF method; with a
+/// `[task]`, its poses' statuses by the same method ([`crate::task`]).
 pub fn assess_reference(p: &Problem, method: EafMethod) -> Assessment {
     let g = Geometry::from_design(&p.design);
     let statics = static_violations(p, &g);
     let region = Region::new(&g, &p.region);
     let census = region.as_ref().map(|r| accuracy::geaf(&g, r, method));
-    Assessment::from_parts(
+    let mut a = Assessment::from_parts(
         census,
         statics,
         || region.as_ref().map(|r| region_link_clearance(&g, r)),
         p.limits.link_clearance,
-    )
+    );
+    if p.task.is_some() && a.violations.is_empty() {
+        let statuses = |_: &[Design], poses: &[Pose]| {
+            Ok::<_, std::convert::Infallible>(
+                poses
+                    .iter()
+                    .map(|q| accuracy::eaf(&g, q, method).status)
+                    .collect(),
+            )
+        };
+        let report = match crate::task::evaluate(p, &[p.design], statuses) {
+            Ok(r) => r,
+            Err(never) => match never {},
+        };
+        a.violations
+            .extend(report.into_iter().flatten().filter_map(|r| r.violation()));
+    }
+    a
 }
 
 /// The f64 reference engine: clear and general, builds E and takes its SVD. Single-threaded.

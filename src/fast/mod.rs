@@ -27,7 +27,9 @@ use crate::accuracy::{GeafResult, PoseStatus};
 use crate::collision::RegionLinkClearance;
 use crate::constraints::{static_violations_with, Measure, STATIC_MEASURES};
 use crate::design::{Design, Problem, RegionSpec};
-use crate::engine::{check_pairs, Assessment, EafValue, Engine, PositionGrid, Precision};
+use crate::engine::{
+    append_task, check_pairs, Assessment, EafValue, Engine, PositionGrid, Precision,
+};
 use crate::error::EngineError;
 use crate::error_model::{
     bound_verdict, condition_number, scaled_plucker_matrix, BoundVerdict, BOUND_MARGIN,
@@ -739,13 +741,18 @@ impl Engine for FastEngine {
     }
     fn assess(&self, base: &Problem, designs: &[Design]) -> Result<Vec<Assessment>, EngineError> {
         let assessor = Assessor::new(base, self.kernel);
-        Ok(self.run(|| {
+        let mut out: Vec<Assessment> = self.run(|| {
             designs
                 .par_iter()
                 .with_min_len(DESIGNS_PER_TASK)
                 .map_init(|| assessor.clone(), |a, d| a.assess(d))
                 .collect()
-        }))
+        });
+        // `[task]`: only where every other constraint holds; nothing without one.
+        if base.task.is_some() {
+            self.run(|| append_task(self, base, designs, &mut out))?;
+        }
+        Ok(out)
     }
     fn montecarlo(
         &self,

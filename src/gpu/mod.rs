@@ -73,8 +73,8 @@ use crate::collision::RegionLinkClearance;
 use crate::constraints::static_violations;
 use crate::design::{Design, ErrorBudget, Problem};
 use crate::engine::{
-    check_pairs, summarise_assessed, Assessment, EafValue, Engine, LevelSummary, LevelTable,
-    PositionGrid, Precision,
+    append_task, check_pairs, summarise_assessed, Assessment, EafValue, Engine, LevelSummary,
+    LevelTable, PositionGrid, Precision,
 };
 use crate::error::{AnalysisError, EngineError};
 use crate::geometry::Geometry;
@@ -438,7 +438,13 @@ impl Engine for GpuEngine {
                     limit,
                 )
             })
-            .collect())
+            .collect::<Vec<_>>())
+        .and_then(|mut out| {
+            // `[task]`: the device's own EAF statuses at the task poses, where every other
+            // constraint holds ([`append_task`]).
+            append_task(self, base, designs, &mut out)?;
+            Ok(out)
+        })
     }
 
     /// The designs are generated on the device (`kernels::generate`): geometry, region
@@ -450,7 +456,8 @@ impl Engine for GpuEngine {
         range: std::ops::Range<u64>,
     ) -> Result<Vec<Assessment>, EngineError> {
         table.check_range(&range)?;
-        if !kernels::generate::supported(table, &range) {
+        // A task is evaluated on host-built designs (`assess`): its poses follow each design.
+        if base.task.is_some() || !kernels::generate::supported(table, &range) {
             let designs = table.designs(range)?;
             return self.assess(base, &designs);
         }
@@ -480,7 +487,8 @@ impl Engine for GpuEngine {
         top_k: usize,
     ) -> Result<LevelSummary, EngineError> {
         table.check_range(&range)?;
-        if kernels::generate::supported(table, &range) {
+        // The device's reduction knows no task: with one, every design is assessed.
+        if base.task.is_none() && kernels::generate::supported(table, &range) {
             let host_built = |ds: &[Design]| self.assess(base, ds);
             let reduced = by_precision!(
                 self.options.precision,

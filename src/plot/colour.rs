@@ -42,16 +42,18 @@ pub(super) enum Reason {
     Bound,
     Rails,
     Links,
+    Task,
 }
 
 impl Reason {
-    pub(super) const ALL: [Reason; 6] = [
+    pub(super) const ALL: [Reason; 7] = [
         Reason::Workspace,
         Reason::Singularity,
         Reason::Spacing,
         Reason::Bound,
         Reason::Rails,
         Reason::Links,
+        Reason::Task,
     ];
 
     /// The shading of a constraint (every bound shares one).
@@ -63,6 +65,7 @@ impl Reason {
             ConstraintKind::Bound(_) => Reason::Bound,
             ConstraintKind::ActuatorSpacing => Reason::Rails,
             ConstraintKind::LinkInterference => Reason::Links,
+            ConstraintKind::Task => Reason::Task,
         }
     }
 
@@ -81,6 +84,7 @@ impl Reason {
             Reason::Bound => ConstraintKind::Bound(Var::H),
             Reason::Rails => ConstraintKind::ActuatorSpacing,
             Reason::Links => ConstraintKind::LinkInterference,
+            Reason::Task => ConstraintKind::Task,
         }
         .label()
     }
@@ -94,11 +98,12 @@ impl Reason {
             Reason::Bound => (RGBColor(205, 205, 240), RGBColor(40, 40, 140)),
             Reason::Rails => (RGBColor(200, 235, 200), RGBColor(20, 120, 40)),
             Reason::Links => (RGBColor(235, 205, 240), RGBColor(130, 30, 150)),
+            Reason::Task => (RGBColor(200, 232, 238), RGBColor(0, 105, 125)),
         }
     }
 
     /// Whether pixel (x, y) is on the hatch: "/" workspace, "\" singularity, "x" spacing,
-    /// "-" bounds, "|" actuator spacing, "+" link interference; period 7 px.
+    /// "-" bounds, "|" actuator spacing, "+" link interference, dots the task space; period 7 px.
     fn hatch(self, x: i32, y: i32) -> bool {
         let p = 7;
         match self {
@@ -108,6 +113,7 @@ impl Reason {
             Reason::Bound => y.rem_euclid(p) == 0,
             Reason::Rails => x.rem_euclid(p) == 0,
             Reason::Links => x.rem_euclid(p) == 0 || y.rem_euclid(p) == 0,
+            Reason::Task => x.rem_euclid(p) < 2 && y.rem_euclid(p) < 2,
         }
     }
 
