@@ -19,7 +19,18 @@
 
 use crate::cmaes::{minimize, CmaesError, CmaesOptions, Evaluation};
 use crate::constraints::Violation;
-pub use crate::constraints::{active, margins, Margin};
+pub use crate::constraints::{active, Margin};
+
+/// Margins of every constraint side at a design, and which are active:
+/// [`crate::constraints::margins`], then with a `[task]` the task's sides
+/// ([`crate::task::margins`], measured by the f64 reference path).
+pub fn margins(p: &Problem) -> Vec<Margin> {
+    let mut out = crate::constraints::margins(p);
+    if let Some(r) = crate::task::reference_report(p, crate::accuracy::EafMethod::Svd) {
+        out.extend(crate::task::margins(p, &r));
+    }
+    out
+}
 use crate::design::{Design, Problem, Var};
 use crate::engine::{Assessment, Engine, LevelTable, Precision};
 use crate::error::EngineError;

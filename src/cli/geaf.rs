@@ -5,9 +5,10 @@ use super::{bad, engine_json, load_problem, num, print_json, EngineArgs};
 use anyhow::Result;
 use clap::Args;
 use hsm_gpu::design::Problem;
-use hsm_gpu::engine::Assessment;
+use hsm_gpu::engine::{task_reports, Assessment};
 use hsm_gpu::geometry::Geometry;
 use hsm_gpu::table::DesignTable;
+use hsm_gpu::task::TaskReport;
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
@@ -26,6 +27,67 @@ pub struct GeafArgs {
     json: bool,
     #[command(flatten)]
     engine: EngineArgs,
+}
+
+/// The `task` object of `geaf --json`: null without a `[task]`; else the poses tested, how
+/// many fail (and by reason), the worst failing pose (pose, reason, margin) and, with
+/// `max_error`, the 3 sigma nearest its limit.
+fn task_json(p: &Problem, r: Option<&TaskReport>) -> serde_json::Value {
+    let Some(t) = &p.task else {
+        return serde_json::Value::Null;
+    };
+    let Some(r) = r else {
+        return serde_json::json!({
+            "evaluated": false,
+            "reason": "the design has no region (its task centre is the region centre)",
+        });
+    };
+    serde_json::json!({
+        "evaluated": true,
+        "shape": t.shape.name(),
+        "poses": r.poses,
+        "failing": r.failing,
+        "passes": r.passes(),
+        "by_reason": r.by_reason,
+        "worst": r.worst,
+        "accuracy": r.accuracy,
+    })
+}
+
+/// The task's line of the human report.
+fn task_line(r: Option<&TaskReport>) -> String {
+    let Some(r) = r else {
+        return "not evaluated (the design has no region)".into();
+    };
+    let acc = r.accuracy.map_or(String::new(), |a| {
+        format!(
+            "; largest 3 sigma {} {:.4} {} of {} allowed",
+            a.component, a.value, a.unit, a.limit
+        )
+    });
+    match &r.worst {
+        None => format!("all {} task poses pass{acc}", r.poses),
+        Some(w) => {
+            let p = w.pose;
+            format!(
+                "{} of {} task poses fail; worst: pose {} ({:.3}, {:.3}, {:.3} mm; {:.3}, {:.3}, \
+                 {:.3} deg) {}{}, margin {:.4} {}{acc}",
+                r.failing,
+                r.poses,
+                w.index,
+                p[0],
+                p[1],
+                p[2],
+                p[3],
+                p[4],
+                p[5],
+                w.reason,
+                w.component.map_or(String::new(), |c| format!(" ({c})")),
+                w.margin,
+                w.unit
+            )
+        }
+    }
 }
 
 /// The violations of an assessment as strings.
@@ -49,6 +111,12 @@ pub fn run(a: &GeafArgs) -> Result<()> {
             let sel = a.engine.select()?;
             let r = sel.engine.assess(&p, &[p.design])?.remove(0);
             let z = Geometry::from_design(&p.design).z_limits();
+            // The task's report of this design whatever its other constraints say (the
+            // assessment evaluates the task only where they all hold).
+            let task = match p.task {
+                Some(_) => task_reports(sel.engine.as_ref(), &p, &[p.design])?.remove(0),
+                None => None,
+            };
             if a.json {
                 print_json(&serde_json::json!({
                     "geaf": r.geaf_value(),
@@ -59,6 +127,7 @@ pub fn run(a: &GeafArgs) -> Result<()> {
                     "out_of_stroke": r.geaf.out_of_stroke,
                     "singular": r.geaf.singular,
                     "z_limits": z.map(|(a, b)| vec![num(a), num(b)]),
+                    "task": task_json(&p, task.as_ref()),
                     "engine": engine_json(&sel),
                 }))
             } else {
@@ -73,6 +142,9 @@ pub fn run(a: &GeafArgs) -> Result<()> {
                 }
                 if let Some((z0, z1)) = z {
                     println!("z limits  {z0:.3} .. {z1:.3} mm");
+                }
+                if p.task.is_some() {
+                    println!("task      {}", task_line(task.as_ref()));
                 }
                 if r.feasible() {
                     println!("feasible  yes");
