@@ -82,7 +82,7 @@ fn trials(
     sizes: Sizes,
 ) -> Vec<Trial> {
     type Check = fn(&'static dyn Engine, &Tol, Sizes);
-    let checks: [(&str, Check); 8] = [
+    let checks: [(&str, Check); 9] = [
         ("eaf_pairs_match_the_reference", |e, t, s| {
             check_pairs(e, s.pairs, t)
         }),
@@ -100,6 +100,9 @@ fn trials(
         }),
         ("workspace_statuses_match_the_reference", |e, t, _| {
             check_workspace(e, t)
+        }),
+        ("task_verdicts_match_the_reference", |e, t, _| {
+            check_task(e, t)
         }),
         (
             "montecarlo_matches_the_cpu_and_the_analytic_value",

@@ -817,3 +817,201 @@ pub fn check_montecarlo_exact(e: &dyn Engine, trials: u64, t: &ExactTol) {
         }
     }
 }
+
+/// `[task]` on the engine against the reference: the task reports of designs near the paper
+/// optimum and random ones (poses, failing poses by reason, the worst pose, its reason and
+/// margin), and the assessments with the task (`assess`, `assess_levels`, a sweep summary's
+/// count of designs violating it). A difference is excused only where some task pose of the
+/// design sits at a status boundary (the f32 device's statuses there may differ) or its
+/// smallest link clearance within `t.clearance` of the limit; the f64 engines have no excuse.
+pub fn check_task(e: &dyn Engine, t: &Tol) {
+    use hsm_gpu::design::{TaskShape, TaskSpace};
+    let near_optimum = TaskSpace {
+        shape: TaskShape::Cylinder {
+            radius: 120.0,
+            height: 120.0,
+        },
+        offset_z: 40.0,
+        tilt: 4.0,
+        levels: 2,
+        grid: 4,
+        max_error: Some([30.0, 30.0, 20.0, 0.003, 0.003, 0.003]),
+    };
+    // Larger than most designs serve: stroke, reach and links fail too.
+    let large = TaskSpace {
+        shape: TaskShape::Box {
+            half_x: 300.0,
+            half_y: 250.0,
+            half_z: 250.0,
+        },
+        offset_z: 0.0,
+        tilt: 8.0,
+        levels: 2,
+        grid: 3,
+        max_error: None,
+    };
+    let mut reasons = std::collections::BTreeSet::new();
+    check_task_with(e, t, near_optimum, 2, &mut reasons);
+    check_task_with(e, t, large, 0, &mut reasons);
+    use hsm_gpu::constraints::TaskReason;
+    for r in [
+        TaskReason::OutOfStroke,
+        TaskReason::LinkInterference,
+        TaskReason::Accuracy,
+    ] {
+        assert!(reasons.contains(&r), "no worst pose {r}: {reasons:?}");
+    }
+}
+
+fn check_task_with(
+    e: &dyn Engine,
+    t: &Tol,
+    task: hsm_gpu::design::TaskSpace,
+    min_passing: usize,
+    reasons: &mut std::collections::BTreeSet<hsm_gpu::constraints::TaskReason>,
+) {
+    use hsm_gpu::constraints::ConstraintKind;
+    use hsm_gpu::design::{Bounds, Var};
+    use hsm_gpu::engine::{task_reports, LevelTable};
+    use hsm_gpu::task::task_poses;
+    let base = Problem {
+        task: Some(task),
+        ..Problem::new(Design::paper_optimum())
+    };
+    // Near the optimum (most satisfy the other constraints, so the task is evaluated), and
+    // anywhere in the bounds.
+    let mut r = rng(41);
+    let b = Bounds::default();
+    let mut designs = vec![Design::paper_optimum(), Design::paper_initial()];
+    let x0 = Design::paper_optimum().free_vector();
+    for k in 0..58 {
+        if k % 4 == 3 {
+            designs.push(random_design(&mut r));
+            continue;
+        }
+        let x: Vec<f64> = Var::ALL
+            .iter()
+            .zip(x0)
+            .map(|(v, x)| {
+                let [lo, hi] = b.of(*v);
+                (x + 0.08 * (hi - lo) * (2.0 * rand::Rng::random::<f64>(&mut r) - 1.0))
+                    .clamp(lo, hi)
+            })
+            .collect();
+        designs.push(Design::paper_optimum().with_free_vector(&x));
+    }
+    let got = task_reports(e, &base, &designs).unwrap();
+    let want = task_reports(&ReferenceEngine, &base, &designs).unwrap();
+    let limit = base.limits.link_clearance;
+    let near = |i: usize| {
+        let d = &designs[i];
+        let g = Geometry::from_design(d);
+        let poses = task_poses(&base.with_design(*d), &g).unwrap_or_default();
+        poses.iter().any(|p| near_boundary(&boundary(d, p), t))
+            || want[i].is_some_and(|w| (w.clearance - limit).abs() <= t.clearance)
+    };
+    let (mut excused, mut failing, mut passing) = (0, 0, 0);
+    for i in 0..designs.len() {
+        let (g, w) = (&got[i], &want[i]);
+        let key = |r: &Option<hsm_gpu::task::TaskReport>| {
+            r.map(|r| {
+                (
+                    r.poses,
+                    r.failing,
+                    r.by_reason,
+                    r.worst.map(|w| (w.index, w.reason, w.unit, w.component)),
+                )
+            })
+        };
+        if key(g) != key(w) {
+            assert!(
+                near(i),
+                "{} design #{i} {:?}: task {g:?} vs reference {w:?}",
+                e.name(),
+                designs[i]
+            );
+            excused += 1;
+            continue;
+        }
+        if let (Some(g), Some(w)) = (g, w) {
+            if let (Some(a), Some(b)) = (g.worst, w.worst) {
+                // Measured in f64 on the host at the same pose: the same margin.
+                assert!(
+                    (a.margin - b.margin).abs() <= 1e-9 * (1.0 + b.margin.abs()),
+                    "{} design #{i}: margin {} vs {}",
+                    e.name(),
+                    a.margin,
+                    b.margin
+                );
+                failing += 1;
+                reasons.insert(b.reason);
+            } else {
+                passing += 1;
+            }
+        }
+    }
+    eprintln!(
+        "{} task: {} designs, {failing} failing and {passing} passing as the reference, {excused} excused",
+        e.name(),
+        designs.len()
+    );
+    assert!(
+        failing >= 5 && passing >= min_passing,
+        "{failing} failing, {passing} passing"
+    );
+    assert!(excused * 20 <= designs.len(), "{excused} excused");
+    // The assessments: the same violations (the task's only where the rest holds).
+    let got = e.assess(&base, &designs).unwrap();
+    let want = ReferenceEngine.assess(&base, &designs).unwrap();
+    let names = |a: &Assessment| a.violations.iter().map(|v| v.name()).collect::<Vec<_>>();
+    let mut with_task = 0;
+    for i in 0..designs.len() {
+        if names(&got[i]) != names(&want[i]) {
+            assert!(
+                near(i)
+                    || design_near_boundary(&designs[i], t)
+                    || design_near_link_limit(&designs[i], limit, t),
+                "{} design #{i}: {:?} vs reference {:?}",
+                e.name(),
+                names(&got[i]),
+                names(&want[i])
+            );
+        }
+        with_task += usize::from(names(&got[i]).iter().any(|n| n == "task"));
+    }
+    assert!(with_task >= 1, "{with_task} designs violate the task");
+    // Level tables and a sweep summary on the engine: the designs the table builds (their
+    // angles through degrees and back), against the reference's verdicts on them.
+    let values: Vec<[f64; 6]> = designs.iter().map(|d| d.free_vector()).collect();
+    let table = LevelTable::list(base.design, &values);
+    let built = table.designs(0..table.len()).unwrap();
+    let levels = e.assess_levels(&base, &table, 0..table.len()).unwrap();
+    let want = ReferenceEngine.assess(&base, &built).unwrap();
+    let mut violating = 0;
+    let mut feasible = 0;
+    for i in 0..built.len() {
+        if names(&levels[i]) != names(&want[i]) {
+            assert!(
+                near(i)
+                    || design_near_boundary(&built[i], t)
+                    || design_near_link_limit(&built[i], limit, t),
+                "{} assess_levels design #{i}: {:?} vs reference {:?}",
+                e.name(),
+                names(&levels[i]),
+                names(&want[i])
+            );
+        }
+        violating += usize::from(names(&levels[i]).iter().any(|n| n == "task"));
+        feasible += usize::from(levels[i].feasible() && levels[i].geaf.geaf.is_finite());
+    }
+    let s = e
+        .summarise_levels(&base, &table, 0..table.len(), 4)
+        .unwrap();
+    assert_eq!(
+        s.violations[ConstraintKind::Task.code()],
+        violating as u64,
+        "{} summarise_levels",
+        e.name()
+    );
+    assert_eq!(s.feasible, feasible as u64, "{} summarise_levels", e.name());
+}
