@@ -24,7 +24,7 @@
 //! not singular, the central region's verdicts), keeps the link clearance of `[limits]
 //! link_clearance` (every link against the other chains' rails and links, exact segment
 //! distances, [`crate::collision::link_clearance`]) and, with `max_error`, has every analytic
-//! 3 sigma (E S E^T under `[budget]`, [`crate::montecarlo::analytic_three_sigma`]) at most its
+//! 3 sigma (E S E^T under `[budget]`, as [`crate::montecarlo::analytic_three_sigma`]) at most its
 //! limit. A failing pose has one reason, the first it fails in that order
 //! ([`TaskReason`]); the worst failing pose is the one of the most severe reason, then the
 //! least margin, then the lowest index. Statuses come from an engine (the caller's closure:
@@ -33,14 +33,18 @@
 use crate::accuracy::PoseStatus;
 use crate::collision::link_clearance;
 use crate::constraints::{TaskReason, Violation};
+use crate::design::ErrorBudget;
 use crate::design::{circle_points, Design, Problem, TaskShape, TaskSpace, MAX_ERROR_COMPONENTS};
 use crate::error_model::{
-    error_matrix, plucker_matrix, scaled_condition_number, KAPPA_SINGULAR, SINGULAR_COS,
+    inverse_jacobian, plucker_matrix, scaled_condition_number, source_matrix, KAPPA_SINGULAR,
+    SINGULAR_COS,
 };
 use crate::geometry::Geometry;
+use crate::kinematics::IkSolution;
 use crate::kinematics::{inverse, Pose};
+use crate::math::ERROR_SOURCES;
 use crate::math::{Real, Vec3, CHAINS};
-use crate::montecarlo::analytic_three_sigma;
+use crate::montecarlo::to_report_units;
 use crate::region::centre_height;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -351,6 +355,28 @@ pub fn reach_margin(g: &Geometry, p: &Pose) -> Real {
         .fold(Real::INFINITY, Real::min)
 }
 
+/// The analytic 3 sigma of the six pose components (um, deg) at a solved pose that the engine
+/// found regular: the diagonal of E S E^T as `montecarlo::analytic_three_sigma` takes it, by
+/// E = J K with K S K^T diagonal (each row of K touches its own chain's columns only, S is
+/// diagonal; see `position_error`): var_j = sum_i J_ji^2 D_ii, D_ii = sum_c K_ic^2 S_c. No
+/// second singularity verdict (the engine's stands) and no 6 x 48 product: a third of the cost.
+/// None where J^-1 cannot be inverted.
+fn three_sigma(sol: &IkSolution, pose: &Pose, budget: &ErrorBudget) -> Option<[Real; 6]> {
+    let j = inverse_jacobian(sol, &pose.position).try_inverse()?;
+    let k = source_matrix(sol, &pose.rotation());
+    let s = budget.variances();
+    let d: [Real; CHAINS] = std::array::from_fn(|i| {
+        (0..ERROR_SOURCES)
+            .map(|c| k[(i, c)] * k[(i, c)] * s[c])
+            .sum()
+    });
+    let out: [Real; 6] = std::array::from_fn(|r| {
+        let var: Real = (0..CHAINS).map(|i| j[(r, i)] * j[(r, i)] * d[i]).sum();
+        to_report_units(r, 3.0 * var.sqrt())
+    });
+    out.iter().all(|v| v.is_finite()).then_some(out)
+}
+
 /// The verdict at one pose whose engine status is `status`.
 fn pose_partial(p: &Problem, g: &Geometry, k: usize, pose: &Pose, status: PoseStatus) -> Partial {
     let mut out = Partial {
@@ -433,9 +459,7 @@ fn pose_partial(p: &Problem, g: &Geometry, k: usize, pose: &Pose, status: PoseSt
         }
     }
     if let Some(max) = p.task.as_ref().and_then(|t| t.max_error) {
-        let e = error_matrix(&sol, &pose.position, &pose.rotation());
-        if let Some(e) = e {
-            let s = analytic_three_sigma(&e, &p.budget);
+        if let Some(s) = three_sigma(&sol, pose, &p.budget) {
             let (ratio, j) =
                 (0..6)
                     .map(|j| (s[j] / max[j], j))
