@@ -234,6 +234,9 @@ pub enum Violation {
         /// The limit the margin is taken against (the link clearance, or the `max_error`
         /// component; 0 for the workspace reasons).
         limit: Real,
+        /// The `max_error` component ("x", ..., "theta_z") of an accuracy failure.
+        #[serde(skip_serializing_if = "Option::is_none")]
+        component: Option<&'static str>,
     },
 }
 
@@ -372,12 +375,19 @@ impl fmt::Display for Violation {
                 reason,
                 margin,
                 unit,
+                component,
                 ..
             } => write!(
                 f,
                 "task: {failing} of {poses} task poses fail; worst: pose {pose_index} \
-                 ({:.3}, {:.3}, {:.3} mm; {:.3}, {:.3}, {:.3} deg) {reason}, margin {margin:.4} {unit}",
-                pose[0], pose[1], pose[2], pose[3], pose[4], pose[5]
+                 ({:.3}, {:.3}, {:.3} mm; {:.3}, {:.3}, {:.3} deg) {reason}{}, margin {margin:.4} {unit}",
+                pose[0],
+                pose[1],
+                pose[2],
+                pose[3],
+                pose[4],
+                pose[5],
+                component.map_or(String::new(), |c| format!(" ({c})"))
             ),
         }
     }

@@ -267,6 +267,7 @@ impl TaskReport {
             margin: w.margin,
             unit: w.unit,
             limit: w.limit,
+            component: w.component,
         })
     }
 }

@@ -331,3 +331,104 @@ fn task_errors_name_the_field() {
     )
     .is_ok());
 }
+
+fn hsm() -> assert_cmd::Command {
+    let mut c = assert_cmd::Command::cargo_bin("hsm-gpu").unwrap();
+    c.current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env_remove("HSM_GPU_REQUIRE");
+    c
+}
+
+fn geaf_json(design: &str) -> serde_json::Value {
+    let out = hsm()
+        .args(["geaf", "--design", design, "--backend", "cpu", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn geaf_reports_the_task() {
+    let v = geaf_json("data/task_example.toml");
+    assert_eq!(v["feasible"], true);
+    let t = &v["task"];
+    assert_eq!(t["poses"], 17739);
+    assert_eq!(t["failing"], 0);
+    assert_eq!(t["passes"], true);
+    assert!(t["worst"].is_null());
+    assert_eq!(t["accuracy"]["component"], "y");
+    // A tighter y limit: the task fails on accuracy, by the margin reported.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("tight.toml");
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/task_example.toml"),
+    )
+    .unwrap()
+    .replace("max_error = [35.0, 35.0,", "max_error = [35.0, 30.0,");
+    std::fs::write(&path, text).unwrap();
+    let v = geaf_json(path.to_str().unwrap());
+    assert_eq!(v["feasible"], false);
+    let t = &v["task"];
+    let failing = t["failing"].as_u64().unwrap();
+    assert!(failing > 0 && failing == t["by_reason"]["accuracy"].as_u64().unwrap());
+    let w = &t["worst"];
+    assert_eq!(w["reason"], "accuracy");
+    assert_eq!(w["component"], "y");
+    assert_eq!(w["unit"], "um");
+    let margin = w["margin"].as_f64().unwrap();
+    let largest = t["accuracy"]["value"].as_f64().unwrap();
+    assert!(
+        (margin - (30.0 - largest)).abs() < 1e-9,
+        "{margin} vs {largest}"
+    );
+    assert_eq!(w["pose"].as_array().unwrap().len(), 6);
+    let names: Vec<String> = v["violations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_str().unwrap().to_string())
+        .collect();
+    assert!(
+        names.len() == 1 && names[0].starts_with("task: ") && names[0].contains("accuracy (y)"),
+        "{names:?}"
+    );
+    // Without a [task], no task object.
+    assert!(geaf_json("data/paper_optimum.toml")["task"].is_null());
+}
+
+#[test]
+fn optimise_lists_the_task_margins() {
+    use hsm_gpu::optimise::margins;
+    let p = Problem::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/data/task_example.toml"
+    )))
+    .unwrap();
+    let m = margins(&p);
+    let task: Vec<_> = m
+        .iter()
+        .filter(|m| m.constraint.starts_with("task"))
+        .collect();
+    let names: Vec<&str> = task.iter().map(|m| m.constraint.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "task lambda >= 0",
+            "task lambda <= lambda_max",
+            "task link clearance >= 50",
+            "task 3 sigma y <= 35"
+        ]
+    );
+    assert!(task.iter().all(|m| m.margin > 0.0));
+    let y = task[3];
+    assert_eq!(y.unit, "um");
+    assert!((y.margin - (35.0 - 31.4353)).abs() < 1e-3, "{}", y.margin);
+    // No task: no task margins.
+    let q = Problem { task: None, ..p };
+    assert!(!margins(&q).iter().any(|m| m.constraint.starts_with("task")));
+}
