@@ -379,8 +379,8 @@ impl fmt::Display for Violation {
                 ..
             } => write!(
                 f,
-                "task: {failing} of {poses} task poses fail; worst: pose {pose_index} \
-                 ({:.3}, {:.3}, {:.3} mm; {:.3}, {:.3}, {:.3} deg) {reason}{}, margin {margin:.4} {unit}",
+                "task: {failing} of {poses} task poses fail, the worst pose {pose_index} at \
+                 ({:.3}, {:.3}, {:.3} mm, {:.3}, {:.3}, {:.3} deg) {reason}{} with margin {margin:.4} {unit}",
                 pose[0],
                 pose[1],
                 pose[2],

@@ -432,3 +432,16 @@ fn optimise_lists_the_task_margins() {
     let q = Problem { task: None, ..p };
     assert!(!margins(&q).iter().any(|m| m.constraint.starts_with("task")));
 }
+
+#[test]
+fn a_task_violation_fits_a_semicolon_separated_list() {
+    // `geaf --designs` joins a design's violations with ';'.
+    let e = FastEngine::new();
+    let p = stroke_end_task(1, 0.1);
+    let a = e.assess(&p, &[p.design]).unwrap().remove(0);
+    let text = a.violations[0].to_string();
+    assert!(
+        text.starts_with("task: 1 of 1 task poses fail") && !text.contains(';'),
+        "{text}"
+    );
+}

@@ -70,7 +70,7 @@ fn task_line(r: Option<&TaskReport>) -> String {
         Some(w) => {
             let p = w.pose;
             format!(
-                "{} of {} task poses fail; worst: pose {} ({:.3}, {:.3}, {:.3} mm; {:.3}, {:.3}, \
+                "{} of {} task poses fail; worst: pose {} ({:.3}, {:.3}, {:.3} mm, {:.3}, {:.3}, \
                  {:.3} deg) {}{}, margin {:.4} {}{acc}",
                 r.failing,
                 r.poses,
