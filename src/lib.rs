@@ -39,6 +39,7 @@ pub mod region;
 pub mod room;
 pub mod sweep;
 pub mod table;
+pub mod task;
 pub mod tolerance;
 pub mod workspace;
 

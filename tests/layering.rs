@@ -33,6 +33,7 @@ const LAYERS: &[(&str, &[&str])] = &[
             "tolerance",
             "position_error",
             "room",
+            "task",
         ],
     ),
     ("engines", &["engine", "fast", "gpu"]),
