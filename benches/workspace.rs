@@ -2,7 +2,8 @@
 //! design, R = I) reported as grid points per second: on the fast CPU engine at N = 256 the
 //! grid's flags (statuses by `Engine::position_statuses`, the link-interference rule at the
 //! inside points: what `hsm-gpu workspace` times as its grid) and the statuses alone; where
-//! there is an adapter (lavapipe included) the GPU f32 engine's flags at N = 64.
+//! there is an adapter (lavapipe included) the GPU f32 engine's flags at N = 64; and the
+//! column volume of the accuracy-room front (`room/columns/...`), volumes per second.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use hsm_gpu::design::{Design, ErrorBudget};
@@ -65,5 +66,34 @@ fn grid(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, grid);
+/// The column volume (`hsm_gpu::room::columns`) at its default resolution, one design at a
+/// time on one thread: the paper's two designs and the GEAF optimum, volumes per second.
+fn columns(c: &mut Criterion) {
+    use hsm_gpu::room::{column_volume, VolumeSpec};
+    let mut group = c.benchmark_group("room");
+    group
+        .sample_size(20)
+        .measurement_time(Duration::from_secs(5))
+        .throughput(Throughput::Elements(1));
+    let mut geaf_optimum = Design::paper_initial();
+    geaf_optimum.h = 400.0;
+    geaf_optimum.beta = 70f64.to_radians();
+    geaf_optimum.psi = 101.6701f64.to_radians();
+    geaf_optimum.l = 820.5636;
+    geaf_optimum.r_b = 700.0;
+    geaf_optimum.alpha = (-33.2445f64).to_radians();
+    let spec = VolumeSpec::default();
+    for (name, d) in [
+        ("paper_initial", Design::paper_initial()),
+        ("paper_optimum", Design::paper_optimum()),
+        ("geaf_optimum", geaf_optimum),
+    ] {
+        group.bench_function(format!("columns/{}/{name}", spec.columns), |b| {
+            b.iter(|| black_box(column_volume(black_box(&d), &spec, None)))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, grid, columns);
 criterion_main!(benches);

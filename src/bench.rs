@@ -60,7 +60,14 @@ pub struct EngineFigures {
     /// Largest |3 sigma MC / 3 sigma analytic - 1| over the six components (a sampled sigma
     /// has a relative standard error of about 1 / sqrt(2 trials): 0.7 % for 1e4 trials).
     pub mc_vs_analytic: Option<f64>,
+    /// Collision-free column volumes per second ([`Engine::volumes`] at the default
+    /// resolution) over the workload's feasible designs, at most [`VOLUME_DESIGNS`] of them.
+    pub volumes_per_second: Option<f64>,
+    pub volume_designs: usize,
 }
+
+/// Most feasible workload designs whose volumes `bench` times.
+pub const VOLUME_DESIGNS: usize = 256;
 
 /// Agreement of one engine's assessments with another's on the same designs.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -250,6 +257,29 @@ pub fn measure_timed(
         mc_kernel = kernel_seconds();
         mc_check = Some(mc_vs_analytic(&r));
     }
+    // Volumes of the feasible designs (what a front search computes volumes for).
+    let roomy: Vec<Design> = designs
+        .iter()
+        .zip(&last)
+        .filter(|(_, a)| a.feasible())
+        .map(|(d, _)| *d)
+        .take(VOLUME_DESIGNS)
+        .collect();
+    let mut volumes_per_second = None;
+    if !roomy.is_empty() {
+        let spec = crate::room::VolumeSpec {
+            link_clearance: base.limits.link_clearance,
+            ..Default::default()
+        };
+        let pa = crate::position_error::PositionAccuracy::new(&base.budget);
+        let mut best_v = f64::INFINITY;
+        for _ in 0..repeats.max(1) {
+            let t = Instant::now();
+            std::hint::black_box(engine.volumes(&roomy, &spec, &pa)?);
+            best_v = best_v.min(t.elapsed().as_secs_f64());
+        }
+        volumes_per_second = Some(roomy.len() as f64 / best_v);
+    }
     let per_s = |s: f64| evaluations as f64 / s;
     Ok((
         EngineFigures {
@@ -272,6 +302,8 @@ pub fn measure_timed(
             mc_kernel_trial_poses_per_second: mc_kernel
                 .map(|k| mc_trials as f64 * poses as f64 / k),
             mc_vs_analytic: mc_check,
+            volumes_per_second,
+            volume_designs: roomy.len(),
         },
         last,
     ))

@@ -195,12 +195,12 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         }))?;
     } else {
         println!(
-            "{:<10} {:<5} {:>10} {:>14} {:>10} {:>18}  device",
-            "engine", "prec", "designs", "EAF/s", "speed-up", "MC trial-poses/s"
+            "{:<10} {:<5} {:>10} {:>14} {:>10} {:>18} {:>10}  device",
+            "engine", "prec", "designs", "EAF/s", "speed-up", "MC trial-poses/s", "volumes/s"
         );
         for f in &figures {
             println!(
-                "{:<10} {:<5} {:>10} {:>14.4e} {:>10} {:>18}  {}",
+                "{:<10} {:<5} {:>10} {:>14.4e} {:>10} {:>18} {:>10}  {}",
                 f.name,
                 format!("{:?}", f.precision).to_lowercase(),
                 f.designs,
@@ -209,6 +209,8 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                     .map_or("-".into(), |x| format!("{x:.1}x")),
                 f.mc_trial_poses_per_second
                     .map_or("-".into(), |m| format!("{m:.4e}")),
+                f.volumes_per_second
+                    .map_or("-".into(), |v| format!("{v:.0}")),
                 f.device
             );
         }

@@ -244,22 +244,21 @@ fn write_front_csv(path: &Path, r: &ParetoResult) -> Result<()> {
     super::write_csv(path, &header, &rows)
 }
 
-/// Run the search with a progress line on stderr.
+/// Run the search on `engine` with a progress line on stderr.
 pub fn run_search(
     start: &Problem,
-    a: &EngineArgs,
+    engine: &dyn hsm_gpu::engine::Engine,
     opts: &ParetoOptions,
-) -> Result<(ParetoResult, super::Selection)> {
-    let sel = a.select()?;
+) -> Result<ParetoResult> {
     let pb = super::progress::Progress::spinner("pareto");
-    let r = pareto(start, sel.engine.as_ref(), opts, |h| {
+    let r = pareto(start, engine, opts, |h| {
         pb.message(format!(
             "evaluations {} front {} hypervolume {:.4}",
             h.evaluations, h.front, h.hypervolume
         ));
     })?;
     pb.finish();
-    Ok((r, sel))
+    Ok(r)
 }
 
 pub fn options(a: &ParetoArgs) -> Result<ParetoOptions> {
@@ -314,7 +313,8 @@ pub fn run(a: &ParetoArgs) -> Result<()> {
         }
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
-    let (r, sel) = run_search(&start, &a.engine, &opts)?;
+    let sel = a.engine.select()?;
+    let r = run_search(&start, sel.engine.as_ref(), &opts)?;
     let cmp = PaperComparison::of(&start, &r, opts.max_error_um);
     let json = result_json(&r, &cmp, Some(engine_json(&sel)));
     if let Some(dir) = &a.out {

@@ -10,6 +10,7 @@ use clap::Args;
 use hsm_gpu::design::{Design, Problem, Var};
 use hsm_gpu::optimise::{active, OptimiseOptions};
 use hsm_gpu::paper;
+use hsm_gpu::pareto::ParetoOptions;
 use hsm_gpu::workspace;
 use serde_json::json;
 use std::path::PathBuf;
@@ -29,7 +30,7 @@ pub struct ReproduceArgs {
     /// Seed of the Monte Carlo stream and of the optimiser.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Folder for the figures (designs.png, convergence.png, workspace.png).
+    /// Folder for the figures (designs.png, convergence.png, workspace.png, front.png).
     #[arg(
         long = "out",
         visible_alias = "out-dir",
@@ -134,8 +135,22 @@ pub fn run(a: &ReproduceArgs) -> Result<()> {
         };
         spaces.push(workspace::compute(sel.engine.as_ref(), &p, &spec)?);
     }
+    // The accuracy-room front of the paper's problem (`hsm-gpu pareto` with its defaults).
+    let front_problem = Problem::new(Design::paper_initial());
+    let front = super::pareto::run_search(
+        &front_problem,
+        sel.engine.as_ref(),
+        &ParetoOptions {
+            seed: a.seed,
+            ..ParetoOptions::default()
+        },
+    )?;
+    let front_cmp = super::pareto::PaperComparison::of(&front_problem, &front, None);
     let mut figures = Vec::new();
     if !a.no_figures {
+        let p = a.out_dir.join("front.png");
+        super::pareto::plot_front(&p, &front, &front_cmp, false)?;
+        figures.push(p);
         let w = a.out_dir.join("workspace.png");
         let labelled: Vec<(&str, &workspace::WorkspaceResult)> =
             rows.iter().map(|r| r.name).zip(&spaces).collect();
@@ -204,6 +219,16 @@ pub fn run(a: &ReproduceArgs) -> Result<()> {
                 "z_range": w.z_range.map(|z| z.map(num)),
                 "grid": w.grid,
             }))).collect::<serde_json::Map<_, _>>(),
+            "front": {
+                "designs": front.front.len(),
+                "hypervolume": front.hypervolume,
+                "reference_point": front.reference_point,
+                "evaluations": front.evaluations,
+                "seconds": front.seconds,
+                "least_geaf": front.front.first().map(|d| json!({"geaf": d.geaf, "volume_m3": d.volume_m3})),
+                "most_room": front.front.last().map(|d| json!({"geaf": d.geaf, "volume_m3": d.volume_m3})),
+                "dominates_paper_optimum": front_cmp.json(),
+            },
             "figures": figures,
             "exact_kinematics": {
                 "trials": EXACT_TRIALS,
@@ -326,6 +351,27 @@ pub fn run(a: &ReproduceArgs) -> Result<()> {
                 w.volume_collision_free_mm3 * 1e-9,
                 z
             );
+        }
+        println!();
+        if let (Some(lo), Some(hi)) = (front.front.first(), front.front.last()) {
+            println!(
+                "Accuracy-room front (hsm-gpu pareto, {} evaluations in {:.1} s): {} designs from GEAF {:.4e} at {:.3} m^3 to {:.4e} at {:.3} m^3; hypervolume {:.3}",
+                front.evaluations,
+                front.seconds,
+                front.front.len(),
+                lo.geaf,
+                lo.volume_m3,
+                hi.geaf,
+                hi.volume_m3,
+                front.hypervolume
+            );
+        }
+        match &front_cmp.best {
+            Some(b) => println!(
+                "paper optimum: GEAF {:.4e} at {:.4} m^3; the front's best with at least that room: GEAF {:.4e} at {:.4} m^3 ({:.3}x the paper's GEAF)",
+                front_cmp.paper_geaf, front_cmp.paper_room_m3, b.geaf, b.volume_m3, b.geaf / front_cmp.paper_geaf
+            ),
+            None => println!("paper optimum: no front design has its room"),
         }
         for f in &figures {
             println!("figure: {}", f.display());
