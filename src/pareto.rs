@@ -427,18 +427,31 @@ fn check(start: &Problem, archive: &Archive, opts: &ParetoOptions) -> (Vec<Front
     (front, rejected)
 }
 
-/// CMA-ES from `x0` (bound-scaled) minimising `objective` of the scores, within `evals`.
-fn run_cmaes(
-    ev: &mut Evaluator,
-    x0: &[f64],
+/// The settings of one CMA-ES run of a front search.
+#[derive(Debug, Clone, Copy)]
+struct Run {
     sigma0: f64,
     evals: usize,
     seed: u64,
     restarts: usize,
     tol_fun: f64,
+}
+
+/// CMA-ES from `x0` (bound-scaled) minimising `objective` of the scores, within `run.evals`.
+fn run_cmaes(
+    ev: &mut Evaluator,
+    x0: &[f64],
+    run: Run,
     objective: &dyn Fn(&Score) -> Evaluation,
     progress: &mut dyn FnMut(&HistoryRow),
 ) -> Result<(), ParetoError> {
+    let Run {
+        sigma0,
+        evals,
+        seed,
+        restarts,
+        tol_fun,
+    } = run;
     let evals = evals.min(ev.left());
     if evals == 0 {
         return Ok(());
@@ -492,10 +505,21 @@ fn anchors(
     let x0 = to_unit(ev.start, &ev.start.design);
     let anchor = ((opts.evals as f64 * ANCHOR_SHARE) as usize).max(1);
     let geaf = |s: &Score| Evaluation::new(s.f, s.violation);
-    run_cmaes(ev, &x0, 0.25, anchor, opts.seed, 1, 1e-7, &geaf, progress)?;
+    let run = Run {
+        sigma0: 0.25,
+        evals: anchor,
+        seed: opts.seed,
+        restarts: 1,
+        tol_fun: 1e-7,
+    };
+    run_cmaes(ev, &x0, run, &geaf, progress)?;
     let room = |s: &Score| Evaluation::new(-s.v, s.violation);
-    let seed = opts.seed ^ 0x9E37_79B9_7F4A_7C15;
-    run_cmaes(ev, &x0, 0.25, anchor, seed, 1, 1e-6, &room, progress)
+    let run = Run {
+        seed: opts.seed ^ 0x9E37_79B9_7F4A_7C15,
+        tol_fun: 1e-6,
+        ..run
+    };
+    run_cmaes(ev, &x0, run, &room, progress)
 }
 
 fn epsilon_cmaes(
@@ -528,17 +552,14 @@ fn epsilon_cmaes(
             };
             Evaluation::new(s.f, s.violation + short)
         };
-        run_cmaes(
-            ev,
-            &x,
-            LEVEL_SIGMA,
-            per,
-            opts.seed.wrapping_add(k as u64),
-            0,
-            1e-5,
-            &level,
-            progress,
-        )?;
+        let run = Run {
+            sigma0: LEVEL_SIGMA,
+            evals: per,
+            seed: opts.seed.wrapping_add(k as u64),
+            restarts: 0,
+            tol_fun: 1e-5,
+        };
+        run_cmaes(ev, &x, run, &level, progress)?;
     }
     Ok(())
 }

@@ -162,7 +162,7 @@ fn optimise_with_a_minimum_volume_meets_it_as_an_active_constraint() {
     .unwrap();
     let v = r.volume_m3.unwrap();
     assert!(
-        v >= PAPER_OPTIMUM_ROOM && v < PAPER_OPTIMUM_ROOM * 1.01,
+        (PAPER_OPTIMUM_ROOM..PAPER_OPTIMUM_ROOM * 1.01).contains(&v),
         "{v}"
     );
     let spec = VolumeSpec::default();

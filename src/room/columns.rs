@@ -37,9 +37,11 @@
 //! The capsule bound: the link of chain i at a decision point k has its slider within
 //! |lambda_k - lambda_m| and its platform joint within |z_k - z_m| of those of decision point
 //! m, so every point of it is within r = the larger of the two of the link at m, and its
-//! distance to any set is at least the distance of the link at m less r. A pair whose distance
-//! at the middle point of a run, less the runs' radii, is at least the clearance is clear at
-//! every point of the run; runs are whole intervals first, then blocks of [`BLOCK`] points.
+//! distance to any set is at least the distance of the link at m less r. A pair is ruled out
+//! for a whole interval by its boxes (the link's over the interval's points, the rail's), else
+//! by that bound at the interval's middle point with the interval's radii; a pair left is
+//! walked along the points, measured exactly at a point only where the links have moved by
+//! the last measured distance's slack since it was measured.
 
 use super::bounds::workspace_box;
 use crate::collision::{
@@ -58,9 +60,6 @@ pub const DEFAULT_COLUMNS: usize = 32;
 /// Fewest and most columns per side.
 pub const MIN_COLUMNS: usize = 4;
 pub const MAX_COLUMNS: usize = 2048;
-
-/// Decision points per block of the link rule's second pruning level.
-pub const BLOCK: usize = 8;
 
 /// Most intervals a set on one line holds here (a chain's set has at most three, the
 /// intersection over chains at most the sum of the counts).
