@@ -528,11 +528,22 @@ fn epsilon_cmaes(
     progress: &mut dyn FnMut(&HistoryRow),
 ) -> Result<(), ParetoError> {
     anchors(ev, opts, progress)?;
+    volume_levels(ev, opts, opts.points.max(2), progress)
+}
+
+/// One CMA-ES run per level V_k of `levels` evenly spaced between the archive's least and most
+/// room, minimising GEAF subject to V >= V_k from the archive's best design with that room,
+/// sharing what is left of the budget.
+fn volume_levels(
+    ev: &mut Evaluator,
+    opts: &ParetoOptions,
+    levels: usize,
+    progress: &mut dyn FnMut(&HistoryRow),
+) -> Result<(), ParetoError> {
     let (Some(lo), Some(hi)) = (ev.archive.points.first(), ev.archive.points.last()) else {
         return Ok(());
     };
     let (v_lo, v_hi) = (lo.v, hi.v);
-    let levels = opts.points.max(2);
     for k in 1..levels {
         let left = ev.left();
         if left == 0 {

@@ -48,6 +48,13 @@ impl PositionAccuracy {
         if is_singular(sol, &g) {
             return None;
         }
+        self.three_sigma_regular(sol, frame)
+    }
+
+    /// [`PositionAccuracy::three_sigma_of`] at a pose known to be regular, without the
+    /// singularity verdict (an SVD, most of the cost): the column volume's accuracy limit,
+    /// whose singular poses have no volume. `None` where J^-1 cannot be inverted.
+    pub fn three_sigma_regular(&self, sol: &IkSolution, frame: &Frame) -> Option<[Real; 3]> {
         let j = inverse_jacobian(sol, &frame.position).try_inverse()?;
         let k = source_matrix(sol, &frame.rotation);
         let d: [Real; CHAINS] = std::array::from_fn(|i| {

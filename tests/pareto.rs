@@ -283,3 +283,38 @@ fn bad_pareto_and_min_volume_input_exits_2_naming_the_flag() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("the most room of a feasible design"));
 }
+
+/// With an accuracy limit the room is V_T, the accurate part of V: never more than V, and
+/// equal to the check's accurate column volume.
+#[test]
+fn with_max_error_the_room_is_the_accurate_part_of_the_volume() {
+    let start = Problem::new(Design::paper_initial());
+    let lim = [25.0, 25.0, 25.0];
+    let opts = ParetoOptions {
+        evals: 600,
+        points: 8,
+        max_error_um: Some(lim),
+        ..Default::default()
+    };
+    let r = pareto(&start, &FastEngine::new(), &opts, |_| {}).unwrap();
+    assert!(r.front.len() >= 3, "{} designs", r.front.len());
+    let pa = hsm_gpu::position_error::PositionAccuracy::new(&start.budget);
+    let spec = VolumeSpec {
+        columns: r.check_columns,
+        max_error_um: Some(lim),
+        ..Default::default()
+    };
+    for d in &r.front {
+        let vt = d.volume_accurate_m3.unwrap();
+        assert!(vt > 0.0 && vt <= d.volume_m3 + 1e-12, "{d:?}");
+        assert_eq!(d.room_m3(), vt);
+        let again = column_volume(&d.design, &spec, Some(&pa))
+            .volume_accurate_mm3
+            .unwrap()
+            / 1e9;
+        assert!((again / vt - 1.0).abs() < 1e-12);
+    }
+    for w in r.front.windows(2) {
+        assert!(w[0].room_m3() < w[1].room_m3() && w[0].geaf < w[1].geaf);
+    }
+}

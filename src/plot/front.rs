@@ -48,7 +48,8 @@ pub fn drawn_indices(r: &ParetoResult) -> Vec<usize> {
     out
 }
 
-/// The front's figure ([`FRONT_SIZE`]): `room` names the second objective ("V" or "V_T").
+/// The front's figure ([`FRONT_SIZE`]): `room` names the second objective ("V", the
+/// collision-free volume, or "V_T", the accuracy-constrained one).
 pub fn front_png(
     path: &Path,
     r: &ParetoResult,
@@ -99,13 +100,20 @@ pub fn front_png(
             .x_label_area_size(50)
             .y_label_area_size(80)
             .build_cartesian_2d(0.0..xmax * 1.08, ylo..yhi)?;
+        // Enough decimals that neighbouring labels differ (10 labels over the range).
+        let decimals = (-(xmax / 10.0).log10()).ceil().clamp(1.0, 6.0) as usize;
+        let x_desc = if room == "V" {
+            "V: collision-free workspace volume at R = I [m^3]".to_string()
+        } else {
+            format!(
+                "{room}: accuracy-constrained workspace volume at R = I (3 sigma of x, y, z within the limits) [m^3]"
+            )
+        };
         c.configure_mesh()
-            .x_desc(format!(
-                "{room}: collision-free workspace volume at R = I [m^3]"
-            ))
+            .x_desc(x_desc)
             .y_desc("GEAF (log scale)")
             .y_label_formatter(&|v| format!("1e{v:.0}"))
-            .x_label_formatter(&|v| format!("{v:.1}"))
+            .x_label_formatter(&|v| format!("{v:.decimals$}"))
             .x_labels(10)
             .y_labels(8)
             .label_style(font(14))
@@ -145,7 +153,7 @@ pub fn front_png(
             )))?;
         }
         c.configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
+            .position(SeriesLabelPosition::UpperLeft)
             .label_font(font(14))
             .background_style(WHITE.mix(0.9))
             .border_style(RGBColor(180, 180, 180))

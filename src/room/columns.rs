@@ -444,7 +444,7 @@ impl ColumnModel {
                 };
                 let ok = crate::kinematics::inverse_frame(&self.geometry, &frame)
                     .ok()
-                    .and_then(|sol| pa.three_sigma_of(&sol, &frame))
+                    .and_then(|sol| pa.three_sigma_regular(&sol, &frame))
                     .is_some_and(|e| (0..3).all(|j| e[j] <= lim[j]));
                 if ok {
                     acc += s.w[k];
