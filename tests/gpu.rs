@@ -996,9 +996,71 @@ fn available(needs: Needs) -> bool {
 /// (name, test, needs, ignored unless asked for with --ignored)
 type Case = (&'static str, fn(), Needs, bool);
 
+/// The device's column volumes (`room_columns`, one dispatch for the population) against the
+/// host's f64 kernel: the paper's designs, the GEAF optimum and 60 random designs, with links
+/// clear (50 mm) and interfering (100 mm); f64 to 1e-9 of the volume, f32 to 2e-3 (f32 roots
+/// and distances move the link rule's verdict at a few cells; the volumes are continuous).
+fn room_volumes_match_the_host(gpu: &'static hsm_gpu::gpu::GpuEngine, tol: f64) {
+    use hsm_gpu::room::{column_volume, VolumeSpec};
+    let mut rng = common::rng(91);
+    let mut designs = vec![Design::paper_initial(), Design::paper_optimum()];
+    designs.extend((0..60).map(|_| common::random_design(&mut rng)));
+    let pa = hsm_gpu::position_error::PositionAccuracy::new(&Default::default());
+    let (mut nonzero, mut interfering) = (0, 0);
+    for (clearance, columns) in [(50.0, 32), (100.0, 24)] {
+        let spec = VolumeSpec {
+            columns,
+            link_clearance: clearance,
+            max_error_um: None,
+        };
+        let got = gpu.volumes(&designs, &spec, &pa).unwrap();
+        for (d, g) in designs.iter().zip(&got) {
+            let want = column_volume(d, &spec, None);
+            let scale = want.volume_mm3.max(1e3);
+            assert!(
+                (g.volume_mm3 - want.volume_mm3).abs() <= tol * scale,
+                "{d:?} {clearance}: {g:?} against {want:?}"
+            );
+            assert!(
+                (g.volume_collision_free_mm3 - want.volume_collision_free_mm3).abs() <= tol * scale,
+                "{d:?} {clearance}: {g:?} against {want:?}"
+            );
+            nonzero += (want.volume_collision_free_mm3 > 0.0) as usize;
+            interfering += (want.volume_collision_free_mm3 < 0.999 * want.volume_mm3) as usize;
+        }
+    }
+    assert!(nonzero > 20, "{nonzero} designs with room");
+    assert!(
+        interfering > 3,
+        "{interfering} designs whose links interfere"
+    );
+}
+
+fn room_volumes_f32() {
+    let Some(gpu) = common::gpu_f32() else { return };
+    room_volumes_match_the_host(gpu, 2e-3);
+}
+
+fn room_volumes_f64() {
+    let Some(gpu) = common::gpu_f64() else { return };
+    room_volumes_match_the_host(gpu, 1e-9);
+}
+
 fn main() -> std::process::ExitCode {
     let args = Arguments::from_args();
     let tests: Vec<Case> = vec![
+        (
+            "gpu_f32::room_volumes_match_the_host",
+            room_volumes_f32,
+            Needs::F32,
+            false,
+        ),
+        (
+            "gpu_f64::room_volumes_match_the_host",
+            room_volumes_f64,
+            Needs::F64,
+            false,
+        ),
         (
             "gpu_f32::eaf_pairs_match_the_reference",
             gpu_f32::eaf_pairs_match_the_reference,

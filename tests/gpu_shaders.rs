@@ -255,6 +255,26 @@ fn host_structs_match_the_wgsl_layouts() {
         host!(f64_layout::GpuWorkspaceDesign; offset, a, rb, rt, variances, l, step, lambda_max,
               platform_length, max_error_um, pad0),
     );
+    for p in [F32, F64] {
+        check(
+            Kernel::Room,
+            p,
+            "RoomParams",
+            host!(layout::RoomParams; first, count, n, rows),
+        );
+    }
+    check(
+        Kernel::Room,
+        F32,
+        "RoomDesign",
+        host!(f32_layout::GpuRoomDesign; a0, a, bp, l, lo, h, lambda_max, clearance),
+    );
+    check(
+        Kernel::Room,
+        F64,
+        "RoomDesign",
+        host!(f64_layout::GpuRoomDesign; a0, a, bp, l, lo, h, lambda_max, clearance),
+    );
     check(
         Kernel::Philox,
         F32,
@@ -556,6 +576,8 @@ fn every_buffer_struct_has_a_checked_host_mirror() {
         "WsParams",
         "WsDesign",
         "ReduceParams",
+        "RoomParams",
+        "RoomDesign",
     ];
     for k in Kernel::ALL {
         let m = parse(k, Precision::F32);

@@ -145,6 +145,11 @@ pub const UNDECIDED_MIN_CAPACITY: u64 = 1024;
 /// Invocations per workgroup of the workspace kernel (one point each; the workgroup packs its
 /// points into WS_WG / [`WS_PER_WORD`] words).
 pub const WS_WG: u32 = 64;
+/// Workgroup size of `room_columns` (one column each).
+pub const ROOM_WG: u32 = 64;
+/// Most columns per side the device's column volume takes (its decision points per interval
+/// are held in a fixed array of `ROOM_POINTS` = 160 in `shaders/room.wgsl`).
+pub const ROOM_MAX_COLUMNS: usize = 128;
 /// Bits of one point's code in the workspace kernel's output.
 pub const WS_BITS: u32 = 4;
 /// Points per output word of the workspace kernel (point j of word w is point
@@ -339,7 +344,7 @@ const _: () = {
 
 /// The `u32` constants of the generated shader header, by WGSL name (the one list the header
 /// is written from and the shader tests check).
-pub fn header_u32_constants() -> [(&'static str, u32); 71] {
+pub fn header_u32_constants() -> [(&'static str, u32); 72] {
     [
         ("EAF_WG", EAF_WG),
         ("GEAF_WG", GEAF_WG),
@@ -377,6 +382,7 @@ pub fn header_u32_constants() -> [(&'static str, u32); 71] {
             ConstraintKind::LinkInterference.code() as u32,
         ),
         ("PHILOX_WG", PHILOX_WG),
+        ("ROOM_WG", ROOM_WG),
         ("CHAINS", CHAINS as u32),
         ("POSE_COMPONENTS", POSE_COMPONENTS as u32),
         ("ERROR_SOURCES", ERROR_SOURCES as u32),
@@ -525,11 +531,13 @@ pub enum Kernel {
     Workspace,
     /// `full_reduce`: a full sweep's chunk reduced on the device.
     Reduce,
+    /// `room_columns`: the column volume of a population of designs at R = I.
+    Room,
 }
 
 impl Kernel {
     /// Every kernel.
-    pub const ALL: [Kernel; 8] = [
+    pub const ALL: [Kernel; 9] = [
         Kernel::Eaf,
         Kernel::Geaf,
         Kernel::MonteCarlo,
@@ -538,13 +546,19 @@ impl Kernel {
         Kernel::DesignGen,
         Kernel::Workspace,
         Kernel::Reduce,
+        Kernel::Room,
     ];
 
     /// Whether the kernel has an f64 variant.
     pub fn has_f64(self) -> bool {
         matches!(
             self,
-            Kernel::Eaf | Kernel::Geaf | Kernel::DesignGen | Kernel::Workspace | Kernel::Reduce
+            Kernel::Eaf
+                | Kernel::Geaf
+                | Kernel::DesignGen
+                | Kernel::Workspace
+                | Kernel::Reduce
+                | Kernel::Room
         )
     }
 
@@ -559,6 +573,7 @@ impl Kernel {
             Kernel::DesignGen => &["design_gen"],
             Kernel::Workspace => &["workspace_points"],
             Kernel::Reduce => &["full_reduce"],
+            Kernel::Room => &["room_columns"],
         }
     }
 
@@ -628,6 +643,11 @@ impl Kernel {
             b(1, "wd", ReadOnly),
             b(2, "codes", ReadWrite),
         ];
+        const ROOM: [Binding; 3] = [
+            b(0, "rp", Uniform(size_of::<RoomParams>() as u64)),
+            b(1, "rooms", ReadOnly),
+            b(2, "lengths", ReadWrite),
+        ];
         match self {
             Kernel::Eaf => &EAF,
             Kernel::Geaf => &GEAF,
@@ -637,6 +657,7 @@ impl Kernel {
             Kernel::DesignGen => &DESIGN_GEN,
             Kernel::Workspace => &WORKSPACE,
             Kernel::Reduce => &REDUCE,
+            Kernel::Room => &ROOM,
         }
     }
 
@@ -667,6 +688,7 @@ impl Kernel {
                 COMPENSATED_WGSL,
                 REDUCE_WGSL,
             ],
+            Kernel::Room => &[MODEL_WGSL, COLLISION_WGSL, ROOM_WGSL],
         };
         let mut s = header(p);
         for part in parts {
@@ -711,6 +733,7 @@ const CENSUS_WGSL: &str = include_str!("../../shaders/census.wgsl");
 const REDUCE_WGSL: &str = include_str!("../../shaders/reduce.wgsl");
 const COMPENSATED_WGSL: &str = include_str!("../../shaders/compensated.wgsl");
 const WORKSPACE_WGSL: &str = include_str!("../../shaders/workspace.wgsl");
+const ROOM_WGSL: &str = include_str!("../../shaders/room.wgsl");
 
 /// Uniform parameters of `eaf_grid` / `eaf_pairs` (WGSL `EafParams`).
 #[repr(C)]
@@ -850,6 +873,18 @@ pub struct WsParams {
     pub pad0: u32,
     pub pad1: u32,
     pub pad2: u32,
+}
+
+/// Uniform parameters of `room_columns` (WGSL `RoomParams`): the chunk's first column (over
+/// its designs, design-major) and column count, the columns per side and the rows computed
+/// per design.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
+pub struct RoomParams {
+    pub first: u32,
+    pub count: u32,
+    pub n: u32,
+    pub rows: u32,
 }
 
 /// Uniform parameters of `philox_blocks` (WGSL `PhiloxParams`).
@@ -1026,6 +1061,23 @@ macro_rules! real_structs {
                 /// The accuracy limit (um; 0 without one).
                 pub max_error_um: Real,
                 pub pad0: Real,
+            }
+
+            /// One design of the column volume (WGSL `RoomDesign`), built in f64 on the host:
+            /// chain i at [3i, 3i + 3), R = I.
+            #[repr(C)]
+            #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
+            pub struct GpuRoomDesign {
+                pub a0: [Real; 18],
+                pub a: [Real; 18],
+                pub bp: [Real; 18],
+                pub l: [Real; 6],
+                /// The box's lower corner and the cell sizes (mm).
+                pub lo: [Real; 3],
+                pub h: [Real; 3],
+                pub lambda_max: Real,
+                /// The link rule's clearance (mm).
+                pub clearance: Real,
             }
 
             /// Workspace census of one design (WGSL `Census`).

@@ -292,6 +292,17 @@ impl GpuEngine {
         )
     }
 
+    fn room(
+        &self,
+        designs: &[Design],
+        spec: &crate::room::VolumeSpec,
+    ) -> Result<Vec<crate::room::ColumnVolume>, EngineError> {
+        by_precision!(
+            self.options.precision,
+            kernels::room::run(&self.ctx, &self.pipes, designs, spec)
+        )
+    }
+
     fn census(
         &self,
         items: &[(Geometry, f64)],
@@ -394,6 +405,21 @@ impl Engine for GpuEngine {
         max_error_um: f64,
     ) -> Result<Vec<(PoseStatus, bool)>, EngineError> {
         self.workspace(design, angles, grid, Some((accuracy, max_error_um)))
+    }
+
+    /// On the device in one dispatch per chunk of designs (`kernels::room`); with an accuracy
+    /// limit, or more than `layout::ROOM_MAX_COLUMNS` columns, the host's f64 kernel.
+    fn volumes(
+        &self,
+        designs: &[Design],
+        spec: &crate::room::VolumeSpec,
+        accuracy: &PositionAccuracy,
+    ) -> Result<Vec<crate::room::ColumnVolume>, EngineError> {
+        if kernels::room::on_device(spec) {
+            self.room(designs, spec)
+        } else {
+            Ok(crate::room::columns::volumes(designs, spec, accuracy))
+        }
     }
 
     fn assess(&self, base: &Problem, designs: &[Design]) -> Result<Vec<Assessment>, EngineError> {

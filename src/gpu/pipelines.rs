@@ -31,6 +31,7 @@ pub(super) struct Pipelines {
     pub design_gen: Pipeline,
     pub workspace: Pipeline,
     pub full_reduce: Pipeline,
+    pub room: Pipeline,
 }
 
 fn layout_entry(b: &Binding) -> wgpu::BindGroupLayoutEntry {
@@ -106,6 +107,7 @@ impl Pipelines {
         let gen = program(Kernel::DesignGen);
         let workspace = program(Kernel::Workspace);
         let reduce = program(Kernel::Reduce);
+        let room = program(Kernel::Room);
         let pipes = Pipelines {
             eaf_grid: pipe(&eaf, "eaf_grid"),
             eaf_pairs: pipe(&eaf, "eaf_pairs"),
@@ -120,6 +122,7 @@ impl Pipelines {
             design_gen: pipe(&gen, "design_gen"),
             workspace: pipe(&workspace, "workspace_points"),
             full_reduce: pipe(&reduce, "full_reduce"),
+            room: pipe(&room, "room_columns"),
         };
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(device_err("cannot build the compute pipelines", e));

@@ -325,6 +325,21 @@ impl ColumnModel {
         set
     }
 
+    /// The geometry.
+    pub fn geometry(&self) -> &Geometry {
+        &self.geometry
+    }
+
+    /// The box's corners (mm; the y range symmetric for a nominal design).
+    pub fn bounds(&self) -> ([Real; 3], [Real; 3]) {
+        (self.lo, self.hi)
+    }
+
+    /// Whether the box, and so the workspace, is empty.
+    pub fn is_empty(&self) -> bool {
+        self.empty
+    }
+
     /// Whether the point (x, y, z) is in the workspace by the column sets (for tests: the
     /// point verdict of reach and stroke, singularity aside).
     pub fn contains(&self, x: Real, y: Real, z: Real) -> bool {

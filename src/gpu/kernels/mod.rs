@@ -19,6 +19,7 @@ pub(super) mod generate;
 pub(super) mod montecarlo;
 pub(super) mod philox;
 pub(super) mod reduce;
+pub(super) mod room;
 pub(super) mod workspace;
 
 use super::layout::{f32_layout, f64_layout, NO_POSE};
