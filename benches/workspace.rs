@@ -67,7 +67,8 @@ fn grid(c: &mut Criterion) {
 }
 
 /// The column volume (`hsm_gpu::room::columns`) at its default resolution, one design at a
-/// time on one thread: the paper's two designs and the GEAF optimum, volumes per second.
+/// time on one thread: the paper's two designs and the GEAF optimum, volumes per second; and
+/// where there is an adapter the GPU kernel on a population.
 fn columns(c: &mut Criterion) {
     use hsm_gpu::room::{column_volume, VolumeSpec};
     let mut group = c.benchmark_group("room");
@@ -91,6 +92,20 @@ fn columns(c: &mut Criterion) {
         group.bench_function(format!("columns/{}/{name}", spec.columns), |b| {
             b.iter(|| black_box(column_volume(black_box(&d), &spec, None)))
         });
+    }
+    // The device's kernel on a population of 64 copies of the paper's optimum (one dispatch).
+    let gpu = GpuEngine::new(&GpuOptions {
+        allow_software: true,
+        ..Default::default()
+    });
+    if let Ok(gpu) = gpu {
+        let designs = vec![Design::paper_optimum(); 64];
+        let pa = PositionAccuracy::new(&ErrorBudget::default());
+        group.throughput(Throughput::Elements(designs.len() as u64));
+        group.bench_function(
+            format!("gpu f32 columns/{}/64 designs", spec.columns),
+            |b| b.iter(|| black_box(gpu.volumes(black_box(&designs), &spec, &pa).unwrap())),
+        );
     }
     group.finish();
 }
