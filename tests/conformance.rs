@@ -73,7 +73,7 @@ const GPU_F64: Sizes = Sizes {
     exact_trials: 500,
 };
 
-/// The six checks of one engine, as trials named `<instance>::<check>`; all ignored when the
+/// The checks of one engine, as trials named `<instance>::<check>`; all ignored when the
 /// engine is not available here.
 fn trials(
     instance: &str,
@@ -82,7 +82,7 @@ fn trials(
     sizes: Sizes,
 ) -> Vec<Trial> {
     type Check = fn(&'static dyn Engine, &Tol, Sizes);
-    let checks: [(&str, Check); 9] = [
+    let checks: [(&str, Check); 10] = [
         ("eaf_pairs_match_the_reference", |e, t, s| {
             check_pairs(e, s.pairs, t)
         }),
@@ -103,6 +103,9 @@ fn trials(
         }),
         ("task_verdicts_match_the_reference", |e, t, _| {
             check_task(e, t)
+        }),
+        ("volumes_match_the_column_kernel", |e, _, _| {
+            check_volumes(e)
         }),
         (
             "montecarlo_matches_the_cpu_and_the_analytic_value",

@@ -1015,3 +1015,47 @@ fn check_task_with(
     );
     assert_eq!(s.feasible, feasible as u64, "{} summarise_levels", e.name());
 }
+
+/// `Engine::volumes` against the f64 column kernel (`hsm_gpu::room::column_volume`) on the
+/// paper's designs and 40 random ones, with links clear (50 mm) and interfering (100 mm), and
+/// with an accuracy limit (V_T): f64 engines to 1e-9 of the volume, f32 to 2e-3 (its roots and
+/// distances move the link rule's verdict at a few cells; the volumes are continuous).
+pub fn check_volumes(e: &dyn Engine) {
+    use hsm_gpu::position_error::PositionAccuracy;
+    use hsm_gpu::room::{column_volume, VolumeSpec};
+    let tol = match e.precision() {
+        hsm_gpu::engine::Precision::F32 => 2e-3,
+        hsm_gpu::engine::Precision::F64 => 1e-9,
+    };
+    let mut r = rng(57);
+    let mut designs = vec![Design::paper_initial(), Design::paper_optimum()];
+    designs.extend((0..40).map(|_| random_design(&mut r)));
+    let pa = PositionAccuracy::new(&Default::default());
+    for (clearance, max_error_um) in [(50.0, None), (100.0, None), (50.0, Some([30.0; 3]))] {
+        let spec = VolumeSpec {
+            columns: 24,
+            link_clearance: clearance,
+            max_error_um,
+        };
+        let got = e.volumes(&designs, &spec, &pa).unwrap();
+        assert_eq!(got.len(), designs.len());
+        for (d, g) in designs.iter().zip(&got) {
+            let want = column_volume(d, &spec, Some(&pa));
+            let scale = want.volume_mm3.max(1e3);
+            let close = |a: f64, b: f64| (a - b).abs() <= tol * scale;
+            assert!(
+                close(g.volume_mm3, want.volume_mm3),
+                "{d:?}: {g:?} / {want:?}"
+            );
+            assert!(
+                close(g.volume_collision_free_mm3, want.volume_collision_free_mm3),
+                "{d:?} {clearance}: {g:?} / {want:?}"
+            );
+            match (g.volume_accurate_mm3, want.volume_accurate_mm3) {
+                (Some(a), Some(b)) => assert!(close(a, b), "{d:?}: {g:?} / {want:?}"),
+                (None, None) => {}
+                other => panic!("{d:?}: the accurate volume {other:?}"),
+            }
+        }
+    }
+}
