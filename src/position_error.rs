@@ -55,6 +55,16 @@ impl PositionAccuracy {
     /// singularity verdict (an SVD, most of the cost): the column volume's accuracy limit,
     /// whose singular poses have no volume. `None` where J^-1 cannot be inverted.
     pub fn three_sigma_regular(&self, sol: &IkSolution, frame: &Frame) -> Option<[Real; 3]> {
+        let s = self.three_sigma_components(sol, frame)?;
+        let out = [s[0], s[1], s[2]];
+        out.iter().all(|v| v.is_finite()).then_some(out)
+    }
+
+    /// 3 sigma of all six pose components at a pose known to be regular, in E's units (um for
+    /// positions; `montecarlo::to_report_units` converts the rotations to degrees), by the
+    /// covariance without E (module docs): var_j = sum_i J_ji^2 D_ii. `None` where J^-1 cannot
+    /// be inverted; a component may be non-finite where J is that badly conditioned.
+    pub fn three_sigma_components(&self, sol: &IkSolution, frame: &Frame) -> Option<[Real; 6]> {
         let j = inverse_jacobian(sol, &frame.position).try_inverse()?;
         let k = source_matrix(sol, &frame.rotation);
         let d: [Real; CHAINS] = std::array::from_fn(|i| {
@@ -62,11 +72,10 @@ impl PositionAccuracy {
                 .map(|c| k[(i, c)] * k[(i, c)] * self.variances[c])
                 .sum()
         });
-        let out: [Real; 3] = std::array::from_fn(|r| {
+        Some(std::array::from_fn(|r| {
             let var: Real = (0..CHAINS).map(|i| j[(r, i)] * j[(r, i)] * d[i]).sum();
             3.0 * var.sqrt()
-        });
-        out.iter().all(|v| v.is_finite()).then_some(out)
+        }))
     }
 
     /// The largest of the three position 3 sigma (um) at a frame; `None` when unreachable or

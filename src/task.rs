@@ -35,16 +35,13 @@ use crate::collision::link_clearance;
 use crate::constraints::{TaskReason, Violation};
 use crate::design::ErrorBudget;
 use crate::design::{circle_points, Design, Problem, TaskShape, TaskSpace, MAX_ERROR_COMPONENTS};
-use crate::error_model::{
-    inverse_jacobian, plucker_matrix, scaled_condition_number, source_matrix, KAPPA_SINGULAR,
-    SINGULAR_COS,
-};
+use crate::error_model::{plucker_matrix, scaled_condition_number, KAPPA_SINGULAR, SINGULAR_COS};
 use crate::geometry::Geometry;
 use crate::kinematics::IkSolution;
 use crate::kinematics::{inverse, Pose};
-use crate::math::ERROR_SOURCES;
 use crate::math::{Real, Vec3, CHAINS};
 use crate::montecarlo::to_report_units;
+use crate::position_error::PositionAccuracy;
 use crate::region::centre_height;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -358,23 +355,11 @@ pub fn reach_margin(g: &Geometry, p: &Pose) -> Real {
 
 /// The analytic 3 sigma of the six pose components (um, deg) at a solved pose that the engine
 /// found regular: the diagonal of E S E^T as `montecarlo::analytic_three_sigma` takes it, by
-/// E = J K with K S K^T diagonal (each row of K touches its own chain's columns only, S is
-/// diagonal; see `position_error`): var_j = sum_i J_ji^2 D_ii, D_ii = sum_c K_ic^2 S_c. No
-/// second singularity verdict (the engine's stands) and no 6 x 48 product: a third of the cost.
-/// None where J^-1 cannot be inverted.
+/// [`PositionAccuracy::three_sigma_components`] (no second singularity verdict: the engine's
+/// stands). None where J^-1 cannot be inverted or a component is not finite.
 fn three_sigma(sol: &IkSolution, pose: &Pose, budget: &ErrorBudget) -> Option<[Real; 6]> {
-    let j = inverse_jacobian(sol, &pose.position).try_inverse()?;
-    let k = source_matrix(sol, &pose.rotation());
-    let s = budget.variances();
-    let d: [Real; CHAINS] = std::array::from_fn(|i| {
-        (0..ERROR_SOURCES)
-            .map(|c| k[(i, c)] * k[(i, c)] * s[c])
-            .sum()
-    });
-    let out: [Real; 6] = std::array::from_fn(|r| {
-        let var: Real = (0..CHAINS).map(|i| j[(r, i)] * j[(r, i)] * d[i]).sum();
-        to_report_units(r, 3.0 * var.sqrt())
-    });
+    let s = PositionAccuracy::new(budget).three_sigma_components(sol, &pose.into())?;
+    let out: [Real; 6] = std::array::from_fn(|r| to_report_units(r, s[r]));
     out.iter().all(|v| v.is_finite()).then_some(out)
 }
 
