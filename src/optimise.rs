@@ -35,7 +35,7 @@ use crate::design::{Design, Problem, Var};
 use crate::engine::{Assessment, Engine, LevelTable, Precision};
 use crate::error::EngineError;
 use crate::position_error::PositionAccuracy;
-use crate::room::{column_volume, VolumeSpec};
+use crate::room::{column_volume, ColumnVolume, VolumeSpec};
 use crate::tolerance::{allocation_cost, Mode, Target};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -243,6 +243,47 @@ fn evaluation(a: &Assessment) -> Evaluation {
     Evaluation::new(f, a.violation_amount())
 }
 
+/// One batch of a search, evaluated as every search here does it.
+pub(crate) struct Batch {
+    /// The designs of the bound-scaled points, in order.
+    pub designs: Vec<Design>,
+    pub assessed: Vec<Assessment>,
+    /// With a room to measure: the volume of each design that meets every constraint and has
+    /// a GEAF (None for the others, and for all without one).
+    pub rooms: Vec<Option<ColumnVolume>>,
+}
+
+/// The bound-scaled points `xs` on `start` as one level table (six values per design: an
+/// engine may build the designs itself; the same designs are built here for the caller),
+/// assessed on `engine` in one batch, and with `room` (the volume's spec and the budget's
+/// accuracy model) the feasible designs' volumes in one more.
+pub(crate) fn assess_batch(
+    engine: &dyn Engine,
+    start: &Problem,
+    xs: &[Vec<f64>],
+    room: Option<(&VolumeSpec, &PositionAccuracy)>,
+) -> Result<Batch, EngineError> {
+    let values: Vec<[f64; 6]> = xs.iter().map(|u| unit_values(start, u)).collect();
+    let table = LevelTable::list(start.design, &values);
+    let designs: Vec<Design> = (0..xs.len() as u64).map(|k| table.design(k)).collect();
+    let assessed = engine.assess_levels(start, &table, 0..xs.len() as u64)?;
+    let mut rooms = vec![None; designs.len()];
+    if let Some((spec, accuracy)) = room {
+        let met: Vec<usize> = (0..designs.len())
+            .filter(|&k| assessed[k].feasible() && assessed[k].geaf_value().is_some())
+            .collect();
+        let picked: Vec<Design> = met.iter().map(|&k| designs[k]).collect();
+        for (&k, v) in met.iter().zip(engine.volumes(&picked, spec, accuracy)?) {
+            rooms[k] = Some(v);
+        }
+    }
+    Ok(Batch {
+        designs,
+        assessed,
+        rooms,
+    })
+}
+
 /// One CMA-ES search on `engine` from `x0` (bound-scaled), logging into `log` with
 /// evaluations and run numbers continued from what is there, and keeping the best feasible
 /// designs in `archive`.
@@ -263,30 +304,20 @@ fn search(
     let mut failure: Option<EngineError> = None;
     let result = minimize(
         |xs: &[Vec<f64>]| {
-            // The population as a level table (six values per design): an engine may build
-            // the designs itself; these are the same designs, built here for the archive.
-            let values: Vec<[f64; 6]> = xs.iter().map(|u| unit_values(start, u)).collect();
-            let table = LevelTable::list(start.design, &values);
-            let designs: Vec<Design> = (0..xs.len() as u64).map(|k| table.design(k)).collect();
-            match engine.assess_levels(start, &table, 0..xs.len() as u64) {
-                Ok(a) => {
-                    let mut evals: Vec<Evaluation> = a.iter().map(evaluation).collect();
+            let spec = room.map(|r| (&r.spec, &r.accuracy));
+            match assess_batch(engine, start, xs, spec) {
+                Ok(Batch {
+                    designs,
+                    assessed,
+                    rooms,
+                }) => {
+                    let mut evals: Vec<Evaluation> = assessed.iter().map(evaluation).collect();
                     if let Some(room) = room {
-                        let met: Vec<usize> = (0..evals.len())
-                            .filter(|&k| evals[k].violation <= 0.0 && evals[k].f.is_finite())
-                            .collect();
-                        let picked: Vec<Design> = met.iter().map(|&k| designs[k]).collect();
-                        match engine.volumes(&picked, &room.spec, &room.accuracy) {
-                            Ok(v) => {
-                                for (&k, v) in met.iter().zip(&v) {
-                                    let m3 = v.volume_collision_free_mm3 / 1e9;
-                                    room.most_seen.set(room.most_seen.get().max(m3));
-                                    let amount = room.amount(m3);
-                                    evals[k].violation += amount;
-                                }
-                            }
-                            Err(e) => {
-                                failure.get_or_insert(e);
+                        for (e, v) in evals.iter_mut().zip(&rooms) {
+                            if let Some(v) = v {
+                                let m3 = v.volume_collision_free_mm3 / 1e9;
+                                room.most_seen.set(room.most_seen.get().max(m3));
+                                e.violation += room.amount(m3);
                             }
                         }
                     }
@@ -515,31 +546,25 @@ fn reach_room(
         ..CmaesOptions::default()
     };
     let r = minimize(
-        |xs: &[Vec<f64>]| {
-            let values: Vec<[f64; 6]> = xs.iter().map(|u| unit_values(start, u)).collect();
-            let table = LevelTable::list(start.design, &values);
-            let designs: Vec<Design> = (0..xs.len() as u64).map(|k| table.design(k)).collect();
-            let scored = engine
-                .assess_levels(start, &table, 0..xs.len() as u64)
-                .and_then(|a| {
-                    let ok: Vec<usize> = (0..a.len()).filter(|&k| a[k].feasible()).collect();
-                    let picked: Vec<Design> = ok.iter().map(|&k| designs[k]).collect();
-                    let v = engine.volumes(&picked, &room.spec, &room.accuracy)?;
-                    let mut out: Vec<Evaluation> = a
-                        .iter()
-                        .map(|a| Evaluation::new(0.0, a.violation_amount().max(1e-12)))
-                        .collect();
-                    for (&k, v) in ok.iter().zip(&v) {
+        |xs: &[Vec<f64>]| match assess_batch(engine, start, xs, Some((&room.spec, &room.accuracy)))
+        {
+            Ok(b) => b
+                .assessed
+                .iter()
+                .zip(&b.rooms)
+                .map(|(a, v)| match v {
+                    Some(v) => {
                         let m3 = v.volume_collision_free_mm3 / 1e9;
                         room.most_seen.set(room.most_seen.get().max(m3));
-                        out[k] = Evaluation::new(-m3, 0.0);
+                        Evaluation::new(-m3, 0.0)
                     }
-                    Ok(out)
-                });
-            scored.unwrap_or_else(|e| {
+                    None => Evaluation::new(0.0, a.violation_amount().max(1e-12)),
+                })
+                .collect(),
+            Err(e) => {
                 failure.get_or_insert(e);
                 vec![Evaluation::new(f64::NAN, f64::INFINITY); xs.len()]
-            })
+            }
         },
         &x0,
         &cma,

@@ -32,9 +32,9 @@
 
 use crate::cmaes::{minimize, CmaesError, CmaesOptions, Evaluation};
 use crate::design::{Design, Problem};
-use crate::engine::{assess_reference, Engine, LevelTable};
+use crate::engine::{assess_reference, Engine};
 use crate::error::EngineError;
-use crate::optimise::{to_unit, unit_values};
+use crate::optimise::{assess_batch, to_unit};
 use crate::position_error::PositionAccuracy;
 use crate::room::{ColumnVolume, VolumeSpec};
 use rand::{Rng, SeedableRng};
@@ -286,41 +286,29 @@ impl<'a> Evaluator<'a> {
 
     /// Scores of the bound-scaled points `xs`, in order.
     fn evaluate(&mut self, xs: &[Vec<f64>]) -> Result<Vec<Score>, EngineError> {
-        let values: Vec<[f64; 6]> = xs.iter().map(|u| unit_values(self.start, u)).collect();
-        let table = LevelTable::list(self.start.design, &values);
-        let designs: Vec<Design> = (0..xs.len() as u64).map(|k| table.design(k)).collect();
-        let assessed = self
-            .engine
-            .assess_levels(self.start, &table, 0..xs.len() as u64)?;
-        let feasible: Vec<usize> = (0..designs.len())
-            .filter(|&k| assessed[k].feasible() && assessed[k].geaf_value().is_some())
-            .collect();
-        let picked: Vec<Design> = feasible.iter().map(|&k| designs[k]).collect();
-        let rooms = self.engine.volumes(&picked, &self.spec, &self.accuracy)?;
-        let mut out: Vec<Score> = assessed
-            .iter()
-            .map(|a| Score {
-                f: f64::INFINITY,
-                v: 0.0,
-                violation: a
-                    .violation_amount()
-                    .max(if a.feasible() { 0.0 } else { 1e-9 }),
-            })
-            .collect();
-        for (&k, room) in feasible.iter().zip(&rooms) {
-            let f = assessed[k].geaf_value().map_or(f64::INFINITY, f64::log10);
+        let spec = Some((&self.spec, &self.accuracy));
+        let batch = assess_batch(self.engine, self.start, xs, spec)?;
+        let mut out = Vec::with_capacity(xs.len());
+        for ((a, room), d) in batch.assessed.iter().zip(&batch.rooms).zip(&batch.designs) {
+            let Some(room) = room else {
+                out.push(Score {
+                    f: f64::INFINITY,
+                    v: 0.0,
+                    violation: a
+                        .violation_amount()
+                        .max(if a.feasible() { 0.0 } else { 1e-9 }),
+                });
+                continue;
+            };
+            let f = a.geaf_value().map_or(f64::INFINITY, f64::log10);
             let v = room_of(room) / MM3_PER_M3;
-            out[k] = Score {
+            out.push(Score {
                 f,
                 v,
                 violation: 0.0,
-            };
+            });
             if v > 0.0 {
-                self.archive.offer(Point {
-                    f,
-                    v,
-                    design: designs[k],
-                });
+                self.archive.offer(Point { f, v, design: *d });
             }
         }
         self.evaluations += xs.len();
