@@ -36,6 +36,7 @@ pub mod philox;
 pub mod plot;
 pub mod position_error;
 pub mod region;
+pub mod report;
 pub mod room;
 pub mod sweep;
 pub mod table;

@@ -40,7 +40,14 @@ const LAYERS: &[(&str, &[&str])] = &[
     ("backend", &["backend"]),
     (
         "jobs",
-        &["optimise", "sweep", "bench", "workspace", "pareto"],
+        &[
+            "optimise",
+            "sweep",
+            "bench",
+            "workspace",
+            "pareto",
+            "report",
+        ],
     ),
     ("rendering", &["plot"]),
 ];

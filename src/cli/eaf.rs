@@ -1,12 +1,13 @@
 //! `hsm-gpu eaf`: EAF at one pose or at every pose of a table.
 
 use super::table_out::{check_stdout_format, TableOut, CHUNK};
-use super::{bad, engine_json, load_problem, num, print_json, EngineArgs};
+use super::{bad, engine_json, load_problem, print_json, EngineArgs};
 use anyhow::Result;
 use clap::Args;
 use hsm_gpu::accuracy::PoseStatus;
 use hsm_gpu::geometry::Geometry;
 use hsm_gpu::kinematics::{inverse, Pose};
+use hsm_gpu::report::eaf::eaf_at;
 use hsm_gpu::table::{pose_component_error, PoseTable, POSE_COLUMNS};
 use std::path::PathBuf;
 
@@ -76,17 +77,10 @@ pub fn run(a: &EafArgs) -> Result<()> {
         (Some(text), None) => {
             let pose = parse_pose(text)?;
             let sel = a.engine.select()?;
-            let v = sel.engine.eaf_pairs(&[problem.design], &[pose])?[0];
-            let sol = inverse(&g, &pose).ok();
+            let at = eaf_at(sel.engine.as_ref(), &problem.design, &pose)?;
+            let (v, sol) = (at.value, at.solution);
             if a.json {
-                print_json(&serde_json::json!({
-                    "reachable": v.status.reachable(),
-                    "in_stroke": sol.map(|s| s.in_stroke).unwrap_or(false),
-                    "status": v.status.name(),
-                    "eaf": num(v.eaf),
-                    "lambda": sol.map(|s| s.lambda.to_vec()),
-                    "engine": engine_json(&sel),
-                }))?;
+                print_json(&at.json(engine_json(&sel)))?;
             } else {
                 match sol {
                     None => println!("unreachable: no inverse kinematics at this pose"),

@@ -1,12 +1,11 @@
 //! `hsm-gpu geaf`: GEAF and the constraint report of one design or a table of designs.
 
 use super::table_out::{check_stdout_format, TableOut, CHUNK};
-use super::{bad, engine_json, load_problem, num, print_json, EngineArgs};
+use super::{bad, engine_json, load_problem, print_json, EngineArgs};
 use anyhow::Result;
 use clap::Args;
 use hsm_gpu::design::Problem;
-use hsm_gpu::engine::{task_reports, Assessment};
-use hsm_gpu::geometry::Geometry;
+use hsm_gpu::report::geaf::{assess_table, geaf, violation_strings};
 use hsm_gpu::table::DesignTable;
 use hsm_gpu::task::TaskReport;
 use std::path::PathBuf;
@@ -27,31 +26,6 @@ pub struct GeafArgs {
     json: bool,
     #[command(flatten)]
     engine: EngineArgs,
-}
-
-/// The `task` object of `geaf --json`: null without a `[task]`; else the poses tested, how
-/// many fail (and by reason), the worst failing pose (pose, reason, margin) and, with
-/// `max_error`, the 3 sigma nearest its limit.
-fn task_json(p: &Problem, r: Option<&TaskReport>) -> serde_json::Value {
-    let Some(t) = &p.task else {
-        return serde_json::Value::Null;
-    };
-    let Some(r) = r else {
-        return serde_json::json!({
-            "evaluated": false,
-            "reason": "the design has no region (its task centre is the region centre)",
-        });
-    };
-    serde_json::json!({
-        "evaluated": true,
-        "shape": t.shape.name(),
-        "poses": r.poses,
-        "failing": r.failing,
-        "passes": r.passes(),
-        "by_reason": r.by_reason,
-        "worst": r.worst,
-        "accuracy": r.accuracy,
-    })
 }
 
 /// The task's line of the human report.
@@ -90,11 +64,6 @@ fn task_line(r: Option<&TaskReport>) -> String {
     }
 }
 
-/// The violations of an assessment as strings.
-pub fn violation_strings(a: &Assessment) -> Vec<String> {
-    a.violations.iter().map(|v| v.to_string()).collect()
-}
-
 pub fn run(a: &GeafArgs) -> Result<()> {
     if a.designs.is_none() && a.out.is_some() {
         return Err(bad(
@@ -109,27 +78,11 @@ pub fn run(a: &GeafArgs) -> Result<()> {
         (Some(path), None) => {
             let p = load_problem(path)?;
             let sel = a.engine.select()?;
-            let r = sel.engine.assess(&p, &[p.design])?.remove(0);
-            let z = Geometry::from_design(&p.design).z_limits();
-            // The task's report of this design whatever its other constraints say (the
-            // assessment evaluates the task only where they all hold).
-            let task = match p.task {
-                Some(_) => task_reports(sel.engine.as_ref(), &p, &[p.design])?.remove(0),
-                None => None,
-            };
+            let report = geaf(sel.engine.as_ref(), &p)?;
+            let (r, z) = (&report.assessment, report.z_limits);
+            let task = report.task.flatten();
             if a.json {
-                print_json(&serde_json::json!({
-                    "geaf": r.geaf_value(),
-                    "feasible": r.feasible(),
-                    "violations": violation_strings(&r),
-                    "poses": r.geaf.poses,
-                    "unreachable": r.geaf.unreachable,
-                    "out_of_stroke": r.geaf.out_of_stroke,
-                    "singular": r.geaf.singular,
-                    "z_limits": z.map(|(a, b)| vec![num(a), num(b)]),
-                    "task": task_json(&p, task.as_ref()),
-                    "engine": engine_json(&sel),
-                }))
+                print_json(&report.json(&p, engine_json(&sel)))
             } else {
                 match r.geaf_value() {
                     Some(g) => println!(
@@ -173,29 +126,20 @@ pub fn run(a: &GeafArgs) -> Result<()> {
             let (mut rows, mut designs) = (Vec::new(), Vec::new());
             let (mut count, mut feasible, mut invalid) = (0usize, 0usize, 0usize);
             while table.next_chunk(CHUNK, &mut rows, &mut designs)? > 0 {
-                let valid: Vec<usize> = (0..designs.len())
-                    .filter(|&i| designs[i].validate().is_ok())
-                    .collect();
-                let batch: Vec<_> = valid.iter().map(|&i| designs[i]).collect();
-                let results = sel.engine.assess(&base, &batch)?;
-                let mut by_row: Vec<Option<Assessment>> = vec![None; designs.len()];
-                for (i, r) in valid.iter().zip(results) {
-                    by_row[*i] = Some(r);
-                }
+                let by_row = assess_table(sel.engine.as_ref(), &base, &designs)?;
                 let inputs: Vec<csv::StringRecord> = rows
                     .iter()
                     .map(|r| keep.iter().map(|&k| &r[k]).collect())
                     .collect();
                 sink.rows(&inputs, |k| match &by_row[k] {
-                    Some(res) => vec![
+                    Ok(res) => vec![
                         res.feasible().to_string(),
                         res.geaf_value()
                             .map(|g| format!("{g:e}"))
                             .unwrap_or_default(),
                         violation_strings(res).join(";"),
                     ],
-                    None => {
-                        let e = designs[k].validate().unwrap_err();
+                    Err(e) => {
                         vec![
                             "false".into(),
                             String::new(),
@@ -204,10 +148,10 @@ pub fn run(a: &GeafArgs) -> Result<()> {
                     }
                 })?;
                 count += designs.len();
-                invalid += designs.len() - valid.len();
+                invalid += by_row.iter().filter(|r| r.is_err()).count();
                 feasible += by_row
                     .iter()
-                    .filter(|r| r.as_ref().is_some_and(|r| r.feasible()))
+                    .filter(|r| r.as_ref().is_ok_and(|r| r.feasible()))
                     .count();
             }
             sink.finish()?;

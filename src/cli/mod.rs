@@ -151,28 +151,11 @@ pub fn warn_on_fallback() -> FallbackReport {
     Box::new(|event| eprintln!("warning: {event}"))
 }
 
-/// The engine as reported in `--json`.
-pub fn engine_json(s: &Selection) -> serde_json::Value {
-    serde_json::json!({
-        "name": s.engine.name(),
-        "device": s.engine.device(),
-        "precision": s.engine.precision(),
-        "fallback": s.fallback,
-    })
-}
+pub use hsm_gpu::report::{engine_json, num};
 
 /// Load a design file (its [`DesignError`] is bad input).
 pub fn load_problem(path: &Path) -> Result<Problem> {
     Ok(Problem::load(path)?)
-}
-
-/// A number for JSON: finite, or null.
-pub fn num(v: f64) -> serde_json::Value {
-    if v.is_finite() {
-        serde_json::json!(v)
-    } else {
-        serde_json::Value::Null
-    }
 }
 
 /// Print one JSON object on stdout.

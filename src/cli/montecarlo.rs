@@ -8,6 +8,7 @@ use anyhow::Result;
 use clap::Args;
 use hsm_gpu::exact::ExactReport;
 use hsm_gpu::montecarlo::McReport;
+use hsm_gpu::report;
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
@@ -93,10 +94,7 @@ pub fn run(a: &McArgs) -> Result<()> {
         .montecarlo(&p, a.trials, a.seed, &|done| pb.set_position(done))?;
     pb.finish();
     if a.json {
-        let mut v = serde_json::to_value(&report)?;
-        v["engine"] = engine_json(&sel);
-        v["units"] = serde_json::json!("x, y, z in um; theta_x, theta_y, theta_z in deg");
-        print_json(&v)
+        print_json(&report::montecarlo::json(&report, engine_json(&sel)))
     } else {
         println!(
             "{} trials, seed {}: max over region poses of 3 sigma",
@@ -116,10 +114,7 @@ fn run_exact(a: &McArgs, p: &hsm_gpu::Problem) -> Result<()> {
         .montecarlo_exact(p, a.trials, a.seed, a.scale, &|done| pb.set_position(done))?;
     pb.finish();
     if a.json {
-        let mut v = serde_json::to_value(&r)?;
-        v["engine"] = engine_json(&sel);
-        v["units"] = serde_json::json!("x, y, z in um; theta_x, theta_y, theta_z in deg");
-        return print_json(&v);
+        return print_json(&report::montecarlo::exact_json(&r, engine_json(&sel)));
     }
     println!(
         "{} trials, seed {}, errors x {}: max over region poses of 3 sigma, linear model and exact kinematics",
@@ -182,14 +177,12 @@ fn run_linearity(a: &McArgs, p: &hsm_gpu::Problem) -> Result<()> {
     }
     pb.finish();
     if a.json {
-        let v = serde_json::json!({
-            "trials": a.trials,
-            "seed": a.seed,
-            "scales": reports,
-            "engine": engine_json(&sel),
-            "units": "x, y, z in um; theta_x, theta_y, theta_z in deg",
-        });
-        return print_json(&v);
+        return print_json(&report::montecarlo::linearity_json(
+            a.trials,
+            a.seed,
+            &reports,
+            engine_json(&sel),
+        ));
     }
     println!(
         "{} trials, seed {}: the linear model against the exact kinematics as the errors grow",

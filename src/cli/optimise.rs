@@ -3,13 +3,11 @@
 use super::{bad, engine_json, load_problem, print_json, EngineArgs};
 use anyhow::{Context, Result};
 use clap::Args;
-use hsm_gpu::design::{Design, DesignValues, Problem, Var};
+use hsm_gpu::design::{Design, Problem, Var};
 use hsm_gpu::fast::FastEngine;
 use hsm_gpu::optimise::{active, optimise, LogRow, Objective, OptimiseOptions, OptimiseResult};
+use hsm_gpu::report::optimise::{optimise_objective, RunError};
 use std::path::PathBuf;
-
-/// Initial step (bound-scaled) of the tolerance-cost search from the GEAF optimum.
-const COST_SEARCH_SIGMA: f64 = 0.1;
 
 #[derive(Clone, Copy, clap::ValueEnum, Debug, PartialEq, Eq)]
 pub enum ObjectiveArg {
@@ -63,14 +61,9 @@ pub struct OptimiseArgs {
     engine: EngineArgs,
 }
 
-/// Largest `--min-volume` (m^3): far beyond any machine of the file's length limit's scale
-/// that the column volume resolves.
-pub const MAX_MIN_VOLUME_M3: f64 = 1e6;
+pub use hsm_gpu::report::optimise::MAX_MIN_VOLUME_M3;
 
-/// The design as a JSON table in file units (the keys of a design file).
-pub fn design_json(d: &Design) -> serde_json::Value {
-    serde_json::to_value(DesignValues::from(d)).expect("plain numbers serialise")
-}
+pub use hsm_gpu::report::design_json;
 
 /// Write the log CSV.
 pub fn write_log(path: &std::path::Path, log: &[LogRow]) -> Result<()> {
@@ -161,50 +154,14 @@ pub fn run(a: &OptimiseArgs) -> Result<()> {
         min_volume_m3: a.min_volume,
         ..OptimiseOptions::default()
     };
-    // Under the tolerance-cost objective the GEAF optimum comes first: its allocation is the
-    // comparison a designer asks for, and the cost search starts from it (GEAF is the cost's
-    // proxy, so its optimum is a good start), with a smaller step.
-    let versus_geaf = match objective {
-        Objective::Geaf => None,
-        Objective::ToleranceCost { target, mode } => {
-            let (g, _) = run_optimiser(
-                &start,
-                &a.engine,
-                &OptimiseOptions {
-                    objective: Objective::Geaf,
-                    ..opts.clone()
-                },
-            )?;
-            let cost = hsm_gpu::tolerance::allocation_cost(&g.best, &target, mode)
-                .context("allocating tolerances at the GEAF optimum")?;
-            Some((g, cost))
-        }
-    };
-    let (r, sel) = match &versus_geaf {
-        None => run_optimiser(&start, &a.engine, &opts)?,
-        Some((g, geaf_cost)) => {
-            let (mut r, sel) = run_optimiser(
-                &g.best,
-                &a.engine,
-                &OptimiseOptions {
-                    sigma0: COST_SEARCH_SIGMA,
-                    ..opts.clone()
-                },
-            )?;
-            // The search starts from the GEAF optimum but CMA-ES never evaluates its mean:
-            // the answer is never costlier than that start.
-            if r.tolerance_cost.is_none_or(|c| c > *geaf_cost) {
-                r = OptimiseResult {
-                    best: g.best,
-                    geaf: g.geaf,
-                    tolerance_cost: Some(*geaf_cost),
-                    margins: g.margins.clone(),
-                    ..r
-                };
+    let (run, sel) = optimise_objective(&start, &opts, |p, o| run_optimiser(p, &a.engine, o))
+        .map_err(|e| match e {
+            RunError::Search(e) => e,
+            RunError::Allocation(e) => {
+                anyhow::Error::new(e).context("allocating tolerances at the GEAF optimum")
             }
-            (r, sel)
-        }
-    };
+        })?;
+    let (r, versus_geaf) = (&run.result, &run.geaf_optimum);
     if let Some(out) = &a.out {
         let text = format!(
             "# Optimised by hsm-gpu optimise (seed {}): GEAF {:e}\n{}",
@@ -223,29 +180,7 @@ pub fn run(a: &OptimiseArgs) -> Result<()> {
     }
     let act = active(&r.margins);
     if a.json {
-        print_json(&serde_json::json!({
-            "best": design_json(&r.best.design),
-            "geaf": r.geaf,
-            "feasible": r.feasible,
-            "evaluations": r.evaluations,
-            "seconds": r.seconds,
-            "stop": r.stop,
-            "restarts": r.restarts,
-            "active_constraints": act,
-            "margins": r.margins,
-            "start_geaf": hsm_gpu::engine::assess_reference(&start, hsm_gpu::accuracy::EafMethod::Svd).geaf_value(),
-            "objective": match objective { Objective::Geaf => "geaf", Objective::ToleranceCost { .. } => "tolerance-cost" },
-            "tolerance_cost": r.tolerance_cost,
-            "volume_m3": r.volume_m3,
-            "min_volume_m3": a.min_volume,
-            "geaf_optimum": versus_geaf.as_ref().map(|(g, cost)| serde_json::json!({
-                "best": design_json(&g.best.design),
-                "geaf": g.geaf,
-                "tolerance_cost": cost,
-                "cost_reduction": r.tolerance_cost.map(|c| 1.0 - c / cost),
-            })),
-            "engine": engine_json(&sel),
-        }))
+        print_json(&run.json(&start, &objective, a.min_volume, engine_json(&sel)))
     } else {
         match r.tolerance_cost {
             Some(c) => println!(

@@ -1,18 +1,13 @@
 //! `hsm-gpu pareto`: the front of GEAF against the collision-free workspace volume.
 
-use super::optimise::design_json;
-use super::{bad, engine_json, load_problem, num, print_json, EngineArgs};
+use super::{bad, engine_json, load_problem, print_json, EngineArgs};
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use hsm_gpu::design::{Design, Problem, Var};
-use hsm_gpu::pareto::{pareto, FrontDesign, Method, ParetoOptions, ParetoResult, MM3_PER_M3};
-use hsm_gpu::room::{column_volume, VolumeSpec};
+use hsm_gpu::pareto::{pareto, Method, ParetoOptions, ParetoResult};
 use std::path::{Path, PathBuf};
 
-/// Most designs a search may evaluate.
-pub const MAX_EVALS: usize = 10_000_000;
-/// Most volume levels (and half NSGA-II's population).
-pub const MAX_POINTS: usize = 1000;
+pub use hsm_gpu::report::pareto::{MAX_EVALS, MAX_POINTS};
 
 #[derive(Clone, Copy, ValueEnum, Debug, PartialEq, Eq)]
 pub enum MethodArg {
@@ -82,131 +77,29 @@ pub fn parse_max_error(s: &str) -> Result<[f64; 3]> {
     Ok(v)
 }
 
-/// The paper's designs beside the front (GEAF by the reference engine, room on the check's
-/// grid, under the problem's region, limits and budget), and the front's best design with at
-/// least the paper optimum's room.
-#[derive(Debug, Clone, Copy)]
-pub struct PaperComparison {
-    pub initial_geaf: f64,
-    pub initial_room_m3: f64,
-    pub paper_geaf: f64,
-    pub paper_room_m3: f64,
-    pub best: Option<FrontDesign>,
-}
-
-/// GEAF (reference engine) and room (m^3, on `columns`) of `d` under `problem`.
-fn geaf_and_room(
-    problem: &Problem,
-    d: Design,
-    columns: usize,
-    max_error: Option<[f64; 3]>,
-) -> (f64, f64) {
-    let p = problem.with_design(d);
-    let a = hsm_gpu::engine::assess_reference(&p, hsm_gpu::accuracy::EafMethod::Svd);
-    let spec = VolumeSpec {
-        columns,
-        link_clearance: problem.limits.link_clearance,
-        max_error_um: max_error,
-    };
-    let pa = hsm_gpu::position_error::PositionAccuracy::new(&problem.budget);
-    let v = column_volume(&d, &spec, Some(&pa));
-    (
-        a.geaf.geaf,
-        v.volume_accurate_mm3.unwrap_or(v.volume_collision_free_mm3) / MM3_PER_M3,
-    )
-}
-
-impl PaperComparison {
-    pub fn of(problem: &Problem, r: &ParetoResult, max_error: Option<[f64; 3]>) -> Self {
-        let (ig, iv) = geaf_and_room(problem, Design::paper_initial(), r.check_columns, max_error);
-        let (pg, pv) = geaf_and_room(problem, Design::paper_optimum(), r.check_columns, max_error);
-        PaperComparison {
-            initial_geaf: ig,
-            initial_room_m3: iv,
-            paper_geaf: pg,
-            paper_room_m3: pv,
-            best: r.best_with_room(pv).copied(),
-        }
+pub use hsm_gpu::report::pareto::{result_json, PaperComparison};
+/// The figure's markers: the paper's two designs and the front's GEAF end.
+fn markers<'a>(cmp: &PaperComparison, r: &'a ParetoResult) -> Vec<hsm_gpu::plot::FrontMarker<'a>> {
+    let mut m = vec![
+        hsm_gpu::plot::FrontMarker {
+            label: "paper initial",
+            geaf: cmp.initial_geaf,
+            room_m3: cmp.initial_room_m3,
+        },
+        hsm_gpu::plot::FrontMarker {
+            label: "paper optimum",
+            geaf: cmp.paper_geaf,
+            room_m3: cmp.paper_room_m3,
+        },
+    ];
+    if let Some(d) = r.front.first() {
+        m.push(hsm_gpu::plot::FrontMarker {
+            label: "GEAF optimum",
+            geaf: d.geaf,
+            room_m3: d.room_m3(),
+        });
     }
-
-    /// The figure's markers: the paper's two designs and the front's GEAF end.
-    pub fn markers<'a>(&self, r: &'a ParetoResult) -> Vec<hsm_gpu::plot::FrontMarker<'a>> {
-        let mut m = vec![
-            hsm_gpu::plot::FrontMarker {
-                label: "paper initial",
-                geaf: self.initial_geaf,
-                room_m3: self.initial_room_m3,
-            },
-            hsm_gpu::plot::FrontMarker {
-                label: "paper optimum",
-                geaf: self.paper_geaf,
-                room_m3: self.paper_room_m3,
-            },
-        ];
-        if let Some(d) = r.front.first() {
-            m.push(hsm_gpu::plot::FrontMarker {
-                label: "GEAF optimum",
-                geaf: d.geaf,
-                room_m3: d.room_m3(),
-            });
-        }
-        m
-    }
-
-    pub fn json(&self) -> serde_json::Value {
-        match &self.best {
-            Some(b) => serde_json::json!({
-                "design": design_json(&b.design),
-                "geaf": b.geaf,
-                "volume_m3": b.volume_m3,
-                "room_m3": b.room_m3(),
-                "paper_optimum_geaf": num(self.paper_geaf),
-                "paper_optimum_room_m3": self.paper_room_m3,
-                "geaf_ratio": num(b.geaf / self.paper_geaf),
-            }),
-            None => serde_json::Value::Null,
-        }
-    }
-}
-
-fn front_json(r: &ParetoResult) -> Vec<serde_json::Value> {
-    r.front
-        .iter()
-        .map(|d| {
-            let mut o = serde_json::json!({
-                "design": design_json(&d.design),
-                "geaf": d.geaf,
-                "volume_m3": d.volume_m3,
-            });
-            if let Some(v) = d.volume_accurate_m3 {
-                o["volume_accurate_m3"] = serde_json::json!(v);
-            }
-            o
-        })
-        .collect()
-}
-
-/// The `--json` object (and front.json).
-pub fn result_json(
-    r: &ParetoResult,
-    cmp: &PaperComparison,
-    engine: Option<serde_json::Value>,
-) -> serde_json::Value {
-    serde_json::json!({
-        "method": r.method.name(),
-        "front": front_json(r),
-        "hypervolume": r.hypervolume,
-        "search_hypervolume": r.search_hypervolume,
-        "reference_point": r.reference_point,
-        "evaluations": r.evaluations,
-        "seconds": r.seconds,
-        "rejected": r.rejected,
-        "columns": r.columns,
-        "check_columns": r.check_columns,
-        "dominates_paper_optimum": cmp.json(),
-        "history": r.history,
-        "engine": engine,
-    })
+    m
 }
 
 /// front.csv: the design table, GEAF and the volumes, one row per front design.
@@ -346,7 +239,7 @@ pub fn plot_front(
     accurate: bool,
 ) -> Result<()> {
     let room = if accurate { "V_T" } else { "V" };
-    hsm_gpu::plot::front_png(path, r, &cmp.markers(r), room)
+    hsm_gpu::plot::front_png(path, r, &markers(cmp, r), room)
         .with_context(|| format!("writing {}", path.display()))
 }
 

@@ -4,21 +4,21 @@
 // The tables print column k of several arrays at once.
 #![allow(clippy::needless_range_loop)]
 
-use super::{bad, engine_json, load_problem, num, print_json, EngineArgs};
+use super::{bad, load_problem, print_json, EngineArgs};
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use hsm_gpu::design::Problem;
 use hsm_gpu::error_groups::ErrorGroup;
 use hsm_gpu::montecarlo::region_error_matrices;
+use hsm_gpu::report::tolerance::{monte_carlo_check, report_json};
 use hsm_gpu::tolerance::allocation::AllocationSpec;
-use hsm_gpu::tolerance::check::{self, relative_standard_error};
 use hsm_gpu::tolerance::sensitivity::budget_from;
 use hsm_gpu::tolerance::tradeoff::{factors, tradeoff, TradeoffPoint};
 use hsm_gpu::tolerance::{
     allocate, contributions, Allocation, Contributions, Mode, Sensitivities, Target,
     ToleranceError, COMPONENTS, COMPONENT_UNITS,
 };
-use serde_json::{json, Map, Value};
+use serde_json::Value;
 use std::path::PathBuf;
 
 #[derive(Clone, Copy, ValueEnum, Debug, PartialEq, Eq)]
@@ -93,63 +93,6 @@ fn classify(e: ToleranceError) -> anyhow::Error {
         ToleranceError::Solver { .. } => anyhow::anyhow!(e),
         e => bad(e),
     }
-}
-
-/// group -> 6 shares (summed over chains).
-fn shares_json(c: &Contributions, mean: bool) -> Value {
-    let mut m = Map::new();
-    for g in ErrorGroup::ALL {
-        let v: Vec<f64> = (0..6)
-            .map(|k| {
-                let s = if mean { &c.mean[k] } else { &c.at_worst[k] };
-                Contributions::per_group(s, &c.sources)[g.index()]
-            })
-            .collect();
-        m.insert(g.name().into(), json!(v));
-    }
-    Value::Object(m)
-}
-
-/// group -> [chain 1..6] -> 6 shares at the worst pose.
-fn shares_per_chain_json(c: &Contributions) -> Value {
-    let mut m = Map::new();
-    for g in ErrorGroup::ALL {
-        let chains: Vec<Vec<f64>> = (0..6)
-            .map(|i| {
-                (0..6)
-                    .map(|k| {
-                        c.sources
-                            .iter()
-                            .zip(&c.at_worst[k])
-                            .filter(|(s, _)| s.group == g && s.chain == Some(i))
-                            .map(|(_, v)| *v)
-                            .sum()
-                    })
-                    .collect()
-            })
-            .collect();
-        m.insert(g.name().into(), json!(chains));
-    }
-    Value::Object(m)
-}
-
-/// group -> tolerance, or group -> 6 tolerances per chain.
-fn allocation_json(a: &Allocation, per_chain: bool) -> Value {
-    let mut m = Map::new();
-    for g in ErrorGroup::ALL {
-        let t: Vec<f64> = a
-            .sources
-            .iter()
-            .zip(&a.tolerances)
-            .filter(|(s, _)| s.group == g)
-            .map(|(_, t)| *t)
-            .collect();
-        m.insert(
-            g.name().into(),
-            if per_chain { json!(t) } else { json!(t[0]) },
-        );
-    }
-    Value::Object(m)
 }
 
 fn print_contributions(c: &Contributions, per_chain: bool) {
@@ -309,52 +252,15 @@ pub fn run(a: &ToleranceArgs) -> Result<()> {
     // the CPU (the engines take one tolerance per group).
     let mut mc: Option<(Value, [f64; 6])> = None;
     if let (Some((al, _)), true) = (&alloc, a.trials >= 2) {
-        let (three_sigma, max_abs, engine) = if a.per_chain {
-            let r = check::monte_carlo(&es, &al.sources, &al.tolerances, a.seed, a.trials);
-            (
-                r.three_sigma,
-                r.max_abs,
-                json!("cpu (per-chain Monte Carlo)"),
-            )
-        } else {
-            let sel = a.engine.select()?;
-            let t: [f64; 5] = std::array::from_fn(|g| al.tolerances[g]);
-            let q = Problem {
-                budget: budget_from(&t),
-                ..p
-            };
-            let r = sel
-                .engine
-                .montecarlo(&q, a.trials, a.seed, &|_| {})
-                .map_err(|e| anyhow::anyhow!(e))?;
-            (
-                r.three_sigma_mc,
-                r.max_abs,
-                engine_json(&sel)["name"].clone(),
-            )
-        };
-        let rse = relative_standard_error(a.trials);
-        let measured = if mode == Mode::Rss {
-            three_sigma
-        } else {
-            max_abs
-        };
-        let meets = (0..6).all(|k| match mode {
-            Mode::Rss => three_sigma[k] <= al.target.0[k] * (1.0 + 4.0 * rse),
-            Mode::Worst => max_abs[k] <= al.target.0[k],
-        });
-        mc = Some((
-            json!({
-                "trials": a.trials,
-                "seed": a.seed,
-                "engine": engine,
-                "three_sigma_mc": three_sigma,
-                "max_abs_mc": max_abs,
-                "relative_standard_error": rse,
-                "meets_target": meets,
-            }),
-            measured,
-        ));
+        mc = Some(monte_carlo_check(
+            &p,
+            &es,
+            al,
+            a.per_chain,
+            a.trials,
+            a.seed,
+            || a.engine.select(),
+        )?);
     }
 
     if let (Some(out), Some((al, curve))) = (&a.out, &alloc) {
@@ -387,53 +293,14 @@ pub fn run(a: &ToleranceArgs) -> Result<()> {
     }
 
     if a.json {
-        let mut v = json!({
-            "design": name,
-            "mode": mode.name(),
-            "per_chain": a.per_chain,
-            "contributions": shares_json(&c, false),
-            "contributions_mean": shares_json(&c, true),
-            "worst_pose": c.worst_pose,
-            "three_sigma": c.three_sigma,
-            "units": "x, y, z in um; theta_x, theta_y, theta_z in deg; tolerances in um",
-        });
-        if a.per_chain {
-            v["contributions_per_chain"] = shares_per_chain_json(&c);
-        }
-        if let Some((al, curve)) = &alloc {
-            v["target"] = json!(al.target.0);
-            v["allocation"] = allocation_json(al, a.per_chain);
-            v["cost"] = num(al.cost);
-            v["uniform_scale"] = num(al.uniform_scale);
-            v["uniform_cost"] = num(al.uniform_cost);
-            v["uniform_within_limits"] = json!(al.uniform_within_limits);
-            v["cost_reduction"] = num(al.cost_reduction);
-            v["three_sigma_allocated"] = json!(al.three_sigma);
-            v["bound_allocated"] = json!(al.achieved);
-            v["duality_gap"] = json!(al.duality_gap);
-            v["dual_residual"] = json!(al.dual_residual);
-            v["active"] = json!(al
-                .active
-                .iter()
-                .map(|c| json!({
-                    "pose": c.pose,
-                    "component": COMPONENTS[c.component],
-                    "value": c.value,
-                    "multiplier": c.multiplier,
-                }))
-                .collect::<Vec<_>>());
-            v["tradeoff"] = json!(curve
-                .iter()
-                .map(|t| json!({
-                    "factor": t.factor,
-                    "cost": t.cost,
-                    "uniform_cost": num(t.uniform_cost),
-                }))
-                .collect::<Vec<_>>());
-            if let Some((m, _)) = &mc {
-                v["monte_carlo"] = m.clone();
-            }
-        }
+        let v = report_json(
+            &name,
+            mode,
+            a.per_chain,
+            &c,
+            alloc.as_ref(),
+            mc.as_ref().map(|(m, _)| m),
+        );
         print_json(&v)
     } else {
         print_contributions(&c, a.per_chain);

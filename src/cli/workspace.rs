@@ -1,7 +1,7 @@
 //! `hsm-gpu workspace`: the constant-orientation workspace of a design (volume, z range on the
 //! axis, collision-free and accuracy-constrained volumes, status counts) and its sections.
 
-use super::{bad, engine_json, load_problem, num, print_json, EngineArgs};
+use super::{bad, engine_json, load_problem, print_json, EngineArgs};
 use anyhow::{Context, Result};
 use clap::Args;
 use hsm_gpu::plot::workspace::{section_csv, workspace_png};
@@ -154,14 +154,7 @@ pub fn run(a: &WorkspaceArgs) -> Result<()> {
         }
     }
     if a.json {
-        let mut v = serde_json::to_value(&r)?;
-        v["z_range"] = match r.z_range {
-            Some([lo, hi]) => serde_json::json!([num(lo), num(hi)]),
-            None => serde_json::Value::Null,
-        };
-        v["points_per_second"] = num(r.points_per_second());
-        v["engine"] = engine_json(&sel);
-        print_json(&v)
+        print_json(&hsm_gpu::report::workspace::json(&r, engine_json(&sel)))
     } else {
         print_text(&r);
         Ok(())

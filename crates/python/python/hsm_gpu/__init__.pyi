@@ -1,0 +1,15 @@
+from ._native import (
+    STATUS_NAMES as STATUS_NAMES,
+    Design as Design,
+    __version__ as __version__,
+    assess as assess,
+    eaf as eaf,
+    geaf as geaf,
+    montecarlo as montecarlo,
+    optimise as optimise,
+    pareto as pareto,
+    tolerance as tolerance,
+    workspace as workspace,
+)
+
+optimize = optimise

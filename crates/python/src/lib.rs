@@ -1,0 +1,620 @@
+//! The Python module `hsm_gpu._native` (re-exported by the package `hsm_gpu`): the commands of
+//! `hsm-gpu` as functions that take a [`Design`](PyDesign) and numpy arrays and return the
+//! dicts of the commands' `--json` (through [`hsm_gpu::report`], the functions the command line
+//! prints), with per-row columns as numpy arrays. Every engine call runs with the GIL released.
+//!
+//! Errors follow the command line's exit codes: what it calls bad input (exit 2) raises
+//! `ValueError` with its message, every other failure `RuntimeError`.
+
+mod convert;
+mod engines;
+mod errors;
+
+use convert::{json_to_py, py_to_json};
+use engines::{select, EngineChoice};
+use errors::{bad, message, runtime, to_py_err, Fail};
+
+// The library's paths, in one place (remapped when the library becomes a workspace of crates).
+use hsm_gpu::design::{Design, DesignValues, Problem, Var};
+use hsm_gpu::kinematics::Pose;
+use hsm_gpu::optimise::{optimise as run_optimise, Objective, OptimiseOptions};
+use hsm_gpu::pareto::{pareto as run_pareto, Method, ParetoOptions};
+use hsm_gpu::report::eaf::{eaf_batch, pose_from_row, status_names};
+use hsm_gpu::report::geaf::{assess_table, geaf as geaf_report, violation_strings};
+use hsm_gpu::report::optimise::{optimise_objective, RunError};
+use hsm_gpu::report::pareto::{result_json, PaperComparison, MAX_EVALS, MAX_POINTS};
+use hsm_gpu::report::{engine_json, montecarlo as mc_report, tolerance as tol_report};
+use hsm_gpu::room::columns::{DEFAULT_COLUMNS, MAX_COLUMNS, MIN_COLUMNS};
+use hsm_gpu::tolerance::allocation::AllocationSpec;
+use hsm_gpu::tolerance::tradeoff::{factors, tradeoff};
+use hsm_gpu::tolerance::{allocate, contributions, Mode, Sensitivities, Target, ToleranceError};
+use hsm_gpu::workspace::{self as ws, WorkspaceError, WorkspaceSpec};
+
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::path::PathBuf;
+
+/// A design and its problem (region, budget, bounds, limits, cost, task), validated as the
+/// command line validates a design file.
+#[pyclass(name = "Design", module = "hsm_gpu", frozen)]
+pub struct PyDesign {
+    problem: Problem,
+    /// The file it came from, or how it was built (names it in messages and reports).
+    origin: String,
+}
+
+impl PyDesign {
+    /// Parse a design file's table (as a JSON object) as the command line parses the file.
+    fn from_json(table: &serde_json::Value, origin: &str) -> PyResult<PyDesign> {
+        let text = toml::to_string(table).map_err(|e| {
+            bad(format!(
+                "{origin}: cannot be written as a design table: {e}"
+            ))
+        })?;
+        let problem = Problem::from_toml_str(&text, origin).map_err(to_py_err)?;
+        Ok(PyDesign {
+            problem,
+            origin: origin.to_string(),
+        })
+    }
+}
+
+#[pymethods]
+impl PyDesign {
+    /// `Design(h=..., beta=..., ...)`: the keys of a design file as keyword arguments (tables
+    /// such as `region` as dicts).
+    #[new]
+    #[pyo3(signature = (**values))]
+    fn new(values: Option<&Bound<'_, PyDict>>) -> PyResult<PyDesign> {
+        let table = match values {
+            Some(v) => py_to_json(v.as_any(), "Design")?,
+            None => serde_json::json!({}),
+        };
+        PyDesign::from_json(&table, "Design(...)")
+    }
+
+    /// Read and validate a design file (TOML).
+    #[staticmethod]
+    fn load(path: PathBuf) -> PyResult<PyDesign> {
+        let problem = Problem::load(&path).map_err(to_py_err)?;
+        Ok(PyDesign {
+            problem,
+            origin: path.display().to_string(),
+        })
+    }
+
+    /// A design from a dict with the keys of a design file.
+    #[staticmethod]
+    fn from_dict(table: &Bound<'_, PyAny>) -> PyResult<PyDesign> {
+        PyDesign::from_json(&py_to_json(table, "dict")?, "dict")
+    }
+
+    /// The design file (TOML) of this design; non-default tables are written too.
+    fn to_toml(&self) -> String {
+        self.problem.to_toml()
+    }
+
+    /// The design file's table as a dict (`Design.from_dict(d.to_dict())` gives `d` back).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let v: serde_json::Value = toml::from_str(&self.problem.to_toml())
+            .map_err(|e| runtime(format!("design table: {e}")))?;
+        json_to_py(py, &v)
+    }
+
+    /// The eight design values in file units (mm, degrees).
+    fn values<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json_to_py(py, &hsm_gpu::report::design_json(&self.problem.design))
+    }
+
+    /// Where the design came from: a file path, "dict" or "Design(...)".
+    #[getter]
+    fn origin(&self) -> &str {
+        &self.origin
+    }
+
+    #[getter]
+    fn r_a(&self) -> f64 {
+        self.problem.design.r_a
+    }
+    #[getter]
+    fn lambda_max(&self) -> f64 {
+        self.problem.design.lambda_max
+    }
+    #[getter]
+    fn h(&self) -> f64 {
+        self.problem.design.get(Var::H)
+    }
+    #[getter]
+    fn beta(&self) -> f64 {
+        self.problem.design.get(Var::Beta)
+    }
+    #[getter]
+    fn psi(&self) -> f64 {
+        self.problem.design.get(Var::Psi)
+    }
+    #[getter]
+    fn l(&self) -> f64 {
+        self.problem.design.get(Var::L)
+    }
+    #[getter]
+    fn r_b(&self) -> f64 {
+        self.problem.design.get(Var::RB)
+    }
+    #[getter]
+    fn alpha(&self) -> f64 {
+        self.problem.design.get(Var::Alpha)
+    }
+
+    fn __repr__(&self) -> String {
+        let v = DesignValues::from(&self.problem.design);
+        format!(
+            "Design(r_a={}, lambda_max={}, h={}, beta={}, psi={}, l={}, r_b={}, alpha={})",
+            v.r_a, v.lambda_max, v.h, v.beta, v.psi, v.l, v.r_b, v.alpha
+        )
+    }
+}
+
+/// The (N, 6) float64 array `name`, read in place (no copy).
+fn rows6<'py>(
+    a: &Bound<'py, PyAny>,
+    name: &str,
+    columns: &str,
+) -> PyResult<PyReadonlyArray2<'py, f64>> {
+    let arr: PyReadonlyArray2<'py, f64> = a.extract().map_err(|_| {
+        let got = a
+            .getattr("dtype")
+            .map(|d| format!("an array of dtype {d}"))
+            .unwrap_or_else(|_| a.get_type().to_string());
+        bad(format!(
+            "{name}: expected a float64 numpy array of shape (N, 6) with columns {columns}, got {got}"
+        ))
+    })?;
+    let shape = arr.shape();
+    if shape[1] != 6 {
+        return Err(bad(format!(
+            "{name}: expected shape (N, 6) with columns {columns}, got ({}, {})",
+            shape[0], shape[1]
+        )));
+    }
+    Ok(arr)
+}
+
+/// EAF of `design` at every row of `poses` (N, 6): x, y, z (mm), theta, psi, phi (degrees).
+#[pyfunction]
+#[pyo3(signature = (design, poses, backend = "auto", precision = "f32"))]
+fn eaf<'py>(
+    py: Python<'py>,
+    design: PyRef<'py, PyDesign>,
+    poses: &Bound<'py, PyAny>,
+    backend: &str,
+    precision: &str,
+) -> PyResult<Bound<'py, PyDict>> {
+    let rows = rows6(poses, "poses", "x, y, z, theta, psi, phi")?;
+    let sel = select(EngineChoice::parse(backend, precision)?)?;
+    let view = rows.as_array();
+    let d = design.problem.design;
+    let c = py.detach(|| {
+        let poses: Vec<Pose> = view
+            .outer_iter()
+            .enumerate()
+            .map(|(i, r)| pose_from_row([r[0], r[1], r[2], r[3], r[4], r[5]], "poses", i))
+            .collect::<Result<_, _>>()
+            .map_err(to_py_err)?;
+        eaf_batch(sel.engine.as_ref(), &d, &poses).map_err(to_py_err)
+    })?;
+    let n = c.eaf.len();
+    let out = PyDict::new(py);
+    out.set_item("eaf", c.eaf.into_pyarray(py))?;
+    out.set_item("status", c.status.into_pyarray(py))?;
+    out.set_item("reachable", c.reachable.into_pyarray(py))?;
+    out.set_item("in_stroke", c.in_stroke.into_pyarray(py))?;
+    let lambda = Array2::from_shape_vec((n, 6), c.lambda).expect("six per pose");
+    out.set_item("lambda", lambda.into_pyarray(py))?;
+    out.set_item("status_names", status_names().to_vec())?;
+    out.set_item("engine", json_to_py(py, &engine_json(&sel))?)?;
+    Ok(out)
+}
+
+/// GEAF and the constraint report of `design` (the keys of `geaf --json`).
+#[pyfunction]
+#[pyo3(signature = (design, backend = "auto", precision = "f32"))]
+fn geaf<'py>(
+    py: Python<'py>,
+    design: PyRef<'py, PyDesign>,
+    backend: &str,
+    precision: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    let sel = select(EngineChoice::parse(backend, precision)?)?;
+    let p = &design.problem;
+    let v = py.detach(|| {
+        geaf_report(sel.engine.as_ref(), p)
+            .map(|r| r.json(p, engine_json(&sel)))
+            .map_err(to_py_err)
+    })?;
+    json_to_py(py, &v)
+}
+
+/// GEAF and constraints of every row of `designs` (M, 6): h, beta, psi, l, r_b, alpha (mm,
+/// degrees), with `design`'s r_a, lambda_max, region, bounds and limits (`geaf --designs`).
+#[pyfunction]
+#[pyo3(signature = (design, designs, backend = "auto", precision = "f32"))]
+fn assess<'py>(
+    py: Python<'py>,
+    design: PyRef<'py, PyDesign>,
+    designs: &Bound<'py, PyAny>,
+    backend: &str,
+    precision: &str,
+) -> PyResult<Bound<'py, PyDict>> {
+    let rows = rows6(designs, "designs", "h, beta, psi, l, r_b, alpha")?;
+    let sel = select(EngineChoice::parse(backend, precision)?)?;
+    let view = rows.as_array();
+    let base = &design.problem;
+    let results = py.detach(|| {
+        let ds: Vec<Design> = view
+            .outer_iter()
+            .map(|r| {
+                let b = &base.design;
+                Design::from_degrees(b.r_a, b.lambda_max, r[0], r[1], r[2], r[3], r[4], r[5])
+            })
+            .collect();
+        assess_table(sel.engine.as_ref(), base, &ds).map_err(to_py_err)
+    })?;
+    let (mut g, mut feasible, mut violations) = (Vec::new(), Vec::new(), Vec::new());
+    for r in &results {
+        match r {
+            Ok(a) => {
+                g.push(a.geaf_value().unwrap_or(f64::NAN));
+                feasible.push(a.feasible());
+                violations.push(violation_strings(a));
+            }
+            Err(e) => {
+                g.push(f64::NAN);
+                feasible.push(false);
+                violations.push(vec![format!("invalid design: {e}")]);
+            }
+        }
+    }
+    let out = PyDict::new(py);
+    out.set_item("geaf", g.into_pyarray(py))?;
+    out.set_item("feasible", feasible.into_pyarray(py))?;
+    out.set_item("violations", violations)?;
+    out.set_item("engine", json_to_py(py, &engine_json(&sel))?)?;
+    Ok(out)
+}
+
+/// Monte Carlo error propagation beside the analytic 3 sigma (`montecarlo --json`); with
+/// `exact=True` also through the exact kinematics, every error times `scale`.
+#[pyfunction]
+#[pyo3(signature = (design, trials = 5000, seed = 1, exact = false, scale = 1.0, backend = "auto", precision = "f32"))]
+#[allow(clippy::too_many_arguments)]
+fn montecarlo<'py>(
+    py: Python<'py>,
+    design: PyRef<'py, PyDesign>,
+    trials: u64,
+    seed: u64,
+    exact: bool,
+    scale: f64,
+    backend: &str,
+    precision: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    let p = &design.problem;
+    p.check_montecarlo_memory().map_err(to_py_err)?;
+    if trials < 2 {
+        return Err(bad(format!("trials must be at least 2, got {trials}")));
+    }
+    if !(scale.is_finite() && scale >= 0.0) {
+        return Err(bad(format!(
+            "scale must be finite and non-negative, got {scale}"
+        )));
+    }
+    let sel = select(EngineChoice::parse(backend, precision)?)?;
+    let v = py.detach(|| {
+        let e = sel.engine.as_ref();
+        if exact {
+            e.montecarlo_exact(p, trials, seed, scale, &|_| {})
+                .map(|r| mc_report::exact_json(&r, engine_json(&sel)))
+        } else {
+            e.montecarlo(p, trials, seed, &|_| {})
+                .map(|r| mc_report::json(&r, engine_json(&sel)))
+        }
+        .map_err(to_py_err)
+    })?;
+    json_to_py(py, &v)
+}
+
+/// The six 3 sigma targets x, y, z (um), theta_x, theta_y, theta_z (deg).
+fn target_of(t: Vec<f64>) -> PyResult<Target> {
+    let v: [f64; 6] = t.try_into().map_err(|t: Vec<f64>| {
+        bad(format!(
+            "target needs 6 numbers x,y,z,theta_x,theta_y,theta_z (um, deg), got {}",
+            t.len()
+        ))
+    })?;
+    Target::new(v).map_err(|e| bad(message(&e)))
+}
+
+fn mode_of(mode: &str) -> PyResult<Mode> {
+    match mode {
+        "rss" => Ok(Mode::Rss),
+        "worst" => Ok(Mode::Worst),
+        m => Err(bad(format!("mode: expected rss or worst, got `{m}`"))),
+    }
+}
+
+/// Minimise GEAF (or the tolerance cost of `target`) from `design` (default: the paper's
+/// initial design), as `optimise --json`.
+#[pyfunction]
+#[pyo3(signature = (design = None, seed = 1, max_evals = 40000, restarts = 1, objective = "geaf", target = None, mode = "rss", min_volume = None, backend = "auto", precision = "f32"))]
+#[allow(clippy::too_many_arguments)]
+fn optimise<'py>(
+    py: Python<'py>,
+    design: Option<PyRef<'py, PyDesign>>,
+    seed: u64,
+    max_evals: usize,
+    restarts: usize,
+    objective: &str,
+    target: Option<Vec<f64>>,
+    mode: &str,
+    min_volume: Option<f64>,
+    backend: &str,
+    precision: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    let start = design
+        .map(|d| d.problem)
+        .unwrap_or_else(|| Problem::new(Design::paper_initial()));
+    if max_evals == 0 {
+        return Err(bad("max_evals: must be at least 1"));
+    }
+    let objective = match (objective, target) {
+        ("geaf", None) => Objective::Geaf,
+        ("geaf", Some(_)) => return Err(bad("target: only with objective=\"tolerance-cost\"")),
+        ("tolerance-cost", Some(t)) => Objective::ToleranceCost {
+            target: target_of(t)?,
+            mode: mode_of(mode)?,
+        },
+        ("tolerance-cost", None) => return Err(bad("objective=\"tolerance-cost\" needs a target")),
+        (o, _) => {
+            return Err(bad(format!(
+                "objective: expected geaf or tolerance-cost, got `{o}`"
+            )))
+        }
+    };
+    if let Some(v) = min_volume {
+        let max = hsm_gpu::report::optimise::MAX_MIN_VOLUME_M3;
+        if !(v.is_finite() && v > 0.0 && v <= max) {
+            return Err(bad(format!(
+                "min_volume: must be a positive volume in m^3, at most {max:e}, got {v}"
+            )));
+        }
+    }
+    let opts = OptimiseOptions {
+        objective,
+        seed,
+        max_evals,
+        restarts,
+        min_volume_m3: min_volume,
+        ..OptimiseOptions::default()
+    };
+    let sel = select(EngineChoice::parse(backend, precision)?)?;
+    let polish = hsm_gpu::fast::FastEngine::new();
+    let v = py.detach(|| {
+        let (run, ()) = optimise_objective(&start, &opts, |p, o| {
+            run_optimise(p, sel.engine.as_ref(), &polish, o, |_| {}).map(|r| (r, ()))
+        })
+        .map_err(|e| match e {
+            RunError::Search(e) => runtime(message(&e)),
+            RunError::Allocation(e) => runtime(format!(
+                "allocating tolerances at the GEAF optimum: {}",
+                message(&e)
+            )),
+        })?;
+        Ok::<_, PyErr>(run.json(&start, &objective, min_volume, engine_json(&sel)))
+    })?;
+    json_to_py(py, &v)
+}
+
+/// The constant-orientation workspace of `design` (`workspace --json`).
+#[pyfunction]
+#[pyo3(signature = (design, grid = ws::DEFAULT_GRID, orientation = [0.0, 0.0, 0.0], max_error = None, backend = "auto", precision = "f32"))]
+fn workspace<'py>(
+    py: Python<'py>,
+    design: PyRef<'py, PyDesign>,
+    grid: usize,
+    orientation: [f64; 3],
+    max_error: Option<f64>,
+    backend: &str,
+    precision: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    let p = &design.problem;
+    let spec = WorkspaceSpec {
+        grid,
+        orientation_deg: orientation,
+        max_error_um: max_error,
+        link_clearance: p.limits.link_clearance,
+        ..Default::default()
+    };
+    spec.validate().map_err(|e| {
+        let name = match e {
+            WorkspaceError::Grid(_) => "grid",
+            WorkspaceError::Orientation(_) => "orientation",
+            WorkspaceError::MaxError(_) => "max_error",
+            _ => "design",
+        };
+        bad(format!("{name}: {e}"))
+    })?;
+    let sel = select(EngineChoice::parse(backend, precision)?)?;
+    let v = py.detach(|| match ws::compute(sel.engine.as_ref(), p, &spec) {
+        Ok(r) => Ok(hsm_gpu::report::workspace::json(&r, engine_json(&sel))),
+        Err(WorkspaceError::Engine(e)) => Err(runtime(format!(
+            "workspace evaluation failed: {}",
+            message(&e)
+        ))),
+        Err(e) => Err(bad(message(&e))),
+    })?;
+    json_to_py(py, &v)
+}
+
+/// Bad input for errors the user can fix; runtime failure otherwise (as the command line).
+fn tolerance_err(e: ToleranceError) -> PyErr {
+    match e {
+        ToleranceError::Solver { .. } => runtime(message(&e)),
+        e => bad(message(&e)),
+    }
+}
+
+/// The error groups' contributions and, with `target`, the cost-optimal tolerances checked by
+/// a Monte Carlo of `trials` (0: no check), as `tolerance --json`.
+#[pyfunction]
+#[pyo3(signature = (design, target = None, mode = "rss", per_chain = false, trials = 5000, seed = 1, backend = "auto", precision = "f32"))]
+#[allow(clippy::too_many_arguments)]
+fn tolerance<'py>(
+    py: Python<'py>,
+    design: PyRef<'py, PyDesign>,
+    target: Option<Vec<f64>>,
+    mode: &str,
+    per_chain: bool,
+    trials: u64,
+    seed: u64,
+    backend: &str,
+    precision: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    let p = &design.problem;
+    let target = target.map(target_of).transpose()?;
+    let mode = mode_of(mode)?;
+    let choice = EngineChoice::parse(backend, precision)?;
+    let name = design.origin.clone();
+    let v = py.detach(|| {
+        let es = hsm_gpu::montecarlo::region_error_matrices(p).map_err(|e| bad(message(&e)))?;
+        let sens = Sensitivities::from_error_matrices(&es, per_chain);
+        let c = contributions(&sens, &p.budget);
+        let mut alloc = None;
+        if let Some(target) = target {
+            let spec = AllocationSpec::of_problem(p, &sens, target, mode);
+            let al = allocate(&sens, &spec).map_err(tolerance_err)?;
+            let curve = tradeoff(&sens, &spec, &factors(13)).map_err(tolerance_err)?;
+            alloc = Some((al, curve));
+        }
+        let mut mc = None;
+        if let (Some((al, _)), true) = (&alloc, trials >= 2) {
+            let check = tol_report::monte_carlo_check(p, &es, al, per_chain, trials, seed, || {
+                select(choice).map_err(Fail)
+            });
+            mc = Some(check.map_err(|Fail(e)| e)?);
+        }
+        Ok::<_, PyErr>(tol_report::report_json(
+            &name,
+            mode,
+            per_chain,
+            &c,
+            alloc.as_ref(),
+            mc.as_ref().map(|(m, _)| m),
+        ))
+    })?;
+    json_to_py(py, &v)
+}
+
+/// The front of GEAF against the collision-free workspace volume (`pareto --json`) from
+/// `design` (default: the paper's initial design); `max_error` (x, y, z in um) makes the room
+/// the accuracy-constrained volume.
+#[pyfunction]
+#[pyo3(signature = (design = None, max_error = None, points = 40, evals = 10000, seed = 1, method = "hybrid", columns = DEFAULT_COLUMNS, backend = "auto", precision = "f32"))]
+#[allow(clippy::too_many_arguments)]
+fn pareto<'py>(
+    py: Python<'py>,
+    design: Option<PyRef<'py, PyDesign>>,
+    max_error: Option<Vec<f64>>,
+    points: usize,
+    evals: usize,
+    seed: u64,
+    method: &str,
+    columns: usize,
+    backend: &str,
+    precision: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    let start = design
+        .map(|d| d.problem)
+        .unwrap_or_else(|| Problem::new(Design::paper_initial()));
+    if !(1..=MAX_EVALS).contains(&evals) {
+        return Err(bad(format!(
+            "evals: must be in [1, {MAX_EVALS}], got {evals}"
+        )));
+    }
+    if !(2..=MAX_POINTS).contains(&points) {
+        return Err(bad(format!(
+            "points: must be in [2, {MAX_POINTS}], got {points}"
+        )));
+    }
+    let (lo, hi) = (MIN_COLUMNS, MAX_COLUMNS / 4);
+    if !(lo..=hi).contains(&columns) {
+        return Err(bad(format!(
+            "columns: must be in [{lo}, {hi}], got {columns}"
+        )));
+    }
+    let max_error_um = match max_error {
+        None => None,
+        Some(v) => {
+            let v: [f64; 3] = v.try_into().map_err(|v: Vec<f64>| {
+                bad(format!(
+                    "max_error needs 3 numbers x,y,z (um), got {}",
+                    v.len()
+                ))
+            })?;
+            for (k, x) in v.iter().enumerate() {
+                if !(x.is_finite() && *x > 0.0 && *x <= 1e6) {
+                    return Err(bad(format!(
+                        "max_error: {} = {x} must be a positive number of um, at most 1e6",
+                        ["x", "y", "z"][k]
+                    )));
+                }
+            }
+            Some(v)
+        }
+    };
+    let method = match method {
+        "hybrid" => Method::Hybrid,
+        "eps-cmaes" => Method::EpsilonCmaes,
+        "nsga2" => Method::Nsga2,
+        m => {
+            return Err(bad(format!(
+                "method: expected hybrid, eps-cmaes or nsga2, got `{m}`"
+            )))
+        }
+    };
+    let opts = ParetoOptions {
+        method,
+        evals,
+        points,
+        seed,
+        max_error_um,
+        columns,
+        check_columns: 4 * columns,
+    };
+    let sel = select(EngineChoice::parse(backend, precision)?)?;
+    let v = py.detach(|| {
+        let r = run_pareto(&start, sel.engine.as_ref(), &opts, |_| {})
+            .map_err(|e| runtime(message(&e)))?;
+        let cmp = PaperComparison::of(&start, &r, opts.max_error_um);
+        Ok::<_, PyErr>(result_json(&r, &cmp, Some(engine_json(&sel))))
+    })?;
+    json_to_py(py, &v)
+}
+
+/// The native module; the package `hsm_gpu` re-exports it.
+#[pymodule]
+#[pyo3(name = "_native")]
+fn hsm_gpu_native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyDesign>()?;
+    m.add_function(wrap_pyfunction!(eaf, m)?)?;
+    m.add_function(wrap_pyfunction!(geaf, m)?)?;
+    m.add_function(wrap_pyfunction!(assess, m)?)?;
+    m.add_function(wrap_pyfunction!(montecarlo, m)?)?;
+    m.add_function(wrap_pyfunction!(optimise, m)?)?;
+    m.add_function(wrap_pyfunction!(workspace, m)?)?;
+    m.add_function(wrap_pyfunction!(tolerance, m)?)?;
+    m.add_function(wrap_pyfunction!(pareto, m)?)?;
+    m.add("STATUS_NAMES", status_names().to_vec())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}
