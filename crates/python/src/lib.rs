@@ -66,7 +66,7 @@ impl PyDesign {
     /// `Design(h=..., beta=..., ...)`: the keys of a design file as keyword arguments (tables
     /// such as `region` as dicts).
     #[new]
-    #[pyo3(signature = (**values))]
+    #[pyo3(signature = (**values), text_signature = "(**values)")]
     fn new(values: Option<&Bound<'_, PyDict>>) -> PyResult<PyDesign> {
         let table = match values {
             Some(v) => py_to_json(v.as_any(), "Design")?,
@@ -416,21 +416,22 @@ fn optimise<'py>(
 }
 
 /// The constant-orientation workspace of `design` (`workspace --json`).
+/// `grid` None: the CLI's default (128); `orientation` None: (0, 0, 0).
 #[pyfunction]
-#[pyo3(signature = (design, grid = ws::DEFAULT_GRID, orientation = [0.0, 0.0, 0.0], max_error = None, backend = "auto", precision = "f32"))]
+#[pyo3(signature = (design, grid = None, orientation = None, max_error = None, backend = "auto", precision = "f32"))]
 fn workspace<'py>(
     py: Python<'py>,
     design: PyRef<'py, PyDesign>,
-    grid: usize,
-    orientation: [f64; 3],
+    grid: Option<usize>,
+    orientation: Option<[f64; 3]>,
     max_error: Option<f64>,
     backend: &str,
     precision: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
     let p = &design.problem;
     let spec = WorkspaceSpec {
-        grid,
-        orientation_deg: orientation,
+        grid: grid.unwrap_or(ws::DEFAULT_GRID),
+        orientation_deg: orientation.unwrap_or([0.0; 3]),
         max_error_um: max_error,
         link_clearance: p.limits.link_clearance,
         ..Default::default()
@@ -517,9 +518,9 @@ fn tolerance<'py>(
 
 /// The front of GEAF against the collision-free workspace volume (`pareto --json`) from
 /// `design` (default: the paper's initial design); `max_error` (x, y, z in um) makes the room
-/// the accuracy-constrained volume.
+/// the accuracy-constrained volume; `columns` None: the CLI's default (32).
 #[pyfunction]
-#[pyo3(signature = (design = None, max_error = None, points = 40, evals = 10000, seed = 1, method = "hybrid", columns = DEFAULT_COLUMNS, backend = "auto", precision = "f32"))]
+#[pyo3(signature = (design = None, max_error = None, points = 40, evals = 10000, seed = 1, method = "hybrid", columns = None, backend = "auto", precision = "f32"))]
 #[allow(clippy::too_many_arguments)]
 fn pareto<'py>(
     py: Python<'py>,
@@ -529,7 +530,7 @@ fn pareto<'py>(
     evals: usize,
     seed: u64,
     method: &str,
-    columns: usize,
+    columns: Option<usize>,
     backend: &str,
     precision: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
@@ -546,6 +547,7 @@ fn pareto<'py>(
             "points: must be in [2, {MAX_POINTS}], got {points}"
         )));
     }
+    let columns = columns.unwrap_or(DEFAULT_COLUMNS);
     let (lo, hi) = (MIN_COLUMNS, MAX_COLUMNS / 4);
     if !(lo..=hi).contains(&columns) {
         return Err(bad(format!(

@@ -13,3 +13,18 @@ from ._native import (
 )
 
 optimize = optimise
+
+__all__ = [
+    "STATUS_NAMES",
+    "Design",
+    "__version__",
+    "assess",
+    "eaf",
+    "geaf",
+    "montecarlo",
+    "optimise",
+    "optimize",
+    "pareto",
+    "tolerance",
+    "workspace",
+]

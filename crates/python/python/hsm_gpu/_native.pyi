@@ -1,24 +1,39 @@
 """Type stubs of the native module hsm_gpu._native (see the package docstring)."""
 
 from os import PathLike
-from typing import Any, Dict, List, Literal, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, List, Literal, Mapping, Optional, Sequence, Tuple, Union, final
 
 import numpy as np
 import numpy.typing as npt
 
-Backend = Literal["auto", "gpu", "cpu", "reference"]
-Precision = Literal["f32", "f64"]
-Mode = Literal["rss", "worst"]
+__all__ = [
+    "STATUS_NAMES",
+    "Design",
+    "__version__",
+    "assess",
+    "eaf",
+    "geaf",
+    "montecarlo",
+    "optimise",
+    "pareto",
+    "tolerance",
+    "workspace",
+]
+
+_Backend = Literal["auto", "gpu", "cpu", "reference"]
+_Precision = Literal["f32", "f64"]
+_Mode = Literal["rss", "worst"]
 
 __version__: str
 #: The names of the status codes of ``eaf(...)["status"]``, by code.
 STATUS_NAMES: List[str]
 
+@final
 class Design:
     """A design and its problem (region, budget, bounds, limits, cost, task), validated as
     the command line validates a design file."""
 
-    def __init__(self, **values: Any) -> None:
+    def __new__(cls, **values: Any) -> "Design":
         """The keys of a design file as keyword arguments (tables such as ``region`` as dicts)."""
     @staticmethod
     def load(path: Union[str, "PathLike[str]"]) -> "Design":
@@ -52,8 +67,8 @@ class Design:
 def eaf(
     design: Design,
     poses: npt.NDArray[np.float64],
-    backend: Backend = "auto",
-    precision: Precision = "f32",
+    backend: _Backend = "auto",
+    precision: _Precision = "f32",
 ) -> Dict[str, Any]:
     """EAF at every row of ``poses`` (N, 6): x, y, z (mm), theta, psi, phi (deg).
 
@@ -61,14 +76,14 @@ def eaf(
     (codes into ``STATUS_NAMES``), ``reachable`` and ``in_stroke`` (N,) bool, ``lambda``
     (N, 6) float64 (mm, NaN where unreachable), ``status_names`` and ``engine``."""
 
-def geaf(design: Design, backend: Backend = "auto", precision: Precision = "f32") -> Dict[str, Any]:
+def geaf(design: Design, backend: _Backend = "auto", precision: _Precision = "f32") -> Dict[str, Any]:
     """As ``hsm-gpu geaf --json``: geaf, feasible, violations, poses, z_limits, task, engine."""
 
 def assess(
     design: Design,
     designs: npt.NDArray[np.float64],
-    backend: Backend = "auto",
-    precision: Precision = "f32",
+    backend: _Backend = "auto",
+    precision: _Precision = "f32",
 ) -> Dict[str, Any]:
     """GEAF and constraints of every row of ``designs`` (M, 6): h, beta, psi, l, r_b, alpha.
 
@@ -81,8 +96,8 @@ def montecarlo(
     seed: int = 1,
     exact: bool = False,
     scale: float = 1.0,
-    backend: Backend = "auto",
-    precision: Precision = "f32",
+    backend: _Backend = "auto",
+    precision: _Precision = "f32",
 ) -> Dict[str, Any]:
     """As ``hsm-gpu montecarlo --json``: trials, seed, three_sigma_mc, three_sigma_analytic."""
 
@@ -93,32 +108,33 @@ def optimise(
     restarts: int = 1,
     objective: Literal["geaf", "tolerance-cost"] = "geaf",
     target: Optional[Sequence[float]] = None,
-    mode: Mode = "rss",
+    mode: _Mode = "rss",
     min_volume: Optional[float] = None,
-    backend: Backend = "auto",
-    precision: Precision = "f32",
+    backend: _Backend = "auto",
+    precision: _Precision = "f32",
 ) -> Dict[str, Any]:
     """As ``hsm-gpu optimise --json``: best (a design table), geaf, feasible, evaluations."""
 
 def workspace(
     design: Design,
-    grid: int = 128,
-    orientation: Tuple[float, float, float] = (0.0, 0.0, 0.0),
+    grid: Optional[int] = None,
+    orientation: Optional[Tuple[float, float, float]] = None,
     max_error: Optional[float] = None,
-    backend: Backend = "auto",
-    precision: Precision = "f32",
+    backend: _Backend = "auto",
+    precision: _Precision = "f32",
 ) -> Dict[str, Any]:
-    """As ``hsm-gpu workspace --json``: volume_mm3, volume_collision_free_mm3, z_range."""
+    """As ``hsm-gpu workspace --json``: volume_mm3, volume_collision_free_mm3, z_range.
+    ``grid`` None: the CLI's default (128); ``orientation`` None: (0, 0, 0) degrees."""
 
 def tolerance(
     design: Design,
     target: Optional[Sequence[float]] = None,
-    mode: Mode = "rss",
+    mode: _Mode = "rss",
     per_chain: bool = False,
     trials: int = 5000,
     seed: int = 1,
-    backend: Backend = "auto",
-    precision: Precision = "f32",
+    backend: _Backend = "auto",
+    precision: _Precision = "f32",
 ) -> Dict[str, Any]:
     """As ``hsm-gpu tolerance --json``: contributions, three_sigma and, with a target,
     allocation, cost, uniform_cost, cost_reduction."""
@@ -130,8 +146,9 @@ def pareto(
     evals: int = 10000,
     seed: int = 1,
     method: Literal["hybrid", "eps-cmaes", "nsga2"] = "hybrid",
-    columns: int = 32,
-    backend: Backend = "auto",
-    precision: Precision = "f32",
+    columns: Optional[int] = None,
+    backend: _Backend = "auto",
+    precision: _Precision = "f32",
 ) -> Dict[str, Any]:
-    """As ``hsm-gpu pareto --json``: front, hypervolume, reference_point, evaluations."""
+    """As ``hsm-gpu pareto --json``: front, hypervolume, reference_point, evaluations.
+    ``columns`` None: the CLI's default (32)."""
