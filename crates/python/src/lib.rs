@@ -285,9 +285,10 @@ fn assess<'py>(
 }
 
 /// Monte Carlo error propagation beside the analytic 3 sigma (`montecarlo --json`); with
-/// `exact=True` also through the exact kinematics, every error times `scale`.
+/// `exact=True` also through the exact kinematics, every error times `scale`; with `scales`
+/// the linearity table (one exact run per scale, `--scales`).
 #[pyfunction]
-#[pyo3(signature = (design, trials = 5000, seed = 1, exact = false, scale = 1.0, backend = "auto", precision = "f32"))]
+#[pyo3(signature = (design, trials = 5000, seed = 1, exact = false, scale = 1.0, scales = None, backend = "auto", precision = "f32"))]
 #[allow(clippy::too_many_arguments)]
 fn montecarlo<'py>(
     py: Python<'py>,
@@ -296,6 +297,7 @@ fn montecarlo<'py>(
     seed: u64,
     exact: bool,
     scale: f64,
+    scales: Option<Vec<f64>>,
     backend: &str,
     precision: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
@@ -304,15 +306,26 @@ fn montecarlo<'py>(
     if trials < 2 {
         return Err(bad(format!("trials must be at least 2, got {trials}")));
     }
-    if !(scale.is_finite() && scale >= 0.0) {
-        return Err(bad(format!(
-            "scale must be finite and non-negative, got {scale}"
-        )));
+    if scales.is_some() && scale != 1.0 {
+        return Err(bad("scales: not with scale (give one of the two)"));
+    }
+    for s in scales.iter().flatten().chain([&scale]) {
+        if !(s.is_finite() && *s >= 0.0) {
+            return Err(bad(format!(
+                "scale/scales must be finite and non-negative, got {s}"
+            )));
+        }
     }
     let sel = select(EngineChoice::parse(backend, precision)?)?;
     let v = py.detach(|| {
         let e = sel.engine.as_ref();
-        if exact {
+        if let Some(scales) = &scales {
+            scales
+                .iter()
+                .map(|s| e.montecarlo_exact(p, trials, seed, *s, &|_| {}))
+                .collect::<Result<Vec<_>, _>>()
+                .map(|r| mc_report::linearity_json(trials, seed, &r, engine_json(&sel)))
+        } else if exact {
             e.montecarlo_exact(p, trials, seed, scale, &|_| {})
                 .map(|r| mc_report::exact_json(&r, engine_json(&sel)))
         } else {

@@ -129,6 +129,12 @@ def test_workspace(name):
     assert_same(got, want)
 
 
+def test_montecarlo_linearity_table():
+    got = hsm.montecarlo(hsm.Design.load(PAPER["initial"]), trials=100, seed=5, scales=[1.0, 30.0], backend="cpu")
+    want = cli_json("montecarlo", "--design", str(PAPER["initial"]), "--trials", "100", "--seed", "5", "--scales", "1,30", *CPU)
+    assert_same(got, want)
+
+
 @pytest.mark.parametrize("per_chain", [False, True])
 def test_tolerance(per_chain):
     path = str(PAPER["optimum"])

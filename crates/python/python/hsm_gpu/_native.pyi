@@ -96,10 +96,13 @@ def montecarlo(
     seed: int = 1,
     exact: bool = False,
     scale: float = 1.0,
+    scales: Optional[Sequence[float]] = None,
     backend: _Backend = "auto",
     precision: _Precision = "f32",
 ) -> Dict[str, Any]:
-    """As ``hsm-gpu montecarlo --json``: trials, seed, three_sigma_mc, three_sigma_analytic."""
+    """As ``hsm-gpu montecarlo --json``: trials, seed, three_sigma_mc, three_sigma_analytic;
+    with ``exact=True`` (``--exact --scale``) also three_sigma_exact, linearisation_error; with
+    ``scales`` (``--scales``) one exact report per scale under ``scales``."""
 
 def optimise(
     design: Optional[Design] = None,
