@@ -16,6 +16,7 @@ use errors::{bad, message, runtime, to_py_err, Fail};
 
 // The library's paths, in one place (remapped when the library becomes a workspace of crates).
 use hsm_gpu::design::{Design, DesignValues, Problem, Var};
+use hsm_gpu::error::DesignError;
 use hsm_gpu::kinematics::Pose;
 use hsm_gpu::optimise::{optimise as run_optimise, Objective, OptimiseOptions};
 use hsm_gpu::pareto::{pareto as run_pareto, Method, ParetoOptions};
@@ -53,12 +54,43 @@ impl PyDesign {
                 "{origin}: cannot be written as a design table: {e}"
             ))
         })?;
-        let problem = Problem::from_toml_str(&text, origin).map_err(to_py_err)?;
+        let problem = Problem::from_toml_str(&text, origin).map_err(|e| match e {
+            // The TOML text is ours, not the caller's: the parser's message without the line
+            // it quotes.
+            DesignError::Parse { file, error } => match field_at(&text, error.span()) {
+                Some(f) => bad(format!("{file}: field `{f}`: {}", error.message())),
+                None => bad(format!("{file}: {}", error.message())),
+            },
+            e => to_py_err(e),
+        })?;
         Ok(PyDesign {
             problem,
             origin: origin.to_string(),
         })
     }
+}
+
+/// The key (with its table, `region.levels`) whose value `span` of `text` points into: what a
+/// parse error is about.
+fn field_at(text: &str, span: Option<std::ops::Range<usize>>) -> Option<String> {
+    let at = span?.start.min(text.len());
+    let start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+    let line = text[start..].lines().next()?;
+    let (key, _) = line.split_once('=')?;
+    // A missing field points at its table, not into a value.
+    if at - start <= key.len() {
+        return None;
+    }
+    let table = text[..start]
+        .lines()
+        .rev()
+        .find(|l| l.starts_with('['))
+        .map(|l| l.trim_matches(|c| c == '[' || c == ']').to_string());
+    let key = key.trim().trim_matches('"');
+    Some(match table {
+        Some(t) => format!("{t}.{key}"),
+        None => key.to_string(),
+    })
 }
 
 #[pymethods]

@@ -52,8 +52,19 @@ def test_bad_values_raise_value_error_naming_the_field(override, words):
 def test_a_missing_field_is_named():
     values = dict(PAPER_INITIAL)
     del values["psi"]
-    with pytest.raises(ValueError, match="psi"):
+    with pytest.raises(ValueError, match=r"^dict: missing field `psi`$"):
         hsm.Design.from_dict(values)
+    with pytest.raises(ValueError, match=r"^Design\(\.\.\.\): unknown field `bogus`"):
+        hsm.Design(**PAPER_INITIAL, bogus=1.0)
+
+
+def test_a_value_of_the_wrong_type_is_named():
+    with pytest.raises(ValueError, match=r"field `h`: invalid type: string \"wide\", expected f64"):
+        hsm.Design(**{**PAPER_INITIAL, "h": "wide"})
+    with pytest.raises(ValueError, match=r"field `region.levels`: invalid type"):
+        hsm.Design(**PAPER_INITIAL, region={"levels": "three"})
+    with pytest.raises(ValueError, match="not a finite number"):
+        hsm.Design(**{**PAPER_INITIAL, "l": float("nan")})
 
 
 def test_the_message_is_the_clis(tmp_path):
