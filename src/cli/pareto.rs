@@ -7,7 +7,7 @@ use hsm_gpu::design::{Design, Problem, Var};
 use hsm_gpu::pareto::{pareto, Method, ParetoOptions, ParetoResult};
 use std::path::{Path, PathBuf};
 
-pub use hsm_gpu::report::pareto::{MAX_EVALS, MAX_POINTS};
+use hsm_gpu::report::pareto::{check_max_error, check_search};
 
 #[derive(Clone, Copy, ValueEnum, Debug, PartialEq, Eq)]
 pub enum MethodArg {
@@ -67,12 +67,7 @@ pub fn parse_max_error(s: &str) -> Result<[f64; 3]> {
         v[k] = p
             .parse()
             .map_err(|_| bad(format!("--max-error: {name} = `{p}` is not a number")))?;
-        if !(v[k].is_finite() && v[k] > 0.0 && v[k] <= 1e6) {
-            return Err(bad(format!(
-                "--max-error: {name} = {} must be a positive number of um, at most 1e6",
-                v[k]
-            )));
-        }
+        check_max_error(name, v[k]).map_err(|e| bad(format!("--max-error: {e}")))?;
     }
     Ok(v)
 }
@@ -155,28 +150,8 @@ pub fn run_search(
 }
 
 pub fn options(a: &ParetoArgs) -> Result<ParetoOptions> {
-    if !(1..=MAX_EVALS).contains(&a.evals) {
-        return Err(bad(format!(
-            "--evals: must be in [1, {MAX_EVALS}], got {}",
-            a.evals
-        )));
-    }
-    if !(2..=MAX_POINTS).contains(&a.points) {
-        return Err(bad(format!(
-            "--points: must be in [2, {MAX_POINTS}], got {}",
-            a.points
-        )));
-    }
-    let (lo, hi) = (
-        hsm_gpu::room::columns::MIN_COLUMNS,
-        hsm_gpu::room::columns::MAX_COLUMNS / 4,
-    );
-    if !(lo..=hi).contains(&a.columns) {
-        return Err(bad(format!(
-            "--columns: must be in [{lo}, {hi}], got {}",
-            a.columns
-        )));
-    }
+    check_search(a.evals, a.points, a.columns)
+        .map_err(|(option, why)| bad(format!("--{option}: {why}")))?;
     Ok(ParetoOptions {
         method: match a.method {
             MethodArg::Hybrid => Method::Hybrid,

@@ -9,14 +9,11 @@ use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use hsm_gpu::design::Problem;
 use hsm_gpu::error_groups::ErrorGroup;
-use hsm_gpu::montecarlo::region_error_matrices;
-use hsm_gpu::report::tolerance::{monte_carlo_check, report_json};
-use hsm_gpu::tolerance::allocation::AllocationSpec;
+use hsm_gpu::report::tolerance::{monte_carlo_check, report_json, Analysis};
 use hsm_gpu::tolerance::sensitivity::budget_from;
-use hsm_gpu::tolerance::tradeoff::{factors, tradeoff, TradeoffPoint};
+use hsm_gpu::tolerance::tradeoff::TradeoffPoint;
 use hsm_gpu::tolerance::{
-    allocate, contributions, Allocation, Contributions, Mode, Sensitivities, Target,
-    ToleranceError, COMPONENTS, COMPONENT_UNITS,
+    Allocation, Contributions, Mode, Target, ToleranceError, COMPONENTS, COMPONENT_UNITS,
 };
 use serde_json::Value;
 use std::path::PathBuf;
@@ -225,16 +222,15 @@ pub fn run(a: &ToleranceArgs) -> Result<()> {
         ModeArg::Rss => Mode::Rss,
         ModeArg::Worst => Mode::Worst,
     };
-    let es = region_error_matrices(&p).map_err(bad)?;
-    let sens = Sensitivities::from_error_matrices(&es, a.per_chain);
-    let c = contributions(&sens, &p.budget);
+    let an = Analysis::new(&p, a.per_chain).map_err(bad)?;
+    let (es, c) = (&an.error_matrices, &an.contributions);
     let name = a.design.display().to_string();
     if let Some(out) = &a.out {
         std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
         let path = out.join("contributions.png");
         hsm_gpu::plot::tolerance::pareto_png(
             &path,
-            &c,
+            c,
             &format!("{name}: error-source contributions to each pose component"),
         )
         .map_err(|e| anyhow::anyhow!("writing {}: {e}", path.display()))?;
@@ -242,10 +238,7 @@ pub fn run(a: &ToleranceArgs) -> Result<()> {
 
     let mut alloc: Option<(Allocation, Vec<TradeoffPoint>)> = None;
     if let Some(target) = target {
-        let spec = AllocationSpec::of_problem(&p, &sens, target, mode);
-        let al = allocate(&sens, &spec).map_err(classify)?;
-        let curve = tradeoff(&sens, &spec, &factors(13)).map_err(classify)?;
-        alloc = Some((al, curve));
+        alloc = Some(an.allocate(&p, target, mode).map_err(classify)?);
     }
 
     // Monte Carlo check of the allocation: per group through the selected engine, per chain on
@@ -254,7 +247,7 @@ pub fn run(a: &ToleranceArgs) -> Result<()> {
     if let (Some((al, _)), true) = (&alloc, a.trials >= 2) {
         mc = Some(monte_carlo_check(
             &p,
-            &es,
+            es,
             al,
             a.per_chain,
             a.trials,
@@ -297,13 +290,13 @@ pub fn run(a: &ToleranceArgs) -> Result<()> {
             &name,
             mode,
             a.per_chain,
-            &c,
+            c,
             alloc.as_ref(),
             mc.as_ref().map(|(m, _)| m),
         );
         print_json(&v)
     } else {
-        print_contributions(&c, a.per_chain);
+        print_contributions(c, a.per_chain);
         if let Some((al, _)) = &alloc {
             print_allocation(al, &p, mc.as_ref());
         }

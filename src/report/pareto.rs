@@ -7,12 +7,49 @@ use crate::design::{Design, Problem};
 use crate::engine::assess_reference;
 use crate::pareto::{FrontDesign, ParetoResult, MM3_PER_M3};
 use crate::position_error::PositionAccuracy;
+use crate::room::columns::{MAX_COLUMNS, MIN_COLUMNS};
 use crate::room::{column_volume, VolumeSpec};
 
 /// Most designs a search may evaluate.
 pub const MAX_EVALS: usize = 10_000_000;
 /// Most volume levels (and half NSGA-II's population).
 pub const MAX_POINTS: usize = 1000;
+
+/// The search's sizes within their ranges: `evals` in [1, [`MAX_EVALS`]], `points` in
+/// [2, [`MAX_POINTS`]], `columns` in [MIN_COLUMNS, MAX_COLUMNS / 4] (the check uses four times
+/// as many); else the option at fault and why.
+pub fn check_search(
+    evals: usize,
+    points: usize,
+    columns: usize,
+) -> Result<(), (&'static str, String)> {
+    if !(1..=MAX_EVALS).contains(&evals) {
+        return Err(("evals", format!("must be in [1, {MAX_EVALS}], got {evals}")));
+    }
+    if !(2..=MAX_POINTS).contains(&points) {
+        return Err((
+            "points",
+            format!("must be in [2, {MAX_POINTS}], got {points}"),
+        ));
+    }
+    let (lo, hi) = (MIN_COLUMNS, MAX_COLUMNS / 4);
+    if !(lo..=hi).contains(&columns) {
+        return Err(("columns", format!("must be in [{lo}, {hi}], got {columns}")));
+    }
+    Ok(())
+}
+
+/// One 3 sigma limit of the accurate room (`name` x, y or z): a positive number of um, at most
+/// 1e6.
+pub fn check_max_error(name: &str, v: f64) -> Result<(), String> {
+    if v.is_finite() && v > 0.0 && v <= 1e6 {
+        Ok(())
+    } else {
+        Err(format!(
+            "{name} = {v} must be a positive number of um, at most 1e6"
+        ))
+    }
+}
 
 /// The paper's designs beside the front (GEAF by the reference engine, room on the check's
 /// grid, under the problem's region, limits and budget), and the front's best design with at

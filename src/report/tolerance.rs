@@ -1,18 +1,61 @@
-//! `tolerance`: the Monte Carlo check of an allocation ([`monte_carlo_check`]) and the `--json`
-//! object of the contributions and the allocation ([`report_json`]).
+//! `tolerance`: the contributions and the allocation of a problem ([`Analysis`]), the Monte Carlo
+//! check of an allocation ([`monte_carlo_check`]) and the `--json` object ([`report_json`]).
 
 use super::{engine_json, num};
 use crate::backend::Selection;
 use crate::design::Problem;
-use crate::error::EngineError;
+use crate::error::{AnalysisError, EngineError};
 use crate::error_groups::ErrorGroup;
 use crate::math::Mat6x48;
+use crate::montecarlo::region_error_matrices;
+use crate::tolerance::allocation::AllocationSpec;
 use crate::tolerance::check::{self, relative_standard_error};
 use crate::tolerance::sensitivity::budget_from;
-use crate::tolerance::tradeoff::TradeoffPoint;
-use crate::tolerance::{Allocation, Contributions, Mode, COMPONENTS};
+use crate::tolerance::tradeoff::{factors, tradeoff, TradeoffPoint};
+use crate::tolerance::{
+    allocate, contributions, Allocation, Contributions, Mode, Sensitivities, Target,
+    ToleranceError, COMPONENTS,
+};
 use serde_json::{json, Map, Value};
 use std::borrow::Borrow;
+
+/// What the tolerance report is built from: the error matrices of the problem's region poses,
+/// their sensitivities (per group, or per chain and group) and the groups' contributions under
+/// the problem's budget.
+pub struct Analysis {
+    pub error_matrices: Vec<Mat6x48>,
+    pub sensitivities: Sensitivities,
+    pub contributions: Contributions,
+}
+
+impl Analysis {
+    /// The analysis of `p` (an error when some region pose has no error matrix).
+    pub fn new(p: &Problem, per_chain: bool) -> Result<Analysis, AnalysisError> {
+        let error_matrices = region_error_matrices(p)?;
+        let sensitivities = Sensitivities::from_error_matrices(&error_matrices, per_chain);
+        let contributions = contributions(&sensitivities, &p.budget);
+        Ok(Analysis {
+            error_matrices,
+            sensitivities,
+            contributions,
+        })
+    }
+
+    /// The cost-optimal tolerances that meet `target` under `p`'s cost and tolerance limits,
+    /// and the trade-off curve of the optimal cost against the target (13 factors).
+    pub fn allocate(
+        &self,
+        p: &Problem,
+        target: Target,
+        mode: Mode,
+    ) -> Result<(Allocation, Vec<TradeoffPoint>), ToleranceError> {
+        let sens = &self.sensitivities;
+        let spec = AllocationSpec::of_problem(p, sens, target, mode);
+        let al = allocate(sens, &spec)?;
+        let curve = tradeoff(sens, &spec, &factors(13))?;
+        Ok((al, curve))
+    }
+}
 
 /// The Monte Carlo check of an allocation: per group through the engine `select` chooses, per
 /// chain on the CPU (the engines take one tolerance per group). The `monte_carlo` object of

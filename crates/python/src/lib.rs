@@ -23,12 +23,11 @@ use hsm_gpu::pareto::{pareto as run_pareto, Method, ParetoOptions};
 use hsm_gpu::report::eaf::{eaf_batch, pose_from_row, status_names};
 use hsm_gpu::report::geaf::{assess_table, geaf as geaf_report, violation_strings};
 use hsm_gpu::report::optimise::{optimise_objective, RunError};
-use hsm_gpu::report::pareto::{result_json, PaperComparison, MAX_EVALS, MAX_POINTS};
+use hsm_gpu::report::pareto::{check_max_error, check_search, result_json, PaperComparison};
+use hsm_gpu::report::tolerance::Analysis;
 use hsm_gpu::report::{engine_json, montecarlo as mc_report, tolerance as tol_report};
-use hsm_gpu::room::columns::{DEFAULT_COLUMNS, MAX_COLUMNS, MIN_COLUMNS};
-use hsm_gpu::tolerance::allocation::AllocationSpec;
-use hsm_gpu::tolerance::tradeoff::{factors, tradeoff};
-use hsm_gpu::tolerance::{allocate, contributions, Mode, Sensitivities, Target, ToleranceError};
+use hsm_gpu::room::columns::DEFAULT_COLUMNS;
+use hsm_gpu::tolerance::{Mode, Target, ToleranceError};
 use hsm_gpu::workspace::{self as ws, WorkspaceError, WorkspaceSpec};
 
 use numpy::ndarray::Array2;
@@ -532,28 +531,29 @@ fn tolerance<'py>(
     let choice = EngineChoice::parse(backend, precision)?;
     let name = design.origin.clone();
     let v = py.detach(|| {
-        let es = hsm_gpu::montecarlo::region_error_matrices(p).map_err(|e| bad(message(&e)))?;
-        let sens = Sensitivities::from_error_matrices(&es, per_chain);
-        let c = contributions(&sens, &p.budget);
-        let mut alloc = None;
-        if let Some(target) = target {
-            let spec = AllocationSpec::of_problem(p, &sens, target, mode);
-            let al = allocate(&sens, &spec).map_err(tolerance_err)?;
-            let curve = tradeoff(&sens, &spec, &factors(13)).map_err(tolerance_err)?;
-            alloc = Some((al, curve));
-        }
+        let an = Analysis::new(p, per_chain).map_err(|e| bad(message(&e)))?;
+        let alloc = match target {
+            Some(t) => Some(an.allocate(p, t, mode).map_err(tolerance_err)?),
+            None => None,
+        };
         let mut mc = None;
         if let (Some((al, _)), true) = (&alloc, trials >= 2) {
-            let check = tol_report::monte_carlo_check(p, &es, al, per_chain, trials, seed, || {
-                select(choice).map_err(Fail)
-            });
+            let check = tol_report::monte_carlo_check(
+                p,
+                &an.error_matrices,
+                al,
+                per_chain,
+                trials,
+                seed,
+                || select(choice).map_err(Fail),
+            );
             mc = Some(check.map_err(|Fail(e)| e)?);
         }
         Ok::<_, PyErr>(tol_report::report_json(
             &name,
             mode,
             per_chain,
-            &c,
+            &an.contributions,
             alloc.as_ref(),
             mc.as_ref().map(|(m, _)| m),
         ))
@@ -582,23 +582,9 @@ fn pareto<'py>(
     let start = design
         .map(|d| d.problem)
         .unwrap_or_else(|| Problem::new(Design::paper_initial()));
-    if !(1..=MAX_EVALS).contains(&evals) {
-        return Err(bad(format!(
-            "evals: must be in [1, {MAX_EVALS}], got {evals}"
-        )));
-    }
-    if !(2..=MAX_POINTS).contains(&points) {
-        return Err(bad(format!(
-            "points: must be in [2, {MAX_POINTS}], got {points}"
-        )));
-    }
     let columns = columns.unwrap_or(DEFAULT_COLUMNS);
-    let (lo, hi) = (MIN_COLUMNS, MAX_COLUMNS / 4);
-    if !(lo..=hi).contains(&columns) {
-        return Err(bad(format!(
-            "columns: must be in [{lo}, {hi}], got {columns}"
-        )));
-    }
+    check_search(evals, points, columns)
+        .map_err(|(option, why)| bad(format!("{option}: {why}")))?;
     let max_error_um = match max_error {
         None => None,
         Some(v) => {
@@ -608,13 +594,8 @@ fn pareto<'py>(
                     v.len()
                 ))
             })?;
-            for (k, x) in v.iter().enumerate() {
-                if !(x.is_finite() && *x > 0.0 && *x <= 1e6) {
-                    return Err(bad(format!(
-                        "max_error: {} = {x} must be a positive number of um, at most 1e6",
-                        ["x", "y", "z"][k]
-                    )));
-                }
+            for (name, x) in ["x", "y", "z"].iter().zip(v) {
+                check_max_error(name, x).map_err(|e| bad(format!("max_error: {e}")))?;
             }
             Some(v)
         }
