@@ -1,8 +1,8 @@
 //! The Rust side of the Python overhead bench (`bench/eaf_overhead.py`): the EAF of the paper's
 //! initial design at 1e5 poses through the same library calls the Python `eaf` makes (each row
 //! checked and turned into a pose, then `report::eaf::eaf_batch`), timed the same way (median
-//! of 15 runs after 2 warm-up runs). `cargo bench -p hsm-gpu-python --bench eaf_overhead [--
-//! cpu|auto|reference]`.
+//! and least of RUNS runs after 2 warm-up runs).
+//! `cargo bench -p hsm-gpu-python --bench eaf_overhead [-- cpu|auto|reference [RUNS]]`.
 
 use hsm_gpu::backend::{select, Backend};
 use hsm_gpu::design::Problem;
@@ -41,10 +41,14 @@ fn main() {
     let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../data/paper_initial.toml");
     let p = Problem::load(std::path::Path::new(root)).expect("the paper's design file");
     let sel = select(backend, Precision::F32, Box::new(|_| {})).expect("an engine");
+    let runs: usize = std::env::args()
+        .nth(2)
+        .and_then(|r| r.parse().ok())
+        .unwrap_or(15);
     let rows = rows();
     let mut times = Vec::new();
     let mut finite = 0;
-    for run in 0..17 {
+    for run in 0..runs + 2 {
         let t0 = Instant::now();
         let poses: Vec<Pose> = rows
             .iter()
@@ -61,10 +65,11 @@ fn main() {
     }
     times.sort_by(f64::total_cmp);
     println!(
-        "rust   eaf, {POSES} poses, {} engine on {}: median {:.2} ms over {} runs ({finite} finite)",
+        "rust   eaf, {POSES} poses, {} engine on {}: median {:.2} ms, least {:.2} ms over {} runs ({finite} finite)",
         sel.engine.name(),
         sel.engine.device(),
         1e3 * times[times.len() / 2],
+        1e3 * times[0],
         times.len()
     );
 }
