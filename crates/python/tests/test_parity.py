@@ -2,6 +2,7 @@
 paper's designs: the same keys, numbers within 1e-12."""
 
 import csv
+import os
 
 import numpy as np
 import pytest
@@ -156,3 +157,39 @@ def test_pareto():
     want = cli_json("pareto", "--design", path, "--points", "6", "--evals", "600", "--seed", "2", *CPU)
     assert_same(got, want)
     assert got["reference_point"] == [-5.0, 0.0]
+
+
+def test_auto_is_the_clis_auto():
+    """The default backend chooses as the CLI's default does (and says why it fell back)."""
+    path = str(PAPER["optimum"])
+    got = hsm.geaf(hsm.Design.load(path))
+    assert_same(got, cli_json("geaf", "--design", path))
+
+
+def gpu_or_skip(precision):
+    """The GPU engine of `precision`; without an adapter a skip, unless HSM_GPU_REQUIRE=1 (CI),
+    as tests/gpu.rs."""
+    try:
+        return hsm.geaf(hsm.Design.load(PAPER["initial"]), backend="gpu", precision=precision)
+    except RuntimeError as e:
+        if os.environ.get("HSM_GPU_REQUIRE") == "1":
+            raise
+        pytest.skip(f"no GPU engine ({precision}): {e}")
+
+
+@pytest.mark.parametrize("precision", ["f32", "f64"])
+def test_gpu(precision):
+    gpu_or_skip(precision)
+    gpu = ("--backend", "gpu", "--precision", precision)
+    # Each CLI call opens the adapter again: two poses per design, inside its region.
+    for name, poses in [("initial", POSES[:2]), ("optimum", POSES[2:])]:
+        path = str(PAPER[name])
+        d = hsm.Design.load(path)
+        assert_same(hsm.geaf(d, backend="gpu", precision=precision), cli_json("geaf", "--design", path, *gpu))
+        r = hsm.eaf(d, np.array(poses), backend="gpu", precision=precision)
+        for i, p in enumerate(poses):
+            js = cli_json("eaf", "--design", path, "--pose=" + ",".join(map(str, p)), *gpu)
+            assert r["status_names"][r["status"][i]] == js["status"]
+            assert r["eaf"][i] == (js["eaf"] if js["eaf"] is not None else np.inf)
+        mc = hsm.montecarlo(d, trials=500, seed=4, backend="gpu", precision=precision)
+        assert_same(mc, cli_json("montecarlo", "--design", path, "--trials", "500", "--seed", "4", *gpu))
