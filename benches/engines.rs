@@ -5,10 +5,10 @@
 //! and, where there is an adapter, the GPU engine.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use hsm_gpu::bench::{random_designs, SEED};
-use hsm_gpu::design::{Design, Problem};
-use hsm_gpu::engine::{Engine, ReferenceEngine};
-use hsm_gpu::fast::{FastEngine, Kernel};
+use hsm_engines::engine::{Engine, ReferenceEngine};
+use hsm_engines::fast::{FastEngine, Kernel};
+use hsm_jobs::bench::{random_designs, SEED};
+use hsm_model::design::{Design, Problem};
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -61,7 +61,7 @@ fn montecarlo(c: &mut Criterion) {
     group.bench_function("cpu/4096 trials", |b| {
         b.iter(|| black_box(fast.montecarlo(&p, trials, 1, &|_| {}).unwrap()))
     });
-    if let Ok(gpu) = hsm_gpu::gpu::GpuEngine::new(&hsm_gpu::gpu::GpuOptions {
+    if let Ok(gpu) = hsm_engines::gpu::GpuEngine::new(&hsm_engines::gpu::GpuOptions {
         allow_software: true,
         ..Default::default()
     }) {
@@ -77,7 +77,7 @@ fn montecarlo(c: &mut Criterion) {
 fn assess_gpu(c: &mut Criterion) {
     let base = Problem::new(Design::paper_initial());
     let poses = base.region.pose_count() as u64;
-    let Ok(gpu) = hsm_gpu::gpu::GpuEngine::new(&hsm_gpu::gpu::GpuOptions {
+    let Ok(gpu) = hsm_engines::gpu::GpuEngine::new(&hsm_engines::gpu::GpuOptions {
         allow_software: true,
         ..Default::default()
     }) else {
@@ -98,7 +98,7 @@ fn assess_gpu(c: &mut Criterion) {
     // against the per-design path folded on the host.
     let opt = Problem::new(Design::paper_optimum());
     let table =
-        hsm_gpu::sweep::grid::full_table(&opt.design, &hsm_gpu::sweep::full_levels(&opt, 4));
+        hsm_jobs::sweep::grid::full_table(&opt.design, &hsm_jobs::sweep::full_levels(&opt, 4));
     let n = table.len();
     group.throughput(Throughput::Elements(n * poses));
     group.bench_function("gpu/full 4^6 reduced on the device", |b| {
@@ -106,23 +106,27 @@ fn assess_gpu(c: &mut Criterion) {
     });
     group.bench_function("gpu/full 4^6 per design, folded on the host", |b| {
         b.iter(|| {
-            black_box(hsm_gpu::engine::summarise_assessed(&gpu, &opt, &table, 0..n, 20).unwrap())
+            black_box(
+                hsm_engines::engine::summarise_assessed(&gpu, &opt, &table, 0..n, 20).unwrap(),
+            )
         })
     });
     group.finish();
 }
 
 /// The fast engine's parts on one thread: the census kernel alone ([`Assessor::census`]), the
-/// link rule alone ([`hsm_gpu::fast::region_links_in`] at the rule's limit over the region's mirror half, with its own
+/// link rule alone ([`hsm_engines::fast::region_links_in`] at the rule's limit over the region's mirror half, with its own
 /// inverse kinematics, scratch reused) on 200 designs that
 /// have a region, and one block of the CPU Monte Carlo: the E product
 /// ([`montecarlo::block_sums_stacked`], the reference's) and the fast engine's fused kernel
-/// ([`hsm_gpu::fast::montecarlo::block_sums`]), draws included.
+/// ([`hsm_engines::fast::montecarlo::block_sums`]), draws included.
 fn kernels(c: &mut Criterion) {
-    use hsm_gpu::fast::{region_links_in, region_rotations, Assessor, FlatGeometry, LinkScratch};
-    use hsm_gpu::geometry::Geometry;
-    use hsm_gpu::montecarlo;
-    use hsm_gpu::region::{centre_height, mirror_half_points};
+    use hsm_engines::fast::{
+        region_links_in, region_rotations, Assessor, FlatGeometry, LinkScratch,
+    };
+    use hsm_model::geometry::Geometry;
+    use hsm_model::montecarlo;
+    use hsm_model::region::{centre_height, mirror_half_points};
     let base = Problem::new(Design::paper_initial());
     let poses = base.region.pose_count() as u64;
     let designs: Vec<Design> = random_designs(&base, 400, SEED)
@@ -152,7 +156,7 @@ fn kernels(c: &mut Criterion) {
         .map(|d| {
             let g = Geometry::from_design(d);
             let z = g.z_limits().expect("filtered");
-            let centre = hsm_gpu::math::Vec3::new(0.0, 0.0, centre_height(z, &base.region));
+            let centre = hsm_model::math::Vec3::new(0.0, 0.0, centre_height(z, &base.region));
             // The points the engine's rule runs on: the region's mirror half.
             let half = mirror_half_points(centre, &base.region).map(|p| [p.x, p.y, p.z]);
             (FlatGeometry::from_geometry(&g), half.to_vec())
@@ -194,13 +198,13 @@ fn kernels(c: &mut Criterion) {
             ))
         })
     });
-    let (factors, _) =
-        hsm_gpu::fast::montecarlo::region_factors(&base).expect("the paper's design has a region");
+    let (factors, _) = hsm_engines::fast::montecarlo::region_factors(&base)
+        .expect("the paper's design has a region");
     group.bench_function(
         format!("fused block_sums/{}/256 trials", Kernel::detect().name()),
         |b| {
             b.iter(|| {
-                black_box(hsm_gpu::fast::montecarlo::block_sums(
+                black_box(hsm_engines::fast::montecarlo::block_sums(
                     Kernel::detect(),
                     &factors,
                     &base.budget,

@@ -4,10 +4,10 @@
 //! per second (criterion's elements).
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use hsm_gpu::design::{Design, Problem};
-use hsm_gpu::engine::Engine;
-use hsm_gpu::fast::FastEngine;
-use hsm_gpu::gpu::{GpuEngine, GpuOptions};
+use hsm_engines::engine::Engine;
+use hsm_engines::fast::FastEngine;
+use hsm_engines::gpu::{GpuEngine, GpuOptions};
+use hsm_model::design::{Design, Problem};
 use std::hint::black_box;
 use std::time::Duration;
 

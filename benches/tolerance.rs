@@ -4,10 +4,10 @@
 //! conic program alone on precomputed sensitivities.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use hsm_gpu::design::{Design, Problem};
-use hsm_gpu::montecarlo::region_error_matrices;
-use hsm_gpu::tolerance::allocation::AllocationSpec;
-use hsm_gpu::tolerance::{allocate, allocation_cost, Mode, Sensitivities, Target};
+use hsm_model::design::{Design, Problem};
+use hsm_model::montecarlo::region_error_matrices;
+use hsm_model::tolerance::allocation::AllocationSpec;
+use hsm_model::tolerance::{allocate, allocation_cost, Mode, Sensitivities, Target};
 use std::hint::black_box;
 use std::time::Duration;
 

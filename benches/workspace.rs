@@ -6,15 +6,15 @@
 //! column volume of the accuracy-room front (`room/columns/...`), volumes per second.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use hsm_gpu::design::{Design, ErrorBudget};
-use hsm_gpu::engine::Engine;
-use hsm_gpu::fast::FastEngine;
-use hsm_gpu::geometry::Geometry;
-use hsm_gpu::gpu::{GpuEngine, GpuOptions};
-use hsm_gpu::math::{rotation_xyz, Vec3};
-use hsm_gpu::workspace::accuracy::PositionAccuracy;
-use hsm_gpu::workspace::bounds::workspace_box;
-use hsm_gpu::workspace::grid::PointJob;
+use hsm_engines::engine::Engine;
+use hsm_engines::fast::FastEngine;
+use hsm_engines::gpu::{GpuEngine, GpuOptions};
+use hsm_jobs::workspace::accuracy::PositionAccuracy;
+use hsm_jobs::workspace::bounds::workspace_box;
+use hsm_jobs::workspace::grid::PointJob;
+use hsm_model::design::{Design, ErrorBudget};
+use hsm_model::geometry::Geometry;
+use hsm_model::math::{rotation_xyz, Vec3};
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -66,11 +66,11 @@ fn grid(c: &mut Criterion) {
     group.finish();
 }
 
-/// The column volume (`hsm_gpu::room::columns`) at its default resolution, one design at a
+/// The column volume (`hsm_model::room::columns`) at its default resolution, one design at a
 /// time on one thread: the paper's two designs and the GEAF optimum, volumes per second; and
 /// where there is an adapter the GPU kernel on a population.
 fn columns(c: &mut Criterion) {
-    use hsm_gpu::room::{column_volume, VolumeSpec};
+    use hsm_model::room::{column_volume, VolumeSpec};
     let mut group = c.benchmark_group("room");
     group
         .sample_size(20)

@@ -1,10 +1,10 @@
 //! Throughput of the fast engine on the bench workload (10,000 random designs x 243 poses):
 //! `cargo run --release --example fast_throughput [designs] [threads] [reference_designs]`.
 
-use hsm_gpu::bench::{measure, random_designs, DESIGNS, SEED};
-use hsm_gpu::design::{Design, Problem};
-use hsm_gpu::engine::ReferenceEngine;
-use hsm_gpu::fast::FastEngine;
+use hsm_engines::engine::ReferenceEngine;
+use hsm_engines::fast::FastEngine;
+use hsm_jobs::bench::{measure, random_designs, DESIGNS, SEED};
+use hsm_model::design::{Design, Problem};
 
 fn main() {
     let args: Vec<usize> = std::env::args()

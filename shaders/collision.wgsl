@@ -56,7 +56,7 @@ struct LinkClear {
     link_second: u32,
 }
 
-fn link_clearance(d: Design, lambda: array<real, 6>, b: array<vec3<real>, 6>) -> LinkClear {
+fn link_clearance(d: Design, lambda: array<real, CHAINS>, b: array<vec3<real>, CHAINS>) -> LinkClear {
     var out: LinkClear;
     out.rail = CLEARANCE_NONE;
     out.rail_first = 0u;
@@ -64,17 +64,17 @@ fn link_clearance(d: Design, lambda: array<real, 6>, b: array<vec3<real>, 6>) ->
     out.link = CLEARANCE_NONE;
     out.link_first = 0u;
     out.link_second = 0u;
-    var slider: array<vec3<real>, 6>;
-    var a0: array<vec3<real>, 6>;
-    var rail_end: array<vec3<real>, 6>;
-    for (var i = 0u; i < 6u; i++) {
+    var slider: array<vec3<real>, CHAINS>;
+    var a0: array<vec3<real>, CHAINS>;
+    var rail_end: array<vec3<real>, CHAINS>;
+    for (var i = 0u; i < CHAINS; i++) {
         a0[i] = v3(d.a0, i);
         let a = v3(d.a, i);
         slider[i] = a0[i] + lambda[i] * a;
         rail_end[i] = a0[i] + d.lambda_max * a;
     }
-    for (var i = 0u; i < 6u; i++) {
-        for (var j = 0u; j < 6u; j++) {
+    for (var i = 0u; i < CHAINS; i++) {
+        for (var j = 0u; j < CHAINS; j++) {
             if (j != i) {
                 let dist = segment_distance(slider[i], b[i], a0[j], rail_end[j]);
                 if (dist < out.rail) {
@@ -84,7 +84,7 @@ fn link_clearance(d: Design, lambda: array<real, 6>, b: array<vec3<real>, 6>) ->
                 }
             }
         }
-        for (var j = i + 1u; j < 6u; j++) {
+        for (var j = i + 1u; j < CHAINS; j++) {
             let dist = segment_distance(slider[i], b[i], slider[j], b[j]);
             if (dist < out.link) {
                 out.link = dist;

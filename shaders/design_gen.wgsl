@@ -22,8 +22,8 @@ struct GenLevel {
     bound_fail: real,
     pad0: real,
     // psi: cos and sin of theta_k + s psi / 2 per chain (the platform joints' angles).
-    phi_c: array<real, 6>,
-    phi_s: array<real, 6>,
+    phi_c: array<real, CHAINS>,
+    phi_s: array<real, CHAINS>,
 }
 
 @group(0) @binding(0) var<uniform> gp: GenParams;
@@ -122,7 +122,7 @@ fn design_gen(
     // Geometry (src/geometry.rs Geometry::from_design).
     var d: Design;
     let ez = vec3<real>(0.0, 0.0, 1.0);
-    for (var i = 0u; i < 6u; i++) {
+    for (var i = 0u; i < CHAINS; i++) {
         let pair = i / 2u;
         let side = select(real(1.0), real(-1.0), i % 2u == 0u);
         let ct = consts.theta_c[pair];
@@ -152,7 +152,7 @@ fn design_gen(
     var reaches = true;
     var sure = true;
     var centroid = vec3<real>(0.0);
-    for (var i = 0u; i < 6u; i++) {
+    for (var i = 0u; i < CHAINS; i++) {
         let a0 = v3(d.a0, i);
         let a = v3(d.a, i);
         let bp = v3(d.bp, i);
@@ -180,7 +180,7 @@ fn design_gen(
     // Platform length (src/gpu/layout.rs platform_length).
     centroid = centroid / 6.0;
     var spread: real = 0.0;
-    for (var i = 0u; i < 6u; i++) {
+    for (var i = 0u; i < CHAINS; i++) {
         let r = v3(d.bp, i) - centroid;
         spread += dot(r, r);
     }
@@ -193,8 +193,8 @@ fn design_gen(
     var gap: real = CLEARANCE_NONE;
     var gap_first = 0u;
     var gap_second = 0u;
-    for (var i = 0u; i < 6u; i++) {
-        let j = (i + 1u) % 6u;
+    for (var i = 0u; i < CHAINS; i++) {
+        let j = (i + 1u) % CHAINS;
         let p0 = v3(d.a0, i);
         let p1 = p0 + lambda_max * v3(d.a, i);
         let q0 = v3(d.a0, j);

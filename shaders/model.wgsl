@@ -13,7 +13,7 @@ struct Design {
     a0: array<real, 18>,
     a: array<real, 18>,
     bp: array<real, 18>,
-    l: array<real, 6>,
+    l: array<real, CHAINS>,
     lambda_max: real,
     // Region centre height (GEAF only).
     centre_z: real,
@@ -38,8 +38,8 @@ struct Eval {
     excess: real,
     in_stroke: bool,
     // Slider positions and platform joints B_i (base frame); only when reachable.
-    lambda: array<real, 6>,
-    b: array<vec3<real>, 6>,
+    lambda: array<real, CHAINS>,
+    b: array<vec3<real>, CHAINS>,
 }
 
 fn v3(x: array<real, 18>, i: u32) -> vec3<real> {
@@ -330,7 +330,7 @@ fn eval_pose(d: Design, pos: vec3<real>, r: array<real, 9>) -> Eval {
     var open = false;
     let len = d.platform_length;
     let inv_len = 1.0 / len;
-    for (var i = 0u; i < 6u; i++) {
+    for (var i = 0u; i < CHAINS; i++) {
         let bp = v3(d.bp, i);
         let b = pos + vec3<real>(
             r[0] * bp.x + r[1] * bp.y + r[2] * bp.z,

@@ -25,7 +25,7 @@ struct RoomDesign {
     a0: array<real, 18>,
     a: array<real, 18>,
     bp: array<real, 18>,
-    l: array<real, 6>,
+    l: array<real, CHAINS>,
     // The box's lower corner and the cell sizes (mm).
     lo: array<real, 3>,
     h: array<real, 3>,
@@ -240,9 +240,9 @@ fn free_length(d: u32, x: real, y: real, z0: real, z1: real) -> real {
     let mid = m / 2u;
     let zmid = decision(z0, z1, mid, k0, lo_z, hz).x;
     // Per chain: the travel's range and its value at the middle point.
-    var tmin: array<real, 6>;
-    var tmax: array<real, 6>;
-    var tmid: array<real, 6>;
+    var tmin: array<real, CHAINS>;
+    var tmax: array<real, CHAINS>;
+    var tmid: array<real, CHAINS>;
     var zfirst = decision(z0, z1, 0u, k0, lo_z, hz).x;
     var zlast = decision(z0, z1, m - 1u, k0, lo_z, hz).x;
     for (var i = 0u; i < CHAINS; i = i + 1u) {

@@ -41,7 +41,7 @@ struct WsDesign {
     rt: array<real, 9>,
     // Variances of the error sources (um^2, column order of E).
     variances: array<real, ERROR_SOURCES>,
-    l: array<real, 6>,
+    l: array<real, CHAINS>,
     step: array<real, 3>,
     lambda_max: real,
     platform_length: real,

@@ -214,21 +214,21 @@ fn geaf_one_design() {
 fn geaf_design_table() {
     let dir = tempfile::tempdir().unwrap();
     let t = dir.path().join("d.csv");
-    // The paper's two designs (from hsm_gpu::paper), then the initial one with r_b out of
+    // The paper's two designs (from hsm_model::paper), then the initial one with r_b out of
     // bounds and with an invalid link length.
-    let row = |d: &hsm_gpu::design::DesignValues| {
+    let row = |d: &hsm_model::design::DesignValues| {
         format!(
             "{},{},{},{},{},{}\n",
             d.h, d.beta, d.psi, d.l, d.r_b, d.alpha
         )
     };
-    let (a, b) = (hsm_gpu::paper::INITIAL, hsm_gpu::paper::OPTIMUM);
+    let (a, b) = (hsm_model::paper::INITIAL, hsm_model::paper::OPTIMUM);
     let text = format!(
         "h,beta,psi,l,r_b,alpha\n{}{}{}{}",
         row(&a),
         row(&b),
-        row(&hsm_gpu::design::DesignValues { r_b: 900.0, ..a }),
-        row(&hsm_gpu::design::DesignValues { l: -5.0, ..a }),
+        row(&hsm_model::design::DesignValues { r_b: 900.0, ..a }),
+        row(&hsm_model::design::DesignValues { l: -5.0, ..a }),
     );
     std::fs::write(&t, text).unwrap();
     let out = dir.path().join("o.csv");
@@ -346,8 +346,8 @@ fn reproduce_json_within_ten_percent_of_the_paper() {
     );
     // Table 3 beside the paper's numbers, with the ratios.
     for (name, paper) in [
-        ("initial", hsm_gpu::paper::TABLE3_INITIAL),
-        ("optimum", hsm_gpu::paper::TABLE3_OPTIMUM),
+        ("initial", hsm_model::paper::TABLE3_INITIAL),
+        ("optimum", hsm_model::paper::TABLE3_OPTIMUM),
     ] {
         let t = &v["table3"][name];
         for j in 0..6 {
@@ -570,12 +570,12 @@ fn optimise_for_tolerance_cost_is_never_costlier_than_the_geaf_optimum() {
     assert!(cost > 0.0 && cost <= geaf_cost, "{cost} vs {geaf_cost}");
     assert!(v["geaf_optimum"]["cost_reduction"].as_f64().unwrap() >= 0.0);
     // The reported cost is the allocation of the reported design.
-    let mut best = hsm_gpu::design::Problem::new(hsm_gpu::design::Design::paper_initial());
-    let d: hsm_gpu::design::DesignValues = serde_json::from_value(v["best"].clone()).unwrap();
+    let mut best = hsm_model::design::Problem::new(hsm_model::design::Design::paper_initial());
+    let d: hsm_model::design::DesignValues = serde_json::from_value(v["best"].clone()).unwrap();
     best.design = d.to_design();
-    let t = hsm_gpu::tolerance::Target::new([20.0, 20.0, 20.0, 0.002, 0.002, 0.002]).unwrap();
+    let t = hsm_model::tolerance::Target::new([20.0, 20.0, 20.0, 0.002, 0.002, 0.002]).unwrap();
     let again =
-        hsm_gpu::tolerance::allocation_cost(&best, &t, hsm_gpu::tolerance::Mode::Rss).unwrap();
+        hsm_model::tolerance::allocation_cost(&best, &t, hsm_model::tolerance::Mode::Rss).unwrap();
     assert!(rel(again, cost) < 1e-6, "{again} vs {cost}");
     // Bad combinations are bad input, named.
     fails(

@@ -1,6 +1,6 @@
 //! Integration tests of the CMA-ES module.
 
-use hsm_gpu::cmaes::{
+use hsm_model::cmaes::{
     default_popsize, minimize, Cmaes, CmaesError, CmaesOptions, Evaluation, RestartFrom, StopReason,
 };
 

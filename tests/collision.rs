@@ -1,14 +1,14 @@
 //! The collision rules: exact segment-to-segment distance against dense sampling, and the
 //! actuator spacing and link interference numbers of the paper designs (MODEL.md, Constraints).
 
-use hsm_gpu::collision::{
+use hsm_model::collision::{
     actuator_spacing, link_clearance, region_link_clearance, segment_distance, Closest,
 };
-use hsm_gpu::design::Problem;
-use hsm_gpu::geometry::Geometry;
-use hsm_gpu::kinematics::inverse;
-use hsm_gpu::math::Vec3;
-use hsm_gpu::region::Region;
+use hsm_model::design::Problem;
+use hsm_model::geometry::Geometry;
+use hsm_model::kinematics::inverse;
+use hsm_model::math::Vec3;
+use hsm_model::region::Region;
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use std::path::Path;
@@ -287,16 +287,16 @@ fn pose_clearance_is_the_minimum_over_its_pairs() {
 
 #[test]
 fn fast_rails_form_matches_the_exact_link_clearance() {
-    use hsm_gpu::collision::Rails;
+    use hsm_model::collision::Rails;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(15);
     let mut designs = vec![
         problem("paper_initial.toml").design,
         problem("paper_optimum.toml").design,
     ];
-    let b = hsm_gpu::design::Bounds::default();
+    let b = hsm_model::design::Bounds::default();
     while designs.len() < 12 {
         let mut u = |[lo, hi]: [f64; 2]| lo + (hi - lo) * rng.random::<f64>();
-        designs.push(hsm_gpu::Design::from_degrees(
+        designs.push(hsm_model::Design::from_degrees(
             1000.0,
             800.0,
             u(b.h),
@@ -343,7 +343,7 @@ fn fast_rails_form_matches_the_exact_link_clearance() {
 /// its pairs.
 #[test]
 fn link_pairs_are_each_measured_once_and_skipped_by_their_bit() {
-    use hsm_gpu::collision::{Rails, LINK_PAIRS};
+    use hsm_model::collision::{Rails, LINK_PAIRS};
     let all: Vec<_> = Rails::pairs(0).collect();
     assert_eq!(all.len(), LINK_PAIRS);
     assert_eq!(LINK_PAIRS, 45);
@@ -375,8 +375,8 @@ fn link_pairs_are_each_measured_once_and_skipped_by_their_bit() {
 /// random designs across the bounds and on the paper's designs.
 #[test]
 fn actuator_spacing_equals_all_six_pairs_measured() {
-    use hsm_gpu::bench::random_designs;
-    use hsm_gpu::collision::Clearance;
+    use hsm_jobs::bench::random_designs;
+    use hsm_model::collision::Clearance;
     let b = problem("paper_initial.toml");
     let mut designs = random_designs(&b, 20_000, 3);
     designs.push(b.design);

@@ -10,8 +10,8 @@ mod common;
 
 use common::conformance::*;
 use common::*;
-use hsm_gpu::engine::{Engine, ReferenceEngine};
-use hsm_gpu::fast::{FastEngine, Kernel};
+use hsm_engines::engine::{Engine, ReferenceEngine};
+use hsm_engines::fast::{FastEngine, Kernel};
 use libtest_mimic::{Arguments, Trial};
 use std::sync::OnceLock;
 

@@ -1,8 +1,8 @@
 //! Design files: the shipped files load, and each kind of bad input is a clear error naming the
 //! field and the reason.
 
-use hsm_gpu::design::{Design, DesignFile, Problem};
-use hsm_gpu::error::DesignError;
+use hsm_model::design::{Design, DesignFile, Problem};
+use hsm_model::error::DesignError;
 
 fn data(name: &str) -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -39,11 +39,11 @@ fn shipped_designs_load() {
 
 #[test]
 fn shipped_paper_designs_are_the_ones_in_paper_rs() {
-    // The sample files hold the paper's designs exactly as `hsm_gpu::paper` writes them (file
+    // The sample files hold the paper's designs exactly as `hsm_model::paper` writes them (file
     // units, no conversion in between).
     for (file, values) in [
-        ("paper_initial.toml", hsm_gpu::paper::INITIAL),
-        ("paper_optimum.toml", hsm_gpu::paper::OPTIMUM),
+        ("paper_initial.toml", hsm_model::paper::INITIAL),
+        ("paper_optimum.toml", hsm_model::paper::OPTIMUM),
     ] {
         let text = std::fs::read_to_string(data(file)).unwrap();
         let f: DesignFile = toml::from_str(&text).unwrap();

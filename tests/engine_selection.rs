@@ -1,18 +1,18 @@
 //! Backend selection and the run-time fallback of `--backend auto`.
 
-use hsm_gpu::accuracy::PoseStatus;
-use hsm_gpu::backend::{select, Backend, Fallback, FallbackEvent, FallbackReport};
-use hsm_gpu::design::{Design, Problem};
-use hsm_gpu::engine::{
+use hsm_engines::backend::{select, Backend, Fallback, FallbackEvent, FallbackReport};
+use hsm_engines::engine::{
     Assessment, EafValue, Engine, LevelSummary, LevelTable, PositionGrid, Precision,
     ReferenceEngine,
 };
-use hsm_gpu::error::EngineError;
-use hsm_gpu::exact::ExactReport;
-use hsm_gpu::kinematics::Pose;
-use hsm_gpu::math::Vec3;
-use hsm_gpu::montecarlo::McReport;
-use hsm_gpu::position_error::PositionAccuracy;
+use hsm_model::accuracy::PoseStatus;
+use hsm_model::design::{Design, Problem};
+use hsm_model::error::EngineError;
+use hsm_model::exact::ExactReport;
+use hsm_model::kinematics::Pose;
+use hsm_model::math::Vec3;
+use hsm_model::montecarlo::McReport;
+use hsm_model::position_error::PositionAccuracy;
 use std::sync::{Arc, Mutex};
 
 /// A fallback report that says nothing.

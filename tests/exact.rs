@@ -3,15 +3,15 @@
 //! small errors (the linearisation ratio shrinks in proportion with the scale), and the fast CPU
 //! engine equals the f64 reference on the same draws, bit-identically across thread counts.
 
-use hsm_gpu::design::{Design, Problem};
-use hsm_gpu::engine::{Engine, ReferenceEngine};
-use hsm_gpu::exact::machine::{loop_residuals, perturbed_geometry, STEP_TOLERANCE_MM};
-use hsm_gpu::exact::{montecarlo, NominalPose, Perturbation};
-use hsm_gpu::fast::FastEngine;
-use hsm_gpu::geometry::Geometry;
-use hsm_gpu::kinematics::{forward, ForwardOptions};
-use hsm_gpu::montecarlo::draw_errors;
-use hsm_gpu::region::Region;
+use hsm_engines::engine::{Engine, ReferenceEngine};
+use hsm_engines::fast::FastEngine;
+use hsm_model::design::{Design, Problem};
+use hsm_model::exact::machine::{loop_residuals, perturbed_geometry, STEP_TOLERANCE_MM};
+use hsm_model::exact::{montecarlo, NominalPose, Perturbation};
+use hsm_model::geometry::Geometry;
+use hsm_model::kinematics::{forward, ForwardOptions};
+use hsm_model::montecarlo::draw_errors;
+use hsm_model::region::Region;
 
 fn region_poses(d: &Design) -> (Geometry, Vec<NominalPose>) {
     let p = Problem::new(*d);

@@ -2,18 +2,18 @@
 //! and paper designs; EAF and status of pose grids and pairs; every SIMD build of the kernel
 //! against the portable one and the scalar path; 1 thread against 2.
 
-use hsm_gpu::accuracy::{eaf_svd, GeafResult, PoseStatus};
-use hsm_gpu::bench::random_designs;
-use hsm_gpu::constraints::Violation;
-use hsm_gpu::design::{Design, Problem};
-use hsm_gpu::engine::{assess_reference, Assessment, EafValue, Engine};
-use hsm_gpu::fast::{
+use hsm_engines::engine::{assess_reference, Assessment, EafValue, Engine};
+use hsm_engines::fast::{
     eval_pose, eval_pose_pivoting, region_census, Assessor, FastEngine, FlatGeometry, Kernel,
 };
-use hsm_gpu::geometry::Geometry;
-use hsm_gpu::kinematics::Pose;
-use hsm_gpu::region::Region;
-use hsm_gpu::EafMethod;
+use hsm_jobs::bench::random_designs;
+use hsm_model::accuracy::{eaf_svd, GeafResult, PoseStatus};
+use hsm_model::constraints::Violation;
+use hsm_model::design::{Design, Problem};
+use hsm_model::geometry::Geometry;
+use hsm_model::kinematics::Pose;
+use hsm_model::region::Region;
+use hsm_model::EafMethod;
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
@@ -206,7 +206,7 @@ fn poses_for(d: &Design, rng: &mut Xoshiro256PlusPlus, random: usize) -> Vec<Pos
     let g = Geometry::from_design(d);
     let (centre, mut poses) = match Region::new(&g, &base().region) {
         Some(r) => (r.centre, r.poses.into_iter().step_by(7).collect()),
-        None => (hsm_gpu::math::Vec3::new(0.0, 0.0, 800.0), Vec::new()),
+        None => (hsm_model::math::Vec3::new(0.0, 0.0, 800.0), Vec::new()),
     };
     let a = 25f64.to_radians();
     for _ in 0..random {
@@ -352,7 +352,7 @@ fn every_kernel_build_equals_the_portable_one_and_the_scalar_path() {
             .collect();
         for &k in &kernels {
             let mut out = vec![scalar[0]; poses.len()];
-            hsm_gpu::fast::kernel::eval_poses(k, &g, &poses, &mut out);
+            hsm_engines::fast::kernel::eval_poses(k, &g, &poses, &mut out);
             for (j, (o, s)) in out.iter().zip(&scalar).enumerate() {
                 assert!(
                     o.status == s.status
@@ -374,8 +374,8 @@ fn every_kernel_build_equals_the_portable_one_and_the_scalar_path() {
 /// with 1 to 4 levels.
 #[test]
 fn the_census_of_the_mirror_half_is_that_of_the_whole_region() {
-    use hsm_gpu::fast::region_rotations;
-    use hsm_gpu::region::{centre_height, region_points};
+    use hsm_engines::fast::region_rotations;
+    use hsm_model::region::{centre_height, region_points};
     let (mut finite, mut worst) = (0, 0.0f64);
     for (levels, angle, half) in [
         (3, 5.0, 50.0),
@@ -396,7 +396,7 @@ fn the_census_of_the_mirror_half_is_that_of_the_whole_region() {
             let flat = FlatGeometry::from_geometry(&g);
             let got = a.census(d);
             let want = g.z_limits().map(|z| {
-                let centre = hsm_gpu::math::Vec3::new(0.0, 0.0, centre_height(z, &b.region));
+                let centre = hsm_model::math::Vec3::new(0.0, 0.0, centre_height(z, &b.region));
                 let mut acc = GeafResult::empty();
                 for pt in region_points(centre, &b.region) {
                     for r in &rotations {
@@ -448,7 +448,7 @@ fn kernels_fall_back_to_pivoting_where_the_schur_determinant_fails() {
         bp,
         l: 1000.0,
         lambda_max: 800.0,
-        platform_length: hsm_gpu::fast::platform_length(&bp),
+        platform_length: hsm_engines::fast::platform_length(&bp),
     };
     let poses: Vec<_> = (0..11)
         .map(|k| {
@@ -463,7 +463,7 @@ fn kernels_fall_back_to_pivoting_where_the_schur_determinant_fails() {
     }
     for k in Kernel::available_kernels() {
         let mut out = vec![eval_pose(&g, &poses[0].0, &g.bp); poses.len()];
-        hsm_gpu::fast::kernel::eval_poses(k, &g, &poses, &mut out);
+        hsm_engines::fast::kernel::eval_poses(k, &g, &poses, &mut out);
         for (j, o) in out.iter().enumerate() {
             assert_eq!(
                 o.status,
@@ -553,10 +553,10 @@ fn link_rule_cases(
 /// own kinematics or of the census.
 #[test]
 fn region_links_equal_the_reference_below_the_limit() {
-    use hsm_gpu::collision::{region_link_clearance, segment_distance, Clearance};
-    use hsm_gpu::fast::kernel::census_keeping_travel;
-    use hsm_gpu::fast::{region_links_in, region_rotations, LinkScratch, RegionTables};
-    use hsm_gpu::kinematics::inverse;
+    use hsm_engines::fast::kernel::census_keeping_travel;
+    use hsm_engines::fast::{region_links_in, region_rotations, LinkScratch, RegionTables};
+    use hsm_model::collision::{region_link_clearance, segment_distance, Clearance};
+    use hsm_model::kinematics::inverse;
     let b = base();
     let rotations = region_rotations(&b.region);
     let kernels = Kernel::available_kernels();
@@ -674,10 +674,10 @@ fn region_links_equal_the_reference_below_the_limit() {
 /// at every limit, at poses of the tables. Some minima at the centre are seen.
 #[test]
 fn region_links_on_the_centres_half_equal_those_on_every_orientation() {
-    use hsm_gpu::fast::kernel::census_keeping_travel;
-    use hsm_gpu::fast::{region_links_in, region_rotations, LinkScratch, RegionTables};
-    use hsm_gpu::region::MIRROR_HALF;
-    use hsm_gpu::region::{centre_half_orientations, mirror_half_points};
+    use hsm_engines::fast::kernel::census_keeping_travel;
+    use hsm_engines::fast::{region_links_in, region_rotations, LinkScratch, RegionTables};
+    use hsm_model::region::MIRROR_HALF;
+    use hsm_model::region::{centre_half_orientations, mirror_half_points};
     let b = base();
     let rotations = region_rotations(&b.region);
     let nrot = rotations.len();
@@ -757,8 +757,8 @@ fn region_links_on_the_centres_half_equal_those_on_every_orientation() {
 /// boxes leave, so it runs here at a limit no pair is beyond: every link's.)
 #[test]
 fn link_capsules_hold_at_every_rotation_of_their_point() {
-    use hsm_gpu::fast::{region_links_in, region_rotations, LinkScratch};
-    use hsm_gpu::kinematics::inverse;
+    use hsm_engines::fast::{region_links_in, region_rotations, LinkScratch};
+    use hsm_model::kinematics::inverse;
     let b = base();
     let rotations = region_rotations(&b.region);
     let mut scratch = LinkScratch::default();
@@ -786,7 +786,7 @@ fn link_capsules_hold_at_every_rotation_of_their_point() {
                 let mut far: f64 = 0.0;
                 for sol in sols.iter().flatten() {
                     let slider = g.a0[i] + sol.lambda[i] * g.a[i];
-                    let dist = |p: &hsm_gpu::math::Vec3, q: &[f64; 3]| {
+                    let dist = |p: &hsm_model::math::Vec3, q: &[f64; 3]| {
                         ((p.x - q[0]).powi(2) + (p.y - q[1]).powi(2) + (p.z - q[2]).powi(2)).sqrt()
                     };
                     let e = dist(&slider, &c.s).max(dist(&sol.b[i], &c.b));
@@ -814,7 +814,7 @@ fn link_capsules_hold_at_every_rotation_of_their_point() {
     );
 }
 
-/// The lines' test the capsules take first ([`hsm_gpu::fast::links::lines_apart`]) never
+/// The lines' test the capsules take first ([`hsm_engines::fast::links::lines_apart`]) never
 /// says apart where the segments are within the gap (by the exact segment distance, to
 /// rounding of 1e-9 of their size), on
 /// random segments and on nearly parallel ones side by side (down to angles of 1e-11), and it
@@ -822,8 +822,8 @@ fn link_capsules_hold_at_every_rotation_of_their_point() {
 /// some of each kind.
 #[test]
 fn lines_apart_only_where_the_segments_are() {
-    use hsm_gpu::collision::segment_distance_flat;
-    use hsm_gpu::fast::links::lines_apart;
+    use hsm_engines::fast::links::lines_apart;
+    use hsm_model::collision::segment_distance_flat;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
     let mut point = |r: f64| -> [f64; 3] { std::array::from_fn(|_| rng.random_range(-r..r)) };
     let (mut apart, mut near_parallel_apart, mut cases) = (0, 0, 0);
@@ -874,7 +874,7 @@ fn lines_apart_only_where_the_segments_are() {
 /// buffer never grows).
 #[test]
 fn static_violations_with_a_reused_buffer_equal_fresh_ones() {
-    use hsm_gpu::constraints::{
+    use hsm_model::constraints::{
         static_measures, static_violations, static_violations_with, STATIC_MEASURES,
     };
     let b = base();

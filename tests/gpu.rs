@@ -10,12 +10,12 @@ mod common;
 
 use common::conformance::*;
 use common::*;
-use hsm_gpu::accuracy::EafMethod;
-use hsm_gpu::design::{Design, Problem};
-use hsm_gpu::engine::{assess_reference, Engine, Precision, ReferenceEngine};
-use hsm_gpu::error::EngineError;
-use hsm_gpu::montecarlo;
-use hsm_gpu::philox::{philox4x32_10, seed_key, trial_counter};
+use hsm_engines::engine::{assess_reference, Engine, Precision, ReferenceEngine};
+use hsm_model::accuracy::EafMethod;
+use hsm_model::design::{Design, Problem};
+use hsm_model::error::EngineError;
+use hsm_model::montecarlo;
+use hsm_model::philox::{philox4x32_10, seed_key, trial_counter};
 use libtest_mimic::{Arguments, Trial};
 use rayon::prelude::*;
 use std::time::Instant;
@@ -118,7 +118,7 @@ fn philox_words_are_bit_identical_to_the_cpu() {
     let first = u32::MAX as u64 - 1000; // crosses into the high word of the trial counter
     let n = 1_000_000usize;
     let got = e.philox_blocks(seed, first, n).unwrap();
-    let blocks = hsm_gpu::gpu::layout::DRAW_BLOCKS as usize;
+    let blocks = hsm_engines::gpu::layout::DRAW_BLOCKS as usize;
     let key = seed_key(seed);
     got.par_iter().enumerate().for_each(|(i, w)| {
         let trial = first + (i / blocks) as u64;
@@ -144,11 +144,11 @@ fn philox_words_are_bit_identical_to_the_cpu() {
 ///
 /// A chunked read-back (one block per chunk) is bit-identical to one chunk.
 fn montecarlo_draw_buffer_matches_the_cpu_draws() {
-    use hsm_gpu::error_model::columns;
+    use hsm_model::error_model::columns;
     let (Some(e), Some(small)) = (gpu_f32(), gpu_small_chunks()) else {
         return;
     };
-    let b = hsm_gpu::design::ErrorBudget::default();
+    let b = hsm_model::design::ErrorBudget::default();
     let seed = 0x0123_4567_89AB_CDEFu64;
     // Not a multiple of the block, crossing into the high word of the trial counter.
     let first = u32::MAX as u64 - 300;
@@ -211,7 +211,7 @@ fn batches_larger_than_one_binding_match_one_chunk() {
     let (Some(a), Some(b)) = (gpu_f32(), gpu_small_chunks()) else {
         return;
     };
-    assert!(b.binding_limit() <= hsm_gpu::gpu::MIN_BINDING_BYTES);
+    assert!(b.binding_limit() <= hsm_engines::gpu::MIN_BINDING_BYTES);
     let (designs, poses) = random_pairs(3000, 5);
     assert_eq!(
         a.eaf_pairs(&designs, &poses).unwrap(),
@@ -273,10 +273,10 @@ fn bad_input_is_an_error_not_a_panic() {
 }
 
 fn software_adapters_only_with_allow_software() {
-    let adapters = hsm_gpu::gpu::list_adapters();
+    let adapters = hsm_engines::gpu::list_adapters();
     eprintln!("adapters: {adapters:?}");
     if !adapters.is_empty() && adapters.iter().all(|a| a.software) {
-        let r = hsm_gpu::gpu::GpuEngine::new(&Default::default());
+        let r = hsm_engines::gpu::GpuEngine::new(&Default::default());
         assert!(
             matches!(r, Err(EngineError::NoAdapter(_))),
             "hardware-only request on a software-only machine"
@@ -368,13 +368,18 @@ fn throughput_figures() {
 fn optimiser_on_the_f32_engine_returns_a_reference_feasible_optimum() {
     let Some(e) = gpu_f32() else { return };
     let start = Problem::new(Design::paper_initial());
-    let opts = hsm_gpu::optimise::OptimiseOptions {
+    let opts = hsm_jobs::optimise::OptimiseOptions {
         seed: 2,
         ..Default::default()
     };
-    let r =
-        hsm_gpu::optimise::optimise(&start, e, &hsm_gpu::fast::FastEngine::new(), &opts, |_| {})
-            .unwrap();
+    let r = hsm_jobs::optimise::optimise(
+        &start,
+        e,
+        &hsm_engines::fast::FastEngine::new(),
+        &opts,
+        |_| {},
+    )
+    .unwrap();
     let check = assess_reference(&r.best, EafMethod::Svd);
     assert!(check.feasible(), "{:?}", check.violations);
     assert!(r.geaf <= 3.92e-8, "GEAF {:e}", r.geaf);
@@ -384,7 +389,7 @@ fn optimiser_on_the_f32_engine_returns_a_reference_feasible_optimum() {
 /// equal the reference `region_link_clearance` (f64: 1e-9 mm, f32: 1e-2 mm) on random designs
 /// and the paper designs, and the census counts equal the reference's.
 fn device_link_clearances_match_the_reference() {
-    use hsm_gpu::collision::region_link_clearance;
+    use hsm_model::collision::region_link_clearance;
     let mut r = rng(21);
     let mut designs: Vec<Design> = (0..150).map(|_| random_design(&mut r)).collect();
     designs.push(Design::paper_initial());
@@ -394,7 +399,7 @@ fn device_link_clearances_match_the_reference() {
         .par_iter()
         .map(|d| {
             region_of(d).map(|reg| {
-                region_link_clearance(&hsm_gpu::geometry::Geometry::from_design(d), &reg)
+                region_link_clearance(&hsm_model::geometry::Geometry::from_design(d), &reg)
             })
         })
         .collect();
@@ -458,9 +463,9 @@ fn undecided_poses_are_resolved_on_the_host() {
     for (e, tol) in [(gpu_f32(), F32_TOL), (gpu_f64(), F64_TOL)] {
         let Some(e) = e else { continue };
         let (designs, poses) = random_pairs(50_000, 31);
-        let h0 = hsm_gpu::gpu::host_resolved();
+        let h0 = hsm_engines::gpu::host_resolved();
         let got = e.eaf_pairs(&designs, &poses).unwrap();
-        let h1 = hsm_gpu::gpu::host_resolved();
+        let h1 = hsm_engines::gpu::host_resolved();
         let n = h1.eaf_samples - h0.eaf_samples;
         eprintln!("{}: {n} of 50000 samples resolved on the host", e.device());
         assert!(n > 0, "no undecided sample in 50000 random pairs");
@@ -469,9 +474,9 @@ fn undecided_poses_are_resolved_on_the_host() {
         let mut r = rng(32);
         let ds: Vec<Design> = (0..200).map(|_| random_design(&mut r)).collect();
         let base = Problem::new(Design::paper_initial());
-        let h0 = hsm_gpu::gpu::host_resolved();
+        let h0 = hsm_engines::gpu::host_resolved();
         let got = e.assess(&base, &ds).unwrap();
-        let h1 = hsm_gpu::gpu::host_resolved();
+        let h1 = hsm_engines::gpu::host_resolved();
         let n = h1.census_poses - h0.census_poses;
         eprintln!("{}: {n} census poses resolved on the host", e.device());
         assert!(n > 0, "no undecided census pose over 200 random designs");
@@ -496,12 +501,12 @@ fn undecided_poses_are_resolved_on_the_host() {
 /// `Geometry::from_design`, the region centre of `z_limits` / `centre_height`, the platform
 /// length, and the static verdicts of `static_violations` (with their values) wherever the
 /// device decides them; the few designs it leaves to the host are counted.
-fn check_generated_designs(e: &hsm_gpu::gpu::GpuEngine, tol: f64) {
-    use hsm_gpu::constraints::static_violations;
-    use hsm_gpu::design::{Bounds, Var};
-    use hsm_gpu::engine::LevelTable;
-    use hsm_gpu::geometry::Geometry;
-    use hsm_gpu::gpu::layout::{self, GEN_HAS_REGION, GEN_REGION_UNSURE, GEN_STATIC_HOST};
+fn check_generated_designs(e: &hsm_engines::gpu::GpuEngine, tol: f64) {
+    use hsm_engines::engine::LevelTable;
+    use hsm_engines::gpu::layout::{self, GEN_HAS_REGION, GEN_REGION_UNSURE, GEN_STATIC_HOST};
+    use hsm_model::constraints::static_violations;
+    use hsm_model::design::{Bounds, Var};
+    use hsm_model::geometry::Geometry;
     let base = Problem::new(Design::paper_initial());
     let b = Bounds::default();
     let grid = LevelTable::grid(
@@ -510,7 +515,7 @@ fn check_generated_designs(e: &hsm_gpu::gpu::GpuEngine, tol: f64) {
             .iter()
             .map(|&v| {
                 let [lo, hi] = b.of(v);
-                (v, hsm_gpu::sweep::levels(lo, hi, 4))
+                (v, hsm_jobs::sweep::levels(lo, hi, 4))
             })
             .collect(),
     );
@@ -566,7 +571,7 @@ fn check_generated_designs(e: &hsm_gpu::gpu::GpuEngine, tol: f64) {
             if let Some(z) = z {
                 with_region += 1;
                 // The centre height carries the rounding of a square root of l^2 - |q_xy|^2.
-                let want = hsm_gpu::region::centre_height(z, &base.region);
+                let want = hsm_model::region::centre_height(z, &base.region);
                 assert!(
                     (dd.centre_z - want).abs() <= 100.0 * tol * scale,
                     "{what} design {k}: centre {} vs host {want}",
@@ -594,10 +599,10 @@ fn check_generated_designs(e: &hsm_gpu::gpu::GpuEngine, tol: f64) {
             }
             assert_eq!(dev, names, "{what} design {k} {d:?}: static verdicts");
             close(st.r0, g.r0(), "R_0");
-            let (pair, between) = hsm_gpu::constraints::joint_chords(&d);
+            let (pair, between) = hsm_model::constraints::joint_chords(&d);
             close(st.pair, pair, "pair chord");
             close(st.between, between, "between-pairs chord");
-            let gap = hsm_gpu::collision::actuator_spacing(&g);
+            let gap = hsm_model::collision::actuator_spacing(&g);
             close(st.gap, gap.distance, "rail gap");
         }
         eprintln!(
@@ -621,11 +626,11 @@ fn check_generated_designs(e: &hsm_gpu::gpu::GpuEngine, tol: f64) {
 /// which the check must not call a fault (it did before, failing `scripts/gpu-bench.sh` at
 /// its 5,000 check designs).
 fn f32_geaf_agrees_up_to_each_designs_conditioning() {
-    use hsm_gpu::bench::{agreement_within, random_designs, F32_UNIT_ROUNDOFF, SEED};
+    use hsm_jobs::bench::{agreement_within, random_designs, F32_UNIT_ROUNDOFF, SEED};
     let Some(e) = gpu_f32() else { return };
     let base = Problem::new(Design::paper_initial());
     let designs = random_designs(&base, 2143, SEED);
-    let cpu = hsm_gpu::fast::FastEngine::new()
+    let cpu = hsm_engines::fast::FastEngine::new()
         .assess(&base, &designs)
         .unwrap();
     let gpu = e.assess(&base, &designs).unwrap();
@@ -656,8 +661,8 @@ fn generated_designs_equal_host_built_ones() {
 /// bit, the level sums within the device's rounding; from a tile-aligned start and from one
 /// inside a tile, and on the engine forced to small bindings.
 fn full_grid_reduced_on_the_device_matches_the_per_design_path() {
-    use hsm_gpu::engine::summarise_assessed;
-    let engines: Vec<(&'static hsm_gpu::gpu::GpuEngine, f64)> = [
+    use hsm_engines::engine::summarise_assessed;
+    let engines: Vec<(&'static hsm_engines::gpu::GpuEngine, f64)> = [
         (gpu_f32(), 2e-6),
         (gpu_f64(), 1e-12),
         (gpu_small_chunks(), 2e-6),
@@ -666,8 +671,8 @@ fn full_grid_reduced_on_the_device_matches_the_per_design_path() {
     .filter_map(|(e, tol)| e.map(|e| (e, tol)))
     .collect();
     let mut base = Problem::new(Design::paper_optimum());
-    let levels = hsm_gpu::sweep::full_levels(&base, 3);
-    let table = hsm_gpu::sweep::grid::full_table(&base.design, &levels);
+    let levels = hsm_jobs::sweep::full_levels(&base, 3);
+    let table = hsm_jobs::sweep::grid::full_table(&base.design, &levels);
     for (e, tol) in engines {
         for (range, top, clearance) in [
             (0..729u64, 20usize, 50.0),
@@ -677,11 +682,11 @@ fn full_grid_reduced_on_the_device_matches_the_per_design_path() {
             (0..729, 5, 150.0),
         ] {
             base.limits.link_clearance = clearance;
-            let before = hsm_gpu::gpu::host_resolved();
+            let before = hsm_engines::gpu::host_resolved();
             let dev = e
                 .summarise_levels(&base, &table, range.clone(), top)
                 .unwrap();
-            let after = hsm_gpu::gpu::host_resolved();
+            let after = hsm_engines::gpu::host_resolved();
             let host = summarise_assessed(e, &base, &table, range.clone(), top).unwrap();
             let what = format!("{} {:?} {range:?}", e.device(), e.precision());
             eprintln!("{what}: violations {:?}", host.violations);
@@ -733,12 +738,12 @@ fn full_grid_reduced_on_the_device_matches_the_per_design_path() {
 /// GPU path (host-built designs, designs generated on the device, the full grid's reduction)
 /// gives the reference's link verdict, which the device's f32 distances alone cannot.
 fn link_verdicts_at_the_limit_are_the_hosts() {
-    use hsm_gpu::collision::region_link_clearance;
-    use hsm_gpu::constraints::ConstraintKind;
-    use hsm_gpu::design::Var;
-    use hsm_gpu::engine::LevelTable;
-    use hsm_gpu::geometry::Geometry;
-    use hsm_gpu::region::Region;
+    use hsm_engines::engine::LevelTable;
+    use hsm_model::collision::region_link_clearance;
+    use hsm_model::constraints::ConstraintKind;
+    use hsm_model::design::Var;
+    use hsm_model::geometry::Geometry;
+    use hsm_model::region::Region;
     let d = Design::paper_optimum();
     let g = Geometry::from_design(&d);
     let mut p = Problem::new(d);
@@ -753,7 +758,7 @@ fn link_verdicts_at_the_limit_are_the_hosts() {
             let want = assess_reference(&p, EafMethod::Determinant);
             let want_link = want.violations.iter().any(|v| v.kind().code() == code);
             assert_eq!(want_link, delta > 0.0, "the reference at {delta:+e}");
-            let before = hsm_gpu::gpu::host_resolved().link_designs;
+            let before = hsm_engines::gpu::host_resolved().link_designs;
             let built = &e.assess(&p, &[d]).unwrap()[0];
             let generated = &e.assess_levels(&p, &table, 0..1).unwrap()[0];
             let reduced = e.summarise_levels(&p, &table, 0..1, 1).unwrap();
@@ -769,7 +774,7 @@ fn link_verdicts_at_the_limit_are_the_hosts() {
                 "{what}: reduced"
             );
             assert_eq!(reduced.feasible, u64::from(!want_link), "{what}: reduced");
-            let measured = hsm_gpu::gpu::host_resolved().link_designs - before;
+            let measured = hsm_engines::gpu::host_resolved().link_designs - before;
             assert!(
                 measured >= 2,
                 "{what}: the host measured the links ({measured})"
@@ -782,10 +787,10 @@ fn link_verdicts_at_the_limit_are_the_hosts() {
 /// pose, and the lower stroke end at the smallest: the GPU's status of the pose (EAF kernels
 /// and census) is the f64 reference's, which the device's f32 travel alone cannot give.
 fn stroke_verdicts_at_the_limit_are_the_hosts() {
-    use hsm_gpu::accuracy::{eaf, PoseStatus};
-    use hsm_gpu::geometry::Geometry;
-    use hsm_gpu::kinematics::inverse;
-    use hsm_gpu::region::Region;
+    use hsm_model::accuracy::{eaf, PoseStatus};
+    use hsm_model::geometry::Geometry;
+    use hsm_model::kinematics::inverse;
+    use hsm_model::region::Region;
     let base = Design::paper_optimum();
     let g0 = Geometry::from_design(&base);
     let region = Region::new(&g0, &Problem::new(base).region).unwrap();
@@ -815,13 +820,13 @@ fn level_tables_in_small_chunks_match_one_chunk() {
     let (Some(a), Some(b)) = (gpu_f32(), gpu_small_chunks()) else {
         return;
     };
-    use hsm_gpu::design::{Bounds, Var};
-    use hsm_gpu::engine::LevelTable;
+    use hsm_engines::engine::LevelTable;
+    use hsm_model::design::{Bounds, Var};
     let base = Problem::new(Design::paper_initial());
     let bounds = Bounds::default();
     let axis = |v: Var, k: usize| {
         let [lo, hi] = bounds.of(v);
-        (v, hsm_gpu::sweep::levels(lo, hi, k))
+        (v, hsm_jobs::sweep::levels(lo, hi, k))
     };
     let table = LevelTable::grid(
         base.design,
@@ -840,7 +845,7 @@ fn level_tables_in_small_chunks_match_one_chunk() {
     let mut differ = 0;
     for k in 0..n as usize {
         let (x, y) = (&whole[k], &small[k]);
-        let names = |a: &hsm_gpu::engine::Assessment| -> Vec<String> {
+        let names = |a: &hsm_engines::engine::Assessment| -> Vec<String> {
             a.violations.iter().map(|v| v.name()).collect()
         };
         assert_eq!(names(x), names(y), "design {k}");
@@ -866,15 +871,15 @@ fn level_tables_in_small_chunks_match_one_chunk() {
 /// cuts the workspace (the median 3 sigma of its points) the accurate bits equal the f64 host
 /// verdict point by point, and the host decided some points and some accuracy verdicts (the open bands ran).
 fn workspace_census_equals_the_f64_engines() {
-    use hsm_gpu::accuracy::PoseStatus;
-    use hsm_gpu::design::ErrorBudget;
-    use hsm_gpu::engine::PositionGrid;
-    use hsm_gpu::fast::FastEngine;
-    use hsm_gpu::geometry::Geometry;
-    use hsm_gpu::math::{rotation_xyz, Vec3};
-    use hsm_gpu::position_error::PositionAccuracy;
-    use hsm_gpu::workspace::bounds::workspace_box;
-    let engines: Vec<(&str, &hsm_gpu::gpu::GpuEngine)> = [
+    use hsm_engines::engine::PositionGrid;
+    use hsm_engines::fast::FastEngine;
+    use hsm_jobs::workspace::bounds::workspace_box;
+    use hsm_model::accuracy::PoseStatus;
+    use hsm_model::design::ErrorBudget;
+    use hsm_model::geometry::Geometry;
+    use hsm_model::math::{rotation_xyz, Vec3};
+    use hsm_model::position_error::PositionAccuracy;
+    let engines: Vec<(&str, &hsm_engines::gpu::GpuEngine)> = [
         ("f32", gpu_f32()),
         ("f64", gpu_f64()),
         ("f32 small chunks", gpu_small_chunks()),
@@ -884,7 +889,7 @@ fn workspace_census_equals_the_f64_engines() {
     .collect();
     let fast = FastEngine::new();
     let model = PositionAccuracy::new(&ErrorBudget::default());
-    let h0 = hsm_gpu::gpu::host_resolved();
+    let h0 = hsm_engines::gpu::host_resolved();
     for d in [Design::paper_initial(), Design::paper_optimum()] {
         let g = Geometry::from_design(&d);
         for deg in [[0.0, 0.0, 0.0], [-15.0f64, 10.0, 30.0]] {
@@ -905,7 +910,7 @@ fn workspace_census_equals_the_f64_engines() {
             let mut errors: Vec<f64> = (0..grid.len())
                 .filter(|&k| statuses[k] == PoseStatus::Ok)
                 .filter_map(|k| {
-                    let frame = hsm_gpu::kinematics::Frame {
+                    let frame = hsm_model::kinematics::Frame {
                         position: grid.point(k),
                         rotation: r,
                     };
@@ -937,19 +942,19 @@ fn workspace_census_equals_the_f64_engines() {
                 .unwrap();
             for (name, e) in &engines {
                 let t = Instant::now();
-                let c0 = hsm_gpu::gpu::host_resolved();
+                let c0 = hsm_engines::gpu::host_resolved();
                 let got = e.position_statuses(&d, &angles, &grid).unwrap();
                 let secs = t.elapsed().as_secs_f64();
-                let open = hsm_gpu::gpu::host_resolved().workspace_points - c0.workspace_points;
+                let open = hsm_engines::gpu::host_resolved().workspace_points - c0.workspace_points;
                 for (k, (a, w)) in got.iter().zip(&statuses).enumerate() {
                     assert_eq!(a, w, "{name} {deg:?} point {k} at {:?}", grid.point(k));
                 }
                 assert_eq!(got.len(), statuses.len());
-                let c0 = hsm_gpu::gpu::host_resolved();
+                let c0 = hsm_engines::gpu::host_resolved();
                 let got = e
                     .accurate_positions(&d, &angles, &grid, &model, limit)
                     .unwrap();
-                let c1 = hsm_gpu::gpu::host_resolved();
+                let c1 = hsm_engines::gpu::host_resolved();
                 let open_acc = c1.workspace_accuracy - c0.workspace_accuracy;
                 assert_eq!(got.len(), want.len());
                 for (k, (a, w)) in got.iter().zip(&want).enumerate() {
@@ -969,7 +974,7 @@ fn workspace_census_equals_the_f64_engines() {
             }
         }
     }
-    let h1 = hsm_gpu::gpu::host_resolved();
+    let h1 = hsm_engines::gpu::host_resolved();
     let (points, verdicts) = (
         h1.workspace_points - h0.workspace_points,
         h1.workspace_accuracy - h0.workspace_accuracy,
@@ -1000,12 +1005,12 @@ type Case = (&'static str, fn(), Needs, bool);
 /// host's f64 kernel: the paper's designs, the GEAF optimum and 60 random designs, with links
 /// clear (50 mm) and interfering (100 mm); f64 to 1e-9 of the volume, f32 to 2e-3 (f32 roots
 /// and distances move the link rule's verdict at a few cells; the volumes are continuous).
-fn room_volumes_match_the_host(gpu: &'static hsm_gpu::gpu::GpuEngine, tol: f64) {
-    use hsm_gpu::room::{column_volume, VolumeSpec};
+fn room_volumes_match_the_host(gpu: &'static hsm_engines::gpu::GpuEngine, tol: f64) {
+    use hsm_model::room::{column_volume, VolumeSpec};
     let mut rng = common::rng(91);
     let mut designs = vec![Design::paper_initial(), Design::paper_optimum()];
     designs.extend((0..60).map(|_| common::random_design(&mut rng)));
-    let pa = hsm_gpu::position_error::PositionAccuracy::new(&Default::default());
+    let pa = hsm_model::position_error::PositionAccuracy::new(&Default::default());
     let (mut nonzero, mut interfering) = (0, 0);
     for (clearance, columns) in [(50.0, 32), (100.0, 24)] {
         let spec = VolumeSpec {

@@ -1,15 +1,15 @@
 //! The WGSL shaders without a GPU: every kernel validates with naga at both precisions; the
-//! host mirrors of the shader structs (src/gpu/layout.rs) have the WGSL member offsets and
+//! host mirrors of the shader structs (crates/engines/src/gpu/layout.rs) have the WGSL member offsets and
 //! sizes; the constants of the generated header are the Rust values they come from (the error
 //! columns of `error_model`, the Monte Carlo layouts, status codes), and the shader files write
 //! none of them as literals; the explicit bind-group layouts are the shaders' bindings.
 
-use hsm_gpu::accuracy::PoseStatus;
-use hsm_gpu::engine::Precision;
-use hsm_gpu::error_model::columns;
-use hsm_gpu::gpu::layout::{self, f32_layout, f64_layout, BindingKind, Kernel};
-use hsm_gpu::math::{CHAINS, ERROR_SOURCES, POSE_COMPONENTS};
-use hsm_gpu::montecarlo::DRAWS_PER_TRIAL;
+use hsm_engines::engine::Precision;
+use hsm_engines::gpu::layout::{self, f32_layout, f64_layout, BindingKind, Kernel};
+use hsm_model::accuracy::PoseStatus;
+use hsm_model::error_model::columns;
+use hsm_model::math::{CHAINS, ERROR_SOURCES, POSE_COMPONENTS};
+use hsm_model::montecarlo::DRAWS_PER_TRIAL;
 use naga::valid::{Capabilities, ValidationFlags, Validator};
 use std::mem::{offset_of, size_of};
 
@@ -371,7 +371,7 @@ fn header_constants_are_the_rust_values() {
         layout::header_f32_constants().into_iter().collect();
     assert_eq!(
         f32s["EXACT_TOL_MM"],
-        hsm_gpu::exact::machine::STEP_TOLERANCE_MM
+        hsm_model::exact::machine::STEP_TOLERANCE_MM
     );
     assert_eq!(f32s["EXACT_UM_TO_MM"], 1e-3);
     assert_eq!(f32s["EXACT_TO_E_UNITS"], 1e3);
@@ -440,7 +440,7 @@ fn workspace_constants_reach_the_shader() {
 /// derived from error_model's constants; the undecided code is no pose status.
 #[test]
 fn device_verdict_thresholds_come_from_error_model() {
-    use hsm_gpu::error_model::{bound_flags, BOUND_MARGIN, KAPPA_SINGULAR, SINGULAR_COS};
+    use hsm_model::error_model::{bound_flags, BOUND_MARGIN, KAPPA_SINGULAR, SINGULAR_COS};
     let f64v = layout::DeviceVerdict::of(Precision::F64);
     let f32v = layout::DeviceVerdict::of(Precision::F32);
     // bound_flags(frob2, 1/det) compares q = frob2^3 / det: at q_regular regular, just above

@@ -1,16 +1,19 @@
-//! The library's layering, checked: every `crate::` reference in `src/` (the binary's `cli`
-//! aside) goes to a module of the same or a lower layer, and no two modules of one layer import
-//! each other, directly or through others. Layers, bottom to top: model < engines < backend
-//! selection < jobs < rendering. A new module must be placed in [`LAYERS`].
+//! The library's layering, checked. The crates are the layers, bottom to top: `hsm-model` <
+//! `hsm-engines` (the engines, then their backend selection) < `hsm-jobs` < `hsm-plot` < the
+//! `hsm-gpu` facade and binary; the compiler enforces that a crate uses only the crates it
+//! depends on, and this test that each depends only on lower ones. Within a crate, every
+//! `crate::` reference goes to a module of the same or a lower layer (the engines' `backend`
+//! sits above `engine`, `fast` and `gpu`), and no modules import each other in a circle. A new
+//! module must be placed in [`LAYERS`].
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-/// Top-level library modules by layer, bottom first.
-const LAYERS: &[(&str, &[&str])] = &[
+/// The crates by layer, bottom first, with their top-level modules by sub-layer.
+const LAYERS: &[(&str, &[&[&str]])] = &[
     (
         "model",
-        &[
+        &[&[
             "math",
             "exact_sum",
             "error",
@@ -34,19 +37,40 @@ const LAYERS: &[(&str, &[&str])] = &[
             "position_error",
             "room",
             "task",
-        ],
+        ]],
     ),
-    ("engines", &["engine", "fast", "gpu"]),
-    ("backend", &["backend"]),
+    ("engines", &[&["engine", "fast", "gpu"], &["backend"]]),
     (
         "jobs",
-        &["optimise", "sweep", "bench", "workspace", "pareto"],
+        &[&["optimise", "sweep", "bench", "workspace", "pareto"]],
     ),
-    ("rendering", &["plot"]),
+    (
+        "plot",
+        &[&[
+            "colour",
+            "convergence",
+            "designs",
+            "front",
+            "legend",
+            "map",
+            "overview",
+            "style",
+            "text",
+            "tolerance",
+            "workspace",
+        ]],
+    ),
 ];
 
-fn layer_of(module: &str) -> Option<usize> {
-    LAYERS.iter().position(|(_, mods)| mods.contains(&module))
+/// (crate layer, sub-layer) of `module` in crate `krate`.
+fn layer_of(krate: &str, module: &str) -> Option<(usize, usize)> {
+    let c = LAYERS.iter().position(|(name, _)| *name == krate)?;
+    let s = LAYERS[c].1.iter().position(|mods| mods.contains(&module))?;
+    Some((c, s))
+}
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
@@ -60,12 +84,12 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
-/// The top-level module a file of `src/` belongs to (None: lib.rs, main.rs, the binary's cli).
+/// The top-level module a file of a crate's `src/` belongs to (None: lib.rs).
 fn module_of(src: &Path, file: &Path) -> Option<String> {
     let rel = file.strip_prefix(src).unwrap();
     let first = rel.components().next()?.as_os_str().to_str()?.to_string();
     let name = first.strip_suffix(".rs").unwrap_or(&first).to_string();
-    (!matches!(name.as_str(), "lib" | "main" | "cli")).then_some(name)
+    (name != "lib").then_some(name)
 }
 
 /// The top-level modules named by `crate::NAME` in `text` (comments and doc comments skipped).
@@ -102,45 +126,105 @@ fn references(text: &str) -> BTreeSet<String> {
     out
 }
 
-fn import_graph() -> BTreeMap<String, BTreeSet<String>> {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
-    let mut files = Vec::new();
-    rust_files(&src, &mut files);
-    let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
-    for f in files {
-        let Some(m) = module_of(&src, &f) else {
-            continue;
-        };
-        let text = std::fs::read_to_string(&f).unwrap();
-        let refs = graph.entry(m.clone()).or_default();
-        for r in references(&text) {
-            if r != m {
-                refs.insert(r);
+/// Per crate, each top-level module's `crate::` references.
+fn import_graph() -> BTreeMap<String, BTreeMap<String, BTreeSet<String>>> {
+    let mut out = BTreeMap::new();
+    for (krate, _) in LAYERS {
+        let src = root().join("crates").join(krate).join("src");
+        let mut files = Vec::new();
+        rust_files(&src, &mut files);
+        let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+        for f in files {
+            let Some(m) = module_of(&src, &f) else {
+                continue;
+            };
+            let text = std::fs::read_to_string(&f).unwrap();
+            let refs = graph.entry(m.clone()).or_default();
+            for r in references(&text) {
+                if r != m {
+                    refs.insert(r);
+                }
+            }
+        }
+        out.insert(krate.to_string(), graph);
+    }
+    out
+}
+
+/// The `hsm-*` crates a crate's manifest names under `[dependencies]`.
+fn crate_dependencies(manifest: &Path) -> BTreeSet<String> {
+    let text = std::fs::read_to_string(manifest).unwrap();
+    let mut out = BTreeSet::new();
+    let mut in_deps = false;
+    for line in text.lines() {
+        let line = line.trim();
+        if line.starts_with('[') {
+            in_deps = line == "[dependencies]";
+        } else if in_deps {
+            if let Some(rest) = line.strip_prefix("hsm-") {
+                let name: String = rest
+                    .chars()
+                    .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+                    .collect();
+                out.insert(name);
             }
         }
     }
-    graph
+    out
+}
+
+#[test]
+fn every_crate_depends_only_on_lower_layers() {
+    let mut bad = Vec::new();
+    for (at, (krate, _)) in LAYERS.iter().enumerate() {
+        let manifest = root().join("crates").join(krate).join("Cargo.toml");
+        for dep in crate_dependencies(&manifest) {
+            match LAYERS.iter().position(|(name, _)| *name == dep) {
+                Some(below) if below < at => {}
+                _ => bad.push(format!("hsm-{krate} depends on hsm-{dep}")),
+            }
+        }
+    }
+    // The model crate builds without the GPU, plotting and command-line stacks.
+    let model = std::fs::read_to_string(root().join("crates/model/Cargo.toml")).unwrap();
+    for heavy in ["wgpu", "plotters", "clap"] {
+        if model.contains(heavy) {
+            bad.push(format!("hsm-model names {heavy}"));
+        }
+    }
+    assert!(
+        bad.is_empty(),
+        "dependencies against the layers:\n{}",
+        bad.join("\n")
+    );
 }
 
 #[test]
 fn every_module_has_a_layer() {
-    let graph = import_graph();
-    let missing: Vec<&String> = graph.keys().filter(|m| layer_of(m).is_none()).collect();
+    let mut missing = Vec::new();
+    for (krate, graph) in import_graph() {
+        for m in graph.keys() {
+            if layer_of(&krate, m).is_none() {
+                missing.push(format!("{krate}::{m}"));
+            }
+        }
+    }
     assert!(missing.is_empty(), "modules without a layer: {missing:?}");
 }
 
 #[test]
 fn no_module_imports_a_higher_layer() {
     let mut bad = Vec::new();
-    for (m, refs) in import_graph() {
-        let Some(lm) = layer_of(&m) else { continue };
-        for r in refs {
-            if let Some(lr) = layer_of(&r) {
-                if lr > lm {
-                    bad.push(format!(
-                        "{m} ({}) imports {r} ({})",
-                        LAYERS[lm].0, LAYERS[lr].0
-                    ));
+    for (krate, graph) in import_graph() {
+        for (m, refs) in graph {
+            let Some(lm) = layer_of(&krate, &m) else {
+                continue;
+            };
+            for r in refs {
+                if let Some(lr) = layer_of(&krate, &r) {
+                    if lr > lm {
+                        bad.push(format!("{krate}: {m} {lm:?} imports {r} {lr:?}"));
+                    }
                 }
             }
         }
@@ -154,7 +238,6 @@ fn no_module_imports_a_higher_layer() {
 
 #[test]
 fn no_import_circle() {
-    let graph = import_graph();
     // Depth-first search for a back edge; report the circle it closes.
     fn visit(
         m: &str,
@@ -182,10 +265,12 @@ fn no_import_circle() {
         done.insert(m.to_string());
         None
     }
-    let mut done = BTreeSet::new();
-    for m in graph.keys() {
-        if let Some(c) = visit(m, &graph, &mut Vec::new(), &mut done) {
-            panic!("import circle: {}", c.join(" -> "));
+    for (krate, graph) in import_graph() {
+        let mut done = BTreeSet::new();
+        for m in graph.keys() {
+            if let Some(c) = visit(m, &graph, &mut Vec::new(), &mut done) {
+                panic!("import circle in hsm-{krate}: {}", c.join(" -> "));
+            }
         }
     }
 }

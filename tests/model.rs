@@ -2,14 +2,14 @@
 //! of the forward kinematics for every column of E, IK/FK round trips, the determinant shortcut
 //! against the SVD, symmetry, and the paper's ordering of the two designs.
 
-use hsm_gpu::accuracy::{eaf, eaf_at, eaf_determinant, eaf_svd, EafMethod, PoseStatus};
-use hsm_gpu::bench::random_designs;
-use hsm_gpu::design::{Design, Problem};
-use hsm_gpu::error_model::error_matrix;
-use hsm_gpu::geometry::Geometry;
-use hsm_gpu::kinematics::{forward, inverse, inverse_frame, ForwardOptions, Frame, Pose};
-use hsm_gpu::math::{rot_z, rotation_log, Vec3, Vec6};
-use hsm_gpu::region::Region;
+use hsm_jobs::bench::random_designs;
+use hsm_model::accuracy::{eaf, eaf_at, eaf_determinant, eaf_svd, EafMethod, PoseStatus};
+use hsm_model::design::{Design, Problem};
+use hsm_model::error_model::error_matrix;
+use hsm_model::geometry::Geometry;
+use hsm_model::kinematics::{forward, inverse, inverse_frame, ForwardOptions, Frame, Pose};
+use hsm_model::math::{rot_z, rotation_log, Vec3, Vec6};
+use hsm_model::region::Region;
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
@@ -216,7 +216,7 @@ fn eaf_is_invariant_under_120_degree_rotation() {
 /// outside the prefix, one of weight 1 inside it; at three levels 18 of the 27.
 #[test]
 fn the_centres_half_orientations_cover_every_orientation_once() {
-    use hsm_gpu::region::{centre_half_orientations, mirror_orientation};
+    use hsm_model::region::{centre_half_orientations, mirror_orientation};
     for n in 1..=6 {
         let half = centre_half_orientations(n);
         let nrot = n * n * n;
@@ -249,10 +249,10 @@ fn the_centres_half_orientations_cover_every_orientation_once() {
 /// pairs tie); and the halves with their weights are the whole region.
 #[test]
 fn region_poses_and_their_mirror_images_are_alike() {
-    use hsm_gpu::collision::{link_clearance, segment_distance};
-    use hsm_gpu::geometry::mirror_chain;
-    use hsm_gpu::region::{mirror_orientation, mirror_point, MIRROR_HALF};
-    let m = hsm_gpu::math::Mat3::from_diagonal(&Vec3::new(1.0, -1.0, 1.0));
+    use hsm_model::collision::{link_clearance, segment_distance};
+    use hsm_model::geometry::mirror_chain;
+    use hsm_model::region::{mirror_orientation, mirror_point, MIRROR_HALF};
+    let m = hsm_model::math::Mat3::from_diagonal(&Vec3::new(1.0, -1.0, 1.0));
     let mut designs = random_designs(&Problem::new(Design::paper_initial()), 300, 41);
     designs.extend([Design::paper_initial(), Design::paper_optimum()]);
     let (mut checked, mut worst) = (0, 0.0f64);

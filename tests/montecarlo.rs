@@ -1,10 +1,10 @@
 //! Monte Carlo error propagation against the exact covariance E S E^T, and reproducibility.
 
-use hsm_gpu::design::{Design, ErrorBudget, Problem};
-use hsm_gpu::engine::Engine;
-use hsm_gpu::error_model::columns;
-use hsm_gpu::fast::FastEngine;
-use hsm_gpu::montecarlo::{draw_errors, run};
+use hsm_engines::engine::Engine;
+use hsm_engines::fast::FastEngine;
+use hsm_model::design::{Design, ErrorBudget, Problem};
+use hsm_model::error_model::columns;
+use hsm_model::montecarlo::{draw_errors, run};
 
 /// 3 sigma from 20000 trials within 3% of the analytic value, every component, both designs.
 /// (The relative standard error of a standard deviation from n samples is ~1/sqrt(2n) = 0.5%,

@@ -1,10 +1,10 @@
 //! The design optimiser on the paper's problem: always feasible, at or below the paper's optimum.
 
-use hsm_gpu::accuracy::EafMethod;
-use hsm_gpu::design::{Design, Problem, Var};
-use hsm_gpu::engine::assess_reference;
-use hsm_gpu::fast::FastEngine;
-use hsm_gpu::optimise::{active, optimise, OptimiseOptions};
+use hsm_engines::engine::assess_reference;
+use hsm_engines::fast::FastEngine;
+use hsm_jobs::optimise::{active, optimise, OptimiseOptions};
+use hsm_model::accuracy::EafMethod;
+use hsm_model::design::{Design, Problem, Var};
 
 /// GEAF of the paper's optimum design in this model (vectors.json).
 const PAPER_OPTIMUM_GEAF: f64 = 3.9190246323828585e-08;

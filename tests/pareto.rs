@@ -1,16 +1,16 @@
-//! The accuracy-room front (`hsm_gpu::pareto`, `hsm-gpu pareto`) and the volume constraint of
+//! The accuracy-room front (`hsm_jobs::pareto`, `hsm-gpu pareto`) and the volume constraint of
 //! `optimise --min-volume`: the hypervolume against exact areas and a brute-force count, the
 //! front's designs re-checked by the reference engine, the figures on the paper's
 //! problem, reproducibility from the seed, and bad input.
 
 use assert_cmd::Command;
-use hsm_gpu::accuracy::EafMethod;
-use hsm_gpu::design::{Design, Problem};
-use hsm_gpu::engine::assess_reference;
-use hsm_gpu::fast::FastEngine;
-use hsm_gpu::optimise::{active, optimise, OptimiseOptions};
-use hsm_gpu::pareto::{hypervolume, pareto, Method, ParetoOptions, ParetoResult};
-use hsm_gpu::room::{column_volume, VolumeSpec};
+use hsm_engines::engine::assess_reference;
+use hsm_engines::fast::FastEngine;
+use hsm_jobs::optimise::{active, optimise, OptimiseOptions};
+use hsm_jobs::pareto::{hypervolume, pareto, Method, ParetoOptions, ParetoResult};
+use hsm_model::accuracy::EafMethod;
+use hsm_model::design::{Design, Problem};
+use hsm_model::room::{column_volume, VolumeSpec};
 use rand::{Rng, SeedableRng};
 
 /// GEAF of the paper's optimum in this model, and of the GEAF optimum under every
@@ -298,7 +298,7 @@ fn with_max_error_the_room_is_the_accurate_part_of_the_volume() {
     };
     let r = pareto(&start, &FastEngine::new(), &opts, |_| {}).unwrap();
     assert!(r.front.len() >= 3, "{} designs", r.front.len());
-    let pa = hsm_gpu::position_error::PositionAccuracy::new(&start.budget);
+    let pa = hsm_model::position_error::PositionAccuracy::new(&start.budget);
     let spec = VolumeSpec {
         columns: r.check_columns,
         max_error_um: Some(lim),

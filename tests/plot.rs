@@ -1,9 +1,9 @@
 //! The PNG plots exist, decode, have the expected pixel size and are not blank.
 
-use hsm_gpu::design::{Design, Problem, Var};
-use hsm_gpu::fast::FastEngine;
-use hsm_gpu::plot;
-use hsm_gpu::sweep::compute_map;
+use hsm_engines::fast::FastEngine;
+use hsm_jobs::sweep::compute_map;
+use hsm_model::design::{Design, Problem, Var};
+use hsm_plot as plot;
 use std::path::Path;
 
 /// Decode a PNG: (width, height, RGB(A) bytes, channels).
@@ -112,7 +112,7 @@ fn designs_png() {
 
 #[test]
 fn maps_without_feasible_or_finite_cells_still_draw() {
-    use hsm_gpu::sweep::{Cell, MapResult};
+    use hsm_jobs::sweep::{Cell, MapResult};
     let p = Problem::new(Design::paper_optimum());
     let dir = tempfile::tempdir().unwrap();
     let n = 5;
@@ -153,8 +153,8 @@ fn maps_without_feasible_or_finite_cells_still_draw() {
 
 #[test]
 fn the_sweep_draws_through_the_png_renderer_and_reports_its_errors() {
-    use hsm_gpu::plot::{PlotError, PngMaps};
-    use hsm_gpu::sweep::{run_maps, MapRenderer, MapsOptions, NoPlots, SweepError};
+    use hsm_jobs::sweep::{run_maps, MapRenderer, MapsOptions, NoPlots, SweepError};
+    use hsm_plot::{PlotError, PngMaps};
     let p = Problem::new(Design::paper_optimum());
     let e = FastEngine::new();
     let opts = MapsOptions {
@@ -193,8 +193,8 @@ fn the_sweep_draws_through_the_png_renderer_and_reports_its_errors() {
 
 #[test]
 fn shared_and_per_map_colour_ranges() {
-    use hsm_gpu::plot::{ColourScale, PngMapsWith};
-    use hsm_gpu::sweep::{run_maps, MapsOptions};
+    use hsm_jobs::sweep::{run_maps, MapsOptions};
+    use hsm_plot::{ColourScale, PngMapsWith};
     let p = Problem::new(Design::paper_optimum());
     let e = FastEngine::new();
     let opts = MapsOptions {

@@ -1,13 +1,13 @@
 //! Every value of the independent reference vectors (data/reference/vectors.json, a copy of
 //! ../shared/spec/vectors.json) reproduced by the f64 reference path to relative 1e-9.
 
-use hsm_gpu::accuracy::{eaf_determinant, eaf_svd, geaf, EafMethod};
-use hsm_gpu::design::{Design, Problem};
-use hsm_gpu::error_model::error_matrix;
-use hsm_gpu::geometry::Geometry;
-use hsm_gpu::kinematics::{inverse, Pose};
-use hsm_gpu::montecarlo::{analytic_three_sigma, max_over_poses, region_error_matrices};
-use hsm_gpu::region::Region;
+use hsm_model::accuracy::{eaf_determinant, eaf_svd, geaf, EafMethod};
+use hsm_model::design::{Design, Problem};
+use hsm_model::error_model::error_matrix;
+use hsm_model::geometry::Geometry;
+use hsm_model::kinematics::{inverse, Pose};
+use hsm_model::montecarlo::{analytic_three_sigma, max_over_poses, region_error_matrices};
+use hsm_model::region::Region;
 use serde_json::Value;
 
 const REL: f64 = 1e-9;

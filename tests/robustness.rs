@@ -257,7 +257,7 @@ fn huge_or_degenerate_inputs_are_refused_naming_the_field() {
 fn a_locked_output_folder_fails_the_second_run_naming_the_holder() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("M");
-    let lock = hsm_gpu::sweep::lock_folder(&out, None, "test").unwrap();
+    let lock = hsm_jobs::sweep::lock_folder(&out, None, "test").unwrap();
     let o = out.to_str().unwrap();
     let d = initial();
     let args: [&str; 12] = [
@@ -301,9 +301,9 @@ fn a_full_sweep_and_merge_take_the_lock_too() {
     let out = dir.path().join("F");
     let o = out.to_str().unwrap();
     let d = initial();
-    let s1 = hsm_gpu::sweep::Shard { index: 1, count: 2 };
+    let s1 = hsm_jobs::sweep::Shard { index: 1, count: 2 };
     // another shard of the same folder may run at once; the same shard may not
-    let lock = hsm_gpu::sweep::lock_folder(&out, Some(s1), "test").unwrap();
+    let lock = hsm_jobs::sweep::lock_folder(&out, Some(s1), "test").unwrap();
     let shard = |s: &str| -> Vec<String> {
         let v: [&str; 13] = [
             "sweep",
@@ -333,7 +333,7 @@ fn a_full_sweep_and_merge_take_the_lock_too() {
     drop(lock);
     run_ok(&a1.iter().map(String::as_str).collect::<Vec<_>>());
     let m = dir.path().join("merged");
-    let _held = hsm_gpu::sweep::lock_folder(&m, None, "test").unwrap();
+    let _held = hsm_jobs::sweep::lock_folder(&m, None, "test").unwrap();
     fails(&["merge", o, "--out", m.to_str().unwrap()], 1, "in use by");
 }
 

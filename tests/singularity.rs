@@ -5,16 +5,16 @@
 mod common;
 
 use common::{random_design, random_pair, rng, type2_singular_pose};
-use hsm_gpu::accuracy::{eaf_determinant, eaf_svd, PoseStatus};
-use hsm_gpu::design::Design;
-use hsm_gpu::engine::{EafValue, Engine};
-use hsm_gpu::error_model::{
+use hsm_engines::engine::{EafValue, Engine};
+use hsm_engines::fast::FastEngine;
+use hsm_model::accuracy::{eaf_determinant, eaf_svd, PoseStatus};
+use hsm_model::design::Design;
+use hsm_model::error_model::{
     condition_number, is_singular, legacy_hadamard_singular, plucker_matrix, scaled_plucker_matrix,
     KAPPA_SINGULAR,
 };
-use hsm_gpu::fast::FastEngine;
-use hsm_gpu::geometry::Geometry;
-use hsm_gpu::kinematics::{inverse, IkSolution, Pose};
+use hsm_model::geometry::Geometry;
+use hsm_model::kinematics::{inverse, IkSolution, Pose};
 
 /// `n` random pairs whose pose is reachable.
 fn reachable_pairs(seed: u64, n: usize) -> Vec<(Design, Pose)> {
@@ -318,8 +318,8 @@ fn count_verdict_changes_against_the_old_test() {
 }
 
 /// A random orthogonal 6 x 6 matrix (the Q of a uniform random matrix).
-fn random_orthogonal(r: &mut rand_xoshiro::Xoshiro256PlusPlus) -> hsm_gpu::math::Mat6 {
-    hsm_gpu::math::Mat6::from_fn(|_, _| rand::Rng::random_range(r, -1.0..1.0))
+fn random_orthogonal(r: &mut rand_xoshiro::Xoshiro256PlusPlus) -> hsm_model::math::Mat6 {
+    hsm_model::math::Mat6::from_fn(|_, _| rand::Rng::random_range(r, -1.0..1.0))
         .qr()
         .q()
 }
@@ -332,9 +332,9 @@ fn random_orthogonal(r: &mut rand_xoshiro::Xoshiro256PlusPlus) -> hsm_gpu::math:
 /// 1.65e5 .. 6.1e6, narrower for these spectra) needs the SVD.
 #[test]
 fn inverse_bound_tier_agrees_with_the_svd() {
-    use hsm_gpu::error_model::BoundVerdict;
-    use hsm_gpu::fast::inverse_bound_verdict;
-    use hsm_gpu::math::Mat6;
+    use hsm_engines::fast::inverse_bound_verdict;
+    use hsm_model::error_model::BoundVerdict;
+    use hsm_model::math::Mat6;
     let mut r = rng(41);
     let (mut regular, mut singular, mut open) = (0, 0, 0);
     for k in 0..4000 {
@@ -345,7 +345,7 @@ fn inverse_bound_tier_agrees_with_the_svd() {
             _ => std::array::from_fn(|i| if i == 0 { 1.0 } else { 1.0 / kappa }),
         };
         let m = random_orthogonal(&mut r)
-            * Mat6::from_diagonal(&hsm_gpu::math::Vec6::from_column_slice(&sigma))
+            * Mat6::from_diagonal(&hsm_model::math::Vec6::from_column_slice(&sigma))
             * random_orthogonal(&mut r).transpose();
         let svd = condition_number(&m);
         match inverse_bound_verdict(&m) {
@@ -379,8 +379,8 @@ fn inverse_bound_tier_agrees_with_the_svd() {
 /// is set exactly where the upper bound is at most 1e6 / 1.01.
 #[test]
 fn first_tier_bounds_hold_and_the_upper_one_is_tight() {
-    use hsm_gpu::error_model::{bound_flags, BOUND_MARGIN, KAPPA_UPPER_DIVISOR};
-    use hsm_gpu::math::{Mat6, Vec6};
+    use hsm_model::error_model::{bound_flags, BOUND_MARGIN, KAPPA_UPPER_DIVISOR};
+    use hsm_model::math::{Mat6, Vec6};
     let mut r = rng(43);
     let mut tightest: f64 = 0.0;
     for k in 0..3000 {
@@ -428,14 +428,14 @@ fn first_tier_bounds_hold_and_the_upper_one_is_tight() {
     assert!(tightest < 1.0, "{tightest}");
 }
 
-/// The second tier's inverse ([`hsm_gpu::fast::inverse_frobenius2`], Gauss-Jordan with partial
+/// The second tier's inverse ([`hsm_engines::fast::inverse_frobenius2`], Gauss-Jordan with partial
 /// pivoting) gives the squared Frobenius norm of the library's LU inverse on random matrices
 /// (entries of both signs and mixed scales, as in G) to 1e-14 kappa_F relative (both inverses
 /// carry a relative error of about kappa eps), and None where a column is zero.
 #[test]
 fn gauss_jordan_inverse_norm_equals_the_lu_inverse() {
-    use hsm_gpu::fast::inverse_frobenius2;
-    use hsm_gpu::math::Mat6;
+    use hsm_engines::fast::inverse_frobenius2;
+    use hsm_model::math::Mat6;
     let mut r = rng(43);
     for k in 0..2000 {
         let scale = [1.0, 1.0, 1.0, 100.0, 100.0, 100.0];
@@ -469,11 +469,11 @@ fn gauss_jordan_inverse_norm_equals_the_lu_inverse() {
 /// excused on the ill-conditioned design only.
 #[test]
 fn conditioning_bound_excuses_only_ill_conditioned_designs() {
-    use hsm_gpu::bench::{
+    use hsm_jobs::bench::{
         agreement_within, conditioning_bound, random_designs, F32_UNIT_ROUNDOFF, F64_UNIT_ROUNDOFF,
         SEED,
     };
-    use hsm_gpu::design::Problem;
+    use hsm_model::design::Problem;
     let base = Problem::new(Design::paper_initial());
     let worst = random_designs(&base, 2143, SEED)[2142];
     let good = Design::paper_optimum();

@@ -2,15 +2,15 @@
 //! resumed sweeps against uninterrupted ones, and the `sweep` / `merge` command lines.
 
 use assert_cmd::Command;
-use hsm_gpu::design::{Design, Problem, Var};
-use hsm_gpu::engine::{assess_reference, Engine, ReferenceEngine};
-use hsm_gpu::fast::FastEngine;
-use hsm_gpu::plot::PngMaps;
-use hsm_gpu::sweep::{
+use hsm_engines::engine::{assess_reference, Engine, ReferenceEngine};
+use hsm_engines::fast::FastEngine;
+use hsm_jobs::sweep::{
     self, compute_map, run_full, run_maps, Cell, FullOptions, FullResult, MapResult, MapsOptions,
     NoPlots, Shard,
 };
-use hsm_gpu::EafMethod;
+use hsm_model::design::{Design, Problem, Var};
+use hsm_model::EafMethod;
+use hsm_plot::PngMaps;
 use std::path::Path;
 
 fn base() -> Problem {
@@ -32,7 +32,7 @@ impl Rng {
     }
 }
 
-fn names(a: &hsm_gpu::engine::Assessment) -> String {
+fn names(a: &hsm_engines::engine::Assessment) -> String {
     let mut s = String::new();
     Cell::from_assessment(a).violation_names(&mut s);
     s
@@ -650,28 +650,28 @@ fn engine_batches_are_large() {
         fn device(&self) -> String {
             self.0.device()
         }
-        fn precision(&self) -> hsm_gpu::engine::Precision {
+        fn precision(&self) -> hsm_engines::engine::Precision {
             self.0.precision()
         }
         fn eaf_pairs(
             &self,
             d: &[Design],
-            p: &[hsm_gpu::Pose],
-        ) -> Result<Vec<hsm_gpu::engine::EafValue>, hsm_gpu::error::EngineError> {
+            p: &[hsm_model::Pose],
+        ) -> Result<Vec<hsm_engines::engine::EafValue>, hsm_model::error::EngineError> {
             self.0.eaf_pairs(d, p)
         }
         fn eaf_grid(
             &self,
             d: &[Design],
-            p: &[hsm_gpu::Pose],
-        ) -> Result<Vec<hsm_gpu::engine::EafValue>, hsm_gpu::error::EngineError> {
+            p: &[hsm_model::Pose],
+        ) -> Result<Vec<hsm_engines::engine::EafValue>, hsm_model::error::EngineError> {
             self.0.eaf_grid(d, p)
         }
         fn assess(
             &self,
             b: &Problem,
             d: &[Design],
-        ) -> Result<Vec<hsm_gpu::engine::Assessment>, hsm_gpu::error::EngineError> {
+        ) -> Result<Vec<hsm_engines::engine::Assessment>, hsm_model::error::EngineError> {
             self.1.lock().unwrap().push(d.len());
             self.0.assess(b, d)
         }
@@ -681,7 +681,7 @@ fn engine_batches_are_large() {
             t: u64,
             s: u64,
             f: &(dyn Fn(u64) + Sync),
-        ) -> Result<hsm_gpu::montecarlo::McReport, hsm_gpu::error::EngineError> {
+        ) -> Result<hsm_model::montecarlo::McReport, hsm_model::error::EngineError> {
             self.0.montecarlo(p, t, s, f)
         }
     }

@@ -1,4 +1,4 @@
-//! The constraint `task` ([`hsm_gpu::task`], design files' `[task]`): a task equal to the
+//! The constraint `task` ([`hsm_model::task`], design files' `[task]`): a task equal to the
 //! central region gives the workspace constraint's verdicts, a task point just beyond the
 //! stroke fails and one just inside passes, `max_error` against the analytic 3 sigma of the
 //! Monte Carlo, and the parsing errors name the field.
@@ -6,14 +6,14 @@
 mod common;
 
 use common::{random_design, rng};
-use hsm_gpu::accuracy::{eaf, EafMethod, PoseStatus};
-use hsm_gpu::constraints::{TaskReason, Violation};
-use hsm_gpu::design::{Design, Problem, TaskShape, TaskSpace};
-use hsm_gpu::engine::{task_reports, Engine, ReferenceEngine};
-use hsm_gpu::fast::FastEngine;
-use hsm_gpu::geometry::Geometry;
-use hsm_gpu::region::{centre_height, Region};
-use hsm_gpu::task::{task_points, task_poses};
+use hsm_engines::engine::{task_reports, Engine, ReferenceEngine};
+use hsm_engines::fast::FastEngine;
+use hsm_model::accuracy::{eaf, EafMethod, PoseStatus};
+use hsm_model::constraints::{TaskReason, Violation};
+use hsm_model::design::{Design, Problem, TaskShape, TaskSpace};
+use hsm_model::geometry::Geometry;
+use hsm_model::region::{centre_height, Region};
+use hsm_model::task::{task_points, task_poses};
 
 fn boxed(half: [f64; 3], tilt: f64, levels: usize, grid: usize) -> TaskSpace {
     TaskSpace {
@@ -181,7 +181,7 @@ fn max_error_against_the_analytic_three_sigma_of_montecarlo() {
     p.region.half_x = 0.0;
     p.region.half_y = 0.0;
     p.region.half_z = 0.0;
-    let mc = hsm_gpu::montecarlo::run(&p, 100, 1, &|_| {}).unwrap();
+    let mc = hsm_model::montecarlo::run(&p, 100, 1, &|_| {}).unwrap();
     let s = mc.three_sigma_analytic;
     assert!(s.iter().all(|v| *v > 0.0));
     let e = FastEngine::new();
@@ -403,7 +403,7 @@ fn geaf_reports_the_task() {
 
 #[test]
 fn optimise_lists_the_task_margins() {
-    use hsm_gpu::optimise::margins;
+    use hsm_jobs::optimise::margins;
     let p = Problem::load(std::path::Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/data/task_example.toml"

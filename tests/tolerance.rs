@@ -6,18 +6,18 @@
 mod common;
 
 use assert_cmd::Command;
-use hsm_gpu::design::{Design, Problem};
-use hsm_gpu::engine::Engine;
-use hsm_gpu::error_groups::ErrorGroup;
-use hsm_gpu::fast::FastEngine;
-use hsm_gpu::math::Mat6x48;
-use hsm_gpu::math::Real;
-use hsm_gpu::montecarlo::ANGLE_TO_DEG;
-use hsm_gpu::montecarlo::{self, analytic_three_sigma, draw_errors, region_error_matrices};
-use hsm_gpu::tolerance::allocation::AllocationSpec;
-use hsm_gpu::tolerance::check::{self, relative_standard_error};
-use hsm_gpu::tolerance::sensitivity::budget_from;
-use hsm_gpu::tolerance::{
+use hsm_engines::engine::Engine;
+use hsm_engines::fast::FastEngine;
+use hsm_model::design::{Design, Problem};
+use hsm_model::error_groups::ErrorGroup;
+use hsm_model::math::Mat6x48;
+use hsm_model::math::Real;
+use hsm_model::montecarlo::ANGLE_TO_DEG;
+use hsm_model::montecarlo::{self, analytic_three_sigma, draw_errors, region_error_matrices};
+use hsm_model::tolerance::allocation::AllocationSpec;
+use hsm_model::tolerance::check::{self, relative_standard_error};
+use hsm_model::tolerance::sensitivity::budget_from;
+use hsm_model::tolerance::{
     allocate, allocate_problem, allocation_cost, contributions, Mode, Sensitivities, Target,
     ToleranceError,
 };
@@ -31,7 +31,7 @@ fn optimum() -> Problem {
     Problem::new(Design::paper_optimum())
 }
 
-fn per_group(a: &hsm_gpu::tolerance::Allocation) -> [Real; 5] {
+fn per_group(a: &hsm_model::tolerance::Allocation) -> [Real; 5] {
     std::array::from_fn(|g| a.tolerances[g])
 }
 
@@ -71,7 +71,8 @@ fn shares_sum_to_one_and_match_the_exact_covariance() {
         let sc = Sensitivities::from_error_matrices(&es, true);
         let cc = contributions(&sc, &p.budget);
         for k in 0..6 {
-            let groups = hsm_gpu::tolerance::Contributions::per_group(&cc.at_worst[k], &cc.sources);
+            let groups =
+                hsm_model::tolerance::Contributions::per_group(&cc.at_worst[k], &cc.sources);
             for g in 0..5 {
                 assert!((groups[g] - c.at_worst[k][g]).abs() < 1e-12);
             }
@@ -309,7 +310,7 @@ fn monte_carlo_confirms_the_target() {
     let target = paper_target();
     let trials = 20_000;
     let tol = 5.0 * relative_standard_error(trials);
-    let check_rss = |what: &str, a: &hsm_gpu::tolerance::Allocation, mc: [Real; 6]| {
+    let check_rss = |what: &str, a: &hsm_model::tolerance::Allocation, mc: [Real; 6]| {
         for k in 0..6 {
             eprintln!("{what} k {k}: Monte Carlo {} target {}", mc[k], target.0[k]);
             assert!(mc[k] <= target.0[k] * (1.0 + tol), "{what} {k}: {}", mc[k]);
@@ -382,7 +383,7 @@ fn bad_targets_and_limits_are_clear_errors() {
         let e = Target::new(t).unwrap_err();
         assert!(matches!(e, ToleranceError::BadTarget { .. }));
         assert!(
-            e.to_string().contains(hsm_gpu::tolerance::COMPONENTS[k]),
+            e.to_string().contains(hsm_model::tolerance::COMPONENTS[k]),
             "{e}"
         );
     }

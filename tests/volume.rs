@@ -1,18 +1,18 @@
-//! The column volume (`hsm_gpu::workspace::columns`): the room of a design as one number.
-//! Judged by the point grid of `hsm_gpu::workspace::compute` (the fast engine's statuses,
+//! The column volume (`hsm_jobs::workspace::columns`): the room of a design as one number.
+//! Judged by the point grid of `hsm_jobs::workspace::compute` (the fast engine's statuses,
 //! equal to the reference's by the conformance suite) and by point verdicts of the f64
 //! inverse kinematics.
 
-use hsm_gpu::accuracy::PoseStatus;
-use hsm_gpu::design::{Design, Problem};
-use hsm_gpu::engine::{Engine, ReferenceEngine};
-use hsm_gpu::fast::FastEngine;
-use hsm_gpu::geometry::Geometry;
-use hsm_gpu::kinematics::Pose;
-use hsm_gpu::room::columns::{column_volume, ColumnModel, VolumeSpec, DEFAULT_COLUMNS};
-use hsm_gpu::workspace::accuracy::PositionAccuracy;
-use hsm_gpu::workspace::bounds::workspace_box;
-use hsm_gpu::workspace::{compute, WorkspaceResult, WorkspaceSpec};
+use hsm_engines::engine::{Engine, ReferenceEngine};
+use hsm_engines::fast::FastEngine;
+use hsm_jobs::workspace::accuracy::PositionAccuracy;
+use hsm_jobs::workspace::bounds::workspace_box;
+use hsm_jobs::workspace::{compute, WorkspaceResult, WorkspaceSpec};
+use hsm_model::accuracy::PoseStatus;
+use hsm_model::design::{Design, Problem};
+use hsm_model::geometry::Geometry;
+use hsm_model::kinematics::Pose;
+use hsm_model::room::columns::{column_volume, ColumnModel, VolumeSpec, DEFAULT_COLUMNS};
 use rand::{Rng, SeedableRng};
 
 /// The GEAF optimum under every constraint (`reproduce`'s engine optimum, 4 decimals).

@@ -1,4 +1,4 @@
-//! The constant-orientation workspace (`hsm_gpu::workspace`, `hsm-gpu workspace`): the box
+//! The constant-orientation workspace (`hsm_jobs::workspace`, `hsm-gpu workspace`): the box
 //! contains it, the grid volume agrees with a Monte Carlo estimate on the reference path and
 //! converges from N to 2N, the fast CPU and GPU engines agree away from the boundary, the
 //! analytic 3 sigma shortcut equals the full E S E^T, and bad input exits with 2.
@@ -6,19 +6,19 @@
 mod common;
 
 use assert_cmd::Command;
-use hsm_gpu::accuracy::{eaf_svd, PoseStatus};
-use hsm_gpu::design::{Design, ErrorBudget, Problem};
-use hsm_gpu::engine::Engine;
-use hsm_gpu::error_model::error_matrix;
-use hsm_gpu::fast::FastEngine;
-use hsm_gpu::geometry::Geometry;
-use hsm_gpu::kinematics::{inverse_frame, Frame, Pose};
-use hsm_gpu::math::{rotation_xyz, Vec3};
-use hsm_gpu::montecarlo::analytic_three_sigma;
-use hsm_gpu::workspace::accuracy::PositionAccuracy;
-use hsm_gpu::workspace::bounds::workspace_box;
-use hsm_gpu::workspace::grid::{flag, PointJob};
-use hsm_gpu::workspace::{compute, WorkspaceResult, WorkspaceSpec};
+use hsm_engines::engine::Engine;
+use hsm_engines::fast::FastEngine;
+use hsm_jobs::workspace::accuracy::PositionAccuracy;
+use hsm_jobs::workspace::bounds::workspace_box;
+use hsm_jobs::workspace::grid::{flag, PointJob};
+use hsm_jobs::workspace::{compute, WorkspaceResult, WorkspaceSpec};
+use hsm_model::accuracy::{eaf_svd, PoseStatus};
+use hsm_model::design::{Design, ErrorBudget, Problem};
+use hsm_model::error_model::error_matrix;
+use hsm_model::geometry::Geometry;
+use hsm_model::kinematics::{inverse_frame, Frame, Pose};
+use hsm_model::math::{rotation_xyz, Vec3};
+use hsm_model::montecarlo::analytic_three_sigma;
 use rand::Rng;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -200,7 +200,7 @@ fn paper_designs_have_a_workspace_around_the_central_region() {
         );
         // the region's 9 points are inside at R = I
         let g = Geometry::from_design(&d);
-        for p in hsm_gpu::region::region_points(Vec3::from(centre), &Default::default()) {
+        for p in hsm_model::region::region_points(Vec3::from(centre), &Default::default()) {
             assert!(w.bounds.contains(&p));
             let pose = Pose {
                 position: p,
@@ -288,7 +288,7 @@ fn compare_engines(a: &dyn Engine, b: &dyn Engine) {
 
 #[test]
 fn the_fast_cpu_and_reference_engines_agree_except_at_the_boundary() {
-    compare_engines(&FastEngine::new(), &hsm_gpu::engine::ReferenceEngine);
+    compare_engines(&FastEngine::new(), &hsm_engines::engine::ReferenceEngine);
 }
 
 #[test]
@@ -313,7 +313,7 @@ fn the_fast_workspace_counts_equal_the_reference_engine() {
                     ..spec(20, deg)
                 };
                 let a = workspace(&fast, &d, &s);
-                let b = workspace(&hsm_gpu::engine::ReferenceEngine, &d, &s);
+                let b = workspace(&hsm_engines::engine::ReferenceEngine, &d, &s);
                 assert_eq!(a.counts, b.counts, "{name} {deg:?} {clearance}");
                 assert_eq!(a.volume_mm3, b.volume_mm3);
                 assert_eq!(a.volume_collision_free_mm3, b.volume_collision_free_mm3);
@@ -343,18 +343,21 @@ fn the_grid_link_rule_equals_the_hook_at_every_inside_point() {
                 let b = workspace_box(&j.geometry, &j.rotation);
                 let n = 30;
                 let f = j.grid_flags(&b, n).unwrap();
-                let h = hsm_gpu::workspace::grid::cell_size(&b, n);
+                let h = hsm_jobs::workspace::grid::cell_size(&b, n);
                 let mut interfering = 0;
                 for (k, &fl) in f.iter().enumerate() {
                     let inside = fl & flag::STATUS == PoseStatus::Ok.code() as u8;
-                    let p =
-                        hsm_gpu::workspace::grid::centre(&b, &h, [k % n, (k / n) % n, k / (n * n)]);
+                    let p = hsm_jobs::workspace::grid::centre(
+                        &b,
+                        &h,
+                        [k % n, (k / n) % n, k / (n * n)],
+                    );
                     let frame = Frame {
                         position: p,
                         rotation: j.rotation,
                     };
                     let want =
-                        inside && hsm_gpu::workspace::interferes(&j.geometry, &frame, clearance);
+                        inside && hsm_jobs::workspace::interferes(&j.geometry, &frame, clearance);
                     assert_eq!(
                         fl & flag::INTERFERING != 0,
                         want,
@@ -464,11 +467,11 @@ fn the_comparison_picture_draws_both_designs_on_one_scale() {
         Some(p) => PathBuf::from(p),
         None => dir.path().join("workspace.png"),
     };
-    hsm_gpu::plot::workspace::workspace_comparison_png(&path, &[("initial", &a), ("optimum", &b)])
+    hsm_plot::workspace::workspace_comparison_png(&path, &[("initial", &a), ("optimum", &b)])
         .unwrap();
     let png = std::fs::read(&path).unwrap();
     assert_eq!(&png[1..4], b"PNG");
-    let (w, h) = hsm_gpu::plot::workspace::comparison_size(2);
+    let (w, h) = hsm_plot::workspace::comparison_size(2);
     assert_eq!(u32::from_be_bytes(png[16..20].try_into().unwrap()), w);
     assert_eq!(u32::from_be_bytes(png[20..24].try_into().unwrap()), h);
 }
@@ -627,9 +630,9 @@ fn timing_breakdown() {
     let t = Instant::now();
     let f = j.grid_flags(&b, n).unwrap();
     eprintln!("grid_flags {n}^3: {:.3} s", t.elapsed().as_secs_f64());
-    let h = hsm_gpu::workspace::grid::cell_size(&b, n);
+    let h = hsm_jobs::workspace::grid::cell_size(&b, n);
     let pts: Vec<Vec3> = (0..n * n * n)
-        .map(|k| hsm_gpu::workspace::grid::centre(&b, &h, [k % n, (k / n) % n, k / (n * n)]))
+        .map(|k| hsm_jobs::workspace::grid::centre(&b, &h, [k % n, (k / n) % n, k / (n * n)]))
         .collect();
     let t = Instant::now();
     let poses: Vec<Pose> = pts
@@ -653,7 +656,7 @@ fn timing_breakdown() {
         .fold(0.0, |a, r| a + r[(0, 0)]);
     eprintln!("rotations: {:.3} s", t.elapsed().as_secs_f64());
     let t = Instant::now();
-    let g = hsm_gpu::fast::FlatGeometry::new(&d);
+    let g = hsm_engines::fast::FlatGeometry::new(&d);
     let flat: Vec<([f64; 3], [[f64; 3]; 3])> = pts
         .iter()
         .map(|p| {
@@ -664,7 +667,7 @@ fn timing_breakdown() {
         })
         .collect();
     let mut out = vec![
-        hsm_gpu::fast::PoseEval {
+        hsm_engines::fast::PoseEval {
             status: PoseStatus::Unreachable,
             in_stroke: false,
             eaf: 0.0,
@@ -672,7 +675,7 @@ fn timing_breakdown() {
         };
         flat.len()
     ];
-    hsm_gpu::fast::kernel::eval_poses(hsm_gpu::fast::Kernel::detect(), &g, &flat, &mut out);
+    hsm_engines::fast::kernel::eval_poses(hsm_engines::fast::Kernel::detect(), &g, &flat, &mut out);
     eprintln!("kernel only (1 thread): {:.3} s", t.elapsed().as_secs_f64());
     for want in [
         PoseStatus::Ok,
@@ -687,7 +690,12 @@ fn timing_breakdown() {
             .collect();
         let mut o2 = vec![out[0]; sub.len()];
         let t = Instant::now();
-        hsm_gpu::fast::kernel::eval_poses(hsm_gpu::fast::Kernel::detect(), &g, &sub, &mut o2);
+        hsm_engines::fast::kernel::eval_poses(
+            hsm_engines::fast::Kernel::detect(),
+            &g,
+            &sub,
+            &mut o2,
+        );
         let s = t.elapsed().as_secs_f64();
         eprintln!(
             "  {want:?}: {} poses, {:.1} ns each",

@@ -3,15 +3,15 @@
 use super::{print_json, warn_on_fallback, BackendArg, EngineArgs};
 use anyhow::Result;
 use clap::Args;
-use hsm_gpu::backend::{self, Backend};
-use hsm_gpu::bench::{
+use hsm_engines::backend::{self, Backend};
+use hsm_engines::engine::{Engine, Precision, ReferenceEngine};
+use hsm_engines::gpu::{GpuEngine, GpuOptions};
+use hsm_jobs::bench::{
     agreement_within, measure, measure_timed, random_designs, EngineFigures, DESIGNS,
     F32_UNIT_ROUNDOFF, F64_UNIT_ROUNDOFF, SEED,
 };
-use hsm_gpu::design::Problem;
-use hsm_gpu::engine::{Engine, Precision, ReferenceEngine};
-use hsm_gpu::error::EngineError;
-use hsm_gpu::gpu::{GpuEngine, GpuOptions};
+use hsm_model::design::Problem;
+use hsm_model::error::EngineError;
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
@@ -67,7 +67,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
             "--mc-trials must be 0 (skip the Monte Carlo) or at least 2, got 1",
         ));
     }
-    let base = Problem::new(hsm_gpu::design::Design::paper_initial());
+    let base = Problem::new(hsm_model::design::Design::paper_initial());
     let designs = random_designs(&base, a.designs, SEED);
     let mut engines: Vec<Timed> = Vec::new();
     let mut notes = Vec::new();

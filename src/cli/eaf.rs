@@ -4,10 +4,10 @@ use super::table_out::{check_stdout_format, TableOut, CHUNK};
 use super::{bad, engine_json, load_problem, num, print_json, EngineArgs};
 use anyhow::Result;
 use clap::Args;
-use hsm_gpu::accuracy::PoseStatus;
-use hsm_gpu::geometry::Geometry;
-use hsm_gpu::kinematics::{inverse, Pose};
-use hsm_gpu::table::{pose_component_error, PoseTable, POSE_COLUMNS};
+use hsm_model::accuracy::PoseStatus;
+use hsm_model::geometry::Geometry;
+use hsm_model::kinematics::{inverse, Pose};
+use hsm_model::table::{pose_component_error, PoseTable, POSE_COLUMNS};
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]

@@ -4,11 +4,11 @@ use super::table_out::{check_stdout_format, TableOut, CHUNK};
 use super::{bad, engine_json, load_problem, num, print_json, EngineArgs};
 use anyhow::Result;
 use clap::Args;
-use hsm_gpu::design::Problem;
-use hsm_gpu::engine::{task_reports, Assessment};
-use hsm_gpu::geometry::Geometry;
-use hsm_gpu::table::DesignTable;
-use hsm_gpu::task::TaskReport;
+use hsm_engines::engine::{task_reports, Assessment};
+use hsm_model::design::Problem;
+use hsm_model::geometry::Geometry;
+use hsm_model::table::DesignTable;
+use hsm_model::task::TaskReport;
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
@@ -160,7 +160,7 @@ pub fn run(a: &GeafArgs) -> Result<()> {
         (base, Some(path)) => {
             let base = match base {
                 Some(b) => load_problem(b)?,
-                None => Problem::new(hsm_gpu::design::Design::paper_initial()),
+                None => Problem::new(hsm_model::design::Design::paper_initial()),
             };
             let out = a.out.as_ref().expect("clap requires --out");
             let mut table = DesignTable::open(path, &base.design)?;

@@ -15,11 +15,11 @@ mod workspace;
 
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use hsm_gpu::backend::{self, Backend, FallbackReport, Selection};
-use hsm_gpu::design::Problem;
-use hsm_gpu::engine::Precision;
-use hsm_gpu::error::{DesignError, EngineError, TableError};
-use hsm_gpu::sweep::SweepError;
+use hsm_engines::backend::{self, Backend, FallbackReport, Selection};
+use hsm_engines::engine::Precision;
+use hsm_jobs::sweep::SweepError;
+use hsm_model::design::Problem;
+use hsm_model::error::{DesignError, EngineError, TableError};
 use std::path::Path;
 
 /// Bad input the command line itself finds (a flag out of range, a missing option): exit
@@ -200,7 +200,7 @@ fn install_interrupt_handler() {
     };
     std::thread::spawn(move || {
         if signals.forever().next().is_some() {
-            let removed = hsm_gpu::io::remove_temporaries();
+            let removed = hsm_model::io::remove_temporaries();
             eprintln!("interrupted: {removed} temporary file(s) removed");
             std::process::exit(INTERRUPTED);
         }
@@ -257,12 +257,12 @@ pub fn write_csv(path: &Path, header: &[String], rows: &[Vec<String>]) -> Result
         std::io::stdout().write_all(&buf)?;
         return Ok(());
     }
-    hsm_gpu::io::write_atomic(path, &buf)?;
+    hsm_model::io::write_atomic(path, &buf)?;
     Ok(())
 }
 
 /// Plot best GEAF against evaluations.
-pub fn plot_convergence(path: &Path, log: &[hsm_gpu::optimise::LogRow]) -> Result<()> {
+pub fn plot_convergence(path: &Path, log: &[hsm_jobs::optimise::LogRow]) -> Result<()> {
     let points: Vec<(f64, f64)> = log
         .iter()
         .map(|r| (r.evaluations as f64, r.best_geaf))
@@ -274,16 +274,11 @@ pub fn plot_convergence(path: &Path, log: &[hsm_gpu::optimise::LogRow]) -> Resul
         .filter(|w| w[1].run != w[0].run)
         .map(|w| w[0].evaluations as f64)
         .collect();
-    hsm_gpu::plot::convergence_restarts_png(
-        path,
-        &points,
-        &restarts,
-        "optimise: best feasible GEAF",
-    )
-    .with_context(|| format!("writing {}", path.display()))
+    hsm_plot::convergence_restarts_png(path, &points, &restarts, "optimise: best feasible GEAF")
+        .with_context(|| format!("writing {}", path.display()))
 }
 
 /// Draw the designs side by side (top and side views).
-pub fn plot_designs(path: &Path, designs: &[(&str, hsm_gpu::design::Design)]) -> Result<()> {
-    hsm_gpu::plot::designs_png(path, designs).with_context(|| format!("writing {}", path.display()))
+pub fn plot_designs(path: &Path, designs: &[(&str, hsm_model::design::Design)]) -> Result<()> {
+    hsm_plot::designs_png(path, designs).with_context(|| format!("writing {}", path.display()))
 }

@@ -6,8 +6,8 @@ use super::progress::Progress;
 use super::{bad, engine_json, load_problem, print_json, EngineArgs};
 use anyhow::Result;
 use clap::Args;
-use hsm_gpu::exact::ExactReport;
-use hsm_gpu::montecarlo::McReport;
+use hsm_model::exact::ExactReport;
+use hsm_model::montecarlo::McReport;
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
@@ -108,7 +108,7 @@ pub fn run(a: &McArgs) -> Result<()> {
 }
 
 /// `--exact`: the exact-kinematics Monte Carlo at one scale.
-fn run_exact(a: &McArgs, p: &hsm_gpu::Problem) -> Result<()> {
+fn run_exact(a: &McArgs, p: &hsm_model::Problem) -> Result<()> {
     let sel = a.engine.select()?;
     let pb = Progress::bar(a.trials, "trials");
     let r = sel
@@ -166,7 +166,7 @@ pub fn convergence_line(r: &ExactReport) -> String {
 }
 
 /// `--scales`: the linearity table.
-fn run_linearity(a: &McArgs, p: &hsm_gpu::Problem) -> Result<()> {
+fn run_linearity(a: &McArgs, p: &hsm_model::Problem) -> Result<()> {
     let sel = a.engine.select()?;
     let n = a.scales.len() as u64;
     let pb = Progress::bar(a.trials * n, "trials");

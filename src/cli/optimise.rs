@@ -3,9 +3,9 @@
 use super::{bad, engine_json, load_problem, print_json, EngineArgs};
 use anyhow::{Context, Result};
 use clap::Args;
-use hsm_gpu::design::{Design, DesignValues, Problem, Var};
-use hsm_gpu::fast::FastEngine;
-use hsm_gpu::optimise::{active, optimise, LogRow, Objective, OptimiseOptions, OptimiseResult};
+use hsm_engines::fast::FastEngine;
+use hsm_jobs::optimise::{active, optimise, LogRow, Objective, OptimiseOptions, OptimiseResult};
+use hsm_model::design::{Design, DesignValues, Problem, Var};
 use std::path::PathBuf;
 
 /// Initial step (bound-scaled) of the tolerance-cost search from the GEAF optimum.
@@ -175,7 +175,7 @@ pub fn run(a: &OptimiseArgs) -> Result<()> {
                     ..opts.clone()
                 },
             )?;
-            let cost = hsm_gpu::tolerance::allocation_cost(&g.best, &target, mode)
+            let cost = hsm_model::tolerance::allocation_cost(&g.best, &target, mode)
                 .context("allocating tolerances at the GEAF optimum")?;
             Some((g, cost))
         }
@@ -212,7 +212,7 @@ pub fn run(a: &OptimiseArgs) -> Result<()> {
             r.geaf,
             r.best.to_toml()
         );
-        hsm_gpu::io::write_atomic(out, text.as_bytes())
+        hsm_model::io::write_atomic(out, text.as_bytes())
             .with_context(|| format!("writing {}", out.display()))?;
     }
     if let Some(log) = &a.log {
@@ -233,7 +233,7 @@ pub fn run(a: &OptimiseArgs) -> Result<()> {
             "restarts": r.restarts,
             "active_constraints": act,
             "margins": r.margins,
-            "start_geaf": hsm_gpu::engine::assess_reference(&start, hsm_gpu::accuracy::EafMethod::Svd).geaf_value(),
+            "start_geaf": hsm_engines::engine::assess_reference(&start, hsm_model::accuracy::EafMethod::Svd).geaf_value(),
             "objective": match objective { Objective::Geaf => "geaf", Objective::ToleranceCost { .. } => "tolerance-cost" },
             "tolerance_cost": r.tolerance_cost,
             "volume_m3": r.volume_m3,

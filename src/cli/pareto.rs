@@ -4,9 +4,9 @@ use super::optimise::design_json;
 use super::{bad, engine_json, load_problem, num, print_json, EngineArgs};
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
-use hsm_gpu::design::{Design, Problem, Var};
-use hsm_gpu::pareto::{pareto, FrontDesign, Method, ParetoOptions, ParetoResult, MM3_PER_M3};
-use hsm_gpu::room::{column_volume, VolumeSpec};
+use hsm_jobs::pareto::{pareto, FrontDesign, Method, ParetoOptions, ParetoResult, MM3_PER_M3};
+use hsm_model::design::{Design, Problem, Var};
+use hsm_model::room::{column_volume, VolumeSpec};
 use std::path::{Path, PathBuf};
 
 /// Most designs a search may evaluate.
@@ -45,7 +45,7 @@ pub struct ParetoArgs {
     #[arg(long, value_enum, default_value = "hybrid")]
     method: MethodArg,
     /// Columns per side of the search's volumes (the check uses 4 times as many).
-    #[arg(long, default_value_t = hsm_gpu::room::columns::DEFAULT_COLUMNS)]
+    #[arg(long, default_value_t = hsm_model::room::columns::DEFAULT_COLUMNS)]
     columns: usize,
     /// Write front.csv, front.json and front.png here.
     #[arg(long)]
@@ -102,13 +102,13 @@ fn geaf_and_room(
     max_error: Option<[f64; 3]>,
 ) -> (f64, f64) {
     let p = problem.with_design(d);
-    let a = hsm_gpu::engine::assess_reference(&p, hsm_gpu::accuracy::EafMethod::Svd);
+    let a = hsm_engines::engine::assess_reference(&p, hsm_model::accuracy::EafMethod::Svd);
     let spec = VolumeSpec {
         columns,
         link_clearance: problem.limits.link_clearance,
         max_error_um: max_error,
     };
-    let pa = hsm_gpu::position_error::PositionAccuracy::new(&problem.budget);
+    let pa = hsm_model::position_error::PositionAccuracy::new(&problem.budget);
     let v = column_volume(&d, &spec, Some(&pa));
     (
         a.geaf.geaf,
@@ -130,21 +130,21 @@ impl PaperComparison {
     }
 
     /// The figure's markers: the paper's two designs and the front's GEAF end.
-    pub fn markers<'a>(&self, r: &'a ParetoResult) -> Vec<hsm_gpu::plot::FrontMarker<'a>> {
+    pub fn markers<'a>(&self, r: &'a ParetoResult) -> Vec<hsm_plot::FrontMarker<'a>> {
         let mut m = vec![
-            hsm_gpu::plot::FrontMarker {
+            hsm_plot::FrontMarker {
                 label: "paper initial",
                 geaf: self.initial_geaf,
                 room_m3: self.initial_room_m3,
             },
-            hsm_gpu::plot::FrontMarker {
+            hsm_plot::FrontMarker {
                 label: "paper optimum",
                 geaf: self.paper_geaf,
                 room_m3: self.paper_room_m3,
             },
         ];
         if let Some(d) = r.front.first() {
-            m.push(hsm_gpu::plot::FrontMarker {
+            m.push(hsm_plot::FrontMarker {
                 label: "GEAF optimum",
                 geaf: d.geaf,
                 room_m3: d.room_m3(),
@@ -247,7 +247,7 @@ fn write_front_csv(path: &Path, r: &ParetoResult) -> Result<()> {
 /// Run the search on `engine` with a progress line on stderr.
 pub fn run_search(
     start: &Problem,
-    engine: &dyn hsm_gpu::engine::Engine,
+    engine: &dyn hsm_engines::engine::Engine,
     opts: &ParetoOptions,
 ) -> Result<ParetoResult> {
     let pb = super::progress::Progress::spinner("pareto");
@@ -275,8 +275,8 @@ pub fn options(a: &ParetoArgs) -> Result<ParetoOptions> {
         )));
     }
     let (lo, hi) = (
-        hsm_gpu::room::columns::MIN_COLUMNS,
-        hsm_gpu::room::columns::MAX_COLUMNS / 4,
+        hsm_model::room::columns::MIN_COLUMNS,
+        hsm_model::room::columns::MAX_COLUMNS / 4,
     );
     if !(lo..=hi).contains(&a.columns) {
         return Err(bad(format!(
@@ -319,7 +319,7 @@ pub fn run(a: &ParetoArgs) -> Result<()> {
     let json = result_json(&r, &cmp, Some(engine_json(&sel)));
     if let Some(dir) = &a.out {
         write_front_csv(&dir.join("front.csv"), &r)?;
-        hsm_gpu::io::write_atomic(
+        hsm_model::io::write_atomic(
             &dir.join("front.json"),
             serde_json::to_string_pretty(&json)?.as_bytes(),
         )
@@ -346,7 +346,7 @@ pub fn plot_front(
     accurate: bool,
 ) -> Result<()> {
     let room = if accurate { "V_T" } else { "V" };
-    hsm_gpu::plot::front_png(path, r, &cmp.markers(r), room)
+    hsm_plot::front_png(path, r, &cmp.markers(r), room)
         .with_context(|| format!("writing {}", path.display()))
 }
 

@@ -7,11 +7,11 @@ use super::optimise::{design_json, run_optimiser};
 use super::{engine_json, num, print_json, EngineArgs};
 use anyhow::{Context, Result};
 use clap::Args;
-use hsm_gpu::design::{Design, Problem, Var};
-use hsm_gpu::optimise::{active, OptimiseOptions};
-use hsm_gpu::paper;
-use hsm_gpu::pareto::ParetoOptions;
-use hsm_gpu::workspace;
+use hsm_jobs::optimise::{active, OptimiseOptions};
+use hsm_jobs::pareto::ParetoOptions;
+use hsm_jobs::workspace;
+use hsm_model::design::{Design, Problem, Var};
+use hsm_model::paper;
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -154,7 +154,7 @@ pub fn run(a: &ReproduceArgs) -> Result<()> {
         let w = a.out_dir.join("workspace.png");
         let labelled: Vec<(&str, &workspace::WorkspaceResult)> =
             rows.iter().map(|r| r.name).zip(&spaces).collect();
-        hsm_gpu::plot::workspace::workspace_comparison_png(&w, &labelled)
+        hsm_plot::workspace::workspace_comparison_png(&w, &labelled)
             .with_context(|| format!("cannot write {}", w.display()))?;
         figures.push(w);
         let f = a.out_dir.join("designs.png");

@@ -5,12 +5,12 @@ use super::progress::Progress;
 use super::{bad, engine_json, load_problem, print_json, EngineArgs};
 use anyhow::{Context, Result};
 use clap::Args;
-use hsm_gpu::design::Var;
-use hsm_gpu::plot::{ColourScale, PngMapsWith};
-use hsm_gpu::sweep::{
+use hsm_jobs::sweep::{
     self, EngineTag, FullOptions, FullResult, MapRenderer, MapsOptions, NoPlots, Shard, SweepError,
     DEFAULT_CHUNK,
 };
+use hsm_model::design::Var;
+use hsm_plot::{ColourScale, PngMapsWith};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -117,7 +117,7 @@ fn claim_out(
         Some(s) => sweep::full_file(s).trim_end_matches(".json").to_string(),
         None => String::new(),
     };
-    let stale = hsm_gpu::io::remove_stale_temporaries(dir, &prefix)
+    let stale = hsm_model::io::remove_stale_temporaries(dir, &prefix)
         .with_context(|| format!("cleaning {}", dir.display()))?;
     if !stale.is_empty() {
         eprintln!(

@@ -1,11 +1,11 @@
 //! Streaming the output table of `eaf --poses` and `geaf --designs`: the input table is read,
 //! evaluated and written in chunks of [`CHUNK`] rows, so memory does not grow with the table.
 //! The file is written through a temporary file renamed into place at the end
-//! ([`hsm_gpu::io::AtomicFile`]: removed on an error or an interrupt), or to stdout for `-`.
+//! ([`hsm_model::io::AtomicFile`]: removed on an error or an interrupt), or to stdout for `-`.
 
 use super::bad;
 use anyhow::{Context, Result};
-use hsm_gpu::io::AtomicFile;
+use hsm_model::io::AtomicFile;
 use rayon::prelude::*;
 use std::io::Write;
 use std::path::{Path, PathBuf};

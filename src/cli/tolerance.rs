@@ -7,14 +7,14 @@
 use super::{bad, engine_json, load_problem, num, print_json, EngineArgs};
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
-use hsm_gpu::design::Problem;
-use hsm_gpu::error_groups::ErrorGroup;
-use hsm_gpu::montecarlo::region_error_matrices;
-use hsm_gpu::tolerance::allocation::AllocationSpec;
-use hsm_gpu::tolerance::check::{self, relative_standard_error};
-use hsm_gpu::tolerance::sensitivity::budget_from;
-use hsm_gpu::tolerance::tradeoff::{factors, tradeoff, TradeoffPoint};
-use hsm_gpu::tolerance::{
+use hsm_model::design::Problem;
+use hsm_model::error_groups::ErrorGroup;
+use hsm_model::montecarlo::region_error_matrices;
+use hsm_model::tolerance::allocation::AllocationSpec;
+use hsm_model::tolerance::check::{self, relative_standard_error};
+use hsm_model::tolerance::sensitivity::budget_from;
+use hsm_model::tolerance::tradeoff::{factors, tradeoff, TradeoffPoint};
+use hsm_model::tolerance::{
     allocate, contributions, Allocation, Contributions, Mode, Sensitivities, Target,
     ToleranceError, COMPONENTS, COMPONENT_UNITS,
 };
@@ -289,7 +289,7 @@ pub fn run(a: &ToleranceArgs) -> Result<()> {
     if let Some(out) = &a.out {
         std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
         let path = out.join("contributions.png");
-        hsm_gpu::plot::tolerance::pareto_png(
+        hsm_plot::tolerance::pareto_png(
             &path,
             &c,
             &format!("{name}: error-source contributions to each pose component"),
@@ -359,7 +359,7 @@ pub fn run(a: &ToleranceArgs) -> Result<()> {
 
     if let (Some(out), Some((al, curve))) = (&a.out, &alloc) {
         let path = out.join("tradeoff.png");
-        hsm_gpu::plot::tolerance::tradeoff_png(
+        hsm_plot::tolerance::tradeoff_png(
             &path,
             curve,
             &format!(
@@ -381,7 +381,7 @@ pub fn run(a: &ToleranceArgs) -> Result<()> {
                 q.to_toml()
             );
             let path = out.join("allocated.toml");
-            hsm_gpu::io::write_atomic(&path, text.as_bytes())
+            hsm_model::io::write_atomic(&path, text.as_bytes())
                 .with_context(|| format!("writing {}", path.display()))?;
         }
     }

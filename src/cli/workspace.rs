@@ -4,8 +4,8 @@
 use super::{bad, engine_json, load_problem, num, print_json, EngineArgs};
 use anyhow::{Context, Result};
 use clap::Args;
-use hsm_gpu::plot::workspace::{section_csv, workspace_png};
-use hsm_gpu::workspace::{self, WorkspaceError, WorkspaceResult, WorkspaceSpec};
+use hsm_jobs::workspace::{self, WorkspaceError, WorkspaceResult, WorkspaceSpec};
+use hsm_plot::workspace::{section_csv, workspace_png};
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
@@ -149,7 +149,7 @@ pub fn run(a: &WorkspaceArgs) -> Result<()> {
             ("section_xz.csv", &r.sections[1]),
         ] {
             let path = dir.join(name);
-            hsm_gpu::io::write_atomic(&path, section_csv(s).as_bytes())
+            hsm_model::io::write_atomic(&path, section_csv(s).as_bytes())
                 .with_context(|| format!("writing {}", path.display()))?;
         }
     }

@@ -4,15 +4,15 @@
 //! f32 and f64).
 
 use super::*;
-use hsm_gpu::accuracy::{eaf_determinant, EafMethod, PoseStatus};
-use hsm_gpu::collision::region_link_clearance;
-use hsm_gpu::design::{Design, Problem};
-use hsm_gpu::engine::{assess_reference, Assessment, EafValue, Engine, ReferenceEngine};
-use hsm_gpu::error_model::{BOUND_MARGIN, KAPPA_SINGULAR};
-use hsm_gpu::geometry::Geometry;
-use hsm_gpu::kinematics::Pose;
-use hsm_gpu::math::Vec3;
-use hsm_gpu::montecarlo;
+use hsm_engines::engine::{assess_reference, Assessment, EafValue, Engine, ReferenceEngine};
+use hsm_model::accuracy::{eaf_determinant, EafMethod, PoseStatus};
+use hsm_model::collision::region_link_clearance;
+use hsm_model::design::{Design, Problem};
+use hsm_model::error_model::{BOUND_MARGIN, KAPPA_SINGULAR};
+use hsm_model::geometry::Geometry;
+use hsm_model::kinematics::Pose;
+use hsm_model::math::Vec3;
+use hsm_model::montecarlo;
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -393,8 +393,8 @@ pub fn check_assess(e: &dyn Engine, n: usize, t: &Tol) {
 /// random designs' free variables, and a grid over three variables) against the reference,
 /// and a sub-range of each table the same as that part of the whole.
 pub fn check_assess_levels(e: &dyn Engine, n: usize, t: &Tol) {
-    use hsm_gpu::design::{Bounds, Var};
-    use hsm_gpu::engine::LevelTable;
+    use hsm_engines::engine::LevelTable;
+    use hsm_model::design::{Bounds, Var};
     let mut r = rng(5);
     let base = Problem::new(Design::paper_initial());
     let mut values: Vec<[f64; 6]> = (0..n)
@@ -404,7 +404,7 @@ pub fn check_assess_levels(e: &dyn Engine, n: usize, t: &Tol) {
     let b = Bounds::default();
     let axis = |v: Var, k: usize| {
         let [lo, hi] = b.of(v);
-        (v, hsm_gpu::sweep::levels(lo, hi, k))
+        (v, hsm_jobs::sweep::levels(lo, hi, k))
     };
     let tables = [
         ("list", LevelTable::list(base.design, &values)),
@@ -442,11 +442,11 @@ pub fn check_assess_levels(e: &dyn Engine, n: usize, t: &Tol) {
 /// (the assessment of each cell's design): same verdict and GEAF within the tolerance, except
 /// for designs with a region pose within the stated epsilon of a boundary.
 pub fn check_sweep_map(e: &dyn Engine, t: &Tol) {
-    use hsm_gpu::design::Var;
+    use hsm_model::design::Var;
     let base = Problem::new(Design::paper_optimum());
     for (x, y) in [(Var::L, Var::RB), (Var::Beta, Var::Alpha)] {
         let n = 16;
-        let map = hsm_gpu::sweep::compute_map(e, &base, x, y, n, 100, &|_| {}).unwrap();
+        let map = hsm_jobs::sweep::compute_map(e, &base, x, y, n, 100, &|_| {}).unwrap();
         let designs: Vec<Design> = (0..n)
             .flat_map(|i| (0..n).map(move |j| (i, j)))
             .map(|(i, j)| map.design(&base.design, i, j))
@@ -539,7 +539,7 @@ pub fn check_montecarlo(e: &dyn Engine, trials: u64) {
 /// evenly spaced points, each change bisected to ~1e-9 mm).
 fn status_changes(g: &Geometry, angles: &Vec3, from: Vec3, to: Vec3, samples: usize) -> Vec<Vec3> {
     let status = |p: &Vec3| {
-        hsm_gpu::accuracy::eaf_svd(
+        hsm_model::accuracy::eaf_svd(
             g,
             &Pose {
                 position: *p,
@@ -577,9 +577,9 @@ fn status_changes(g: &Geometry, angles: &Vec3, from: Vec3, to: Vec3, samples: us
 /// limits, the unreachable boundary, ...) on the axis and on the x line at the region
 /// centre's height. A status may differ only at a boundary within the engine's tolerance.
 pub fn check_workspace(e: &dyn Engine, t: &Tol) {
-    use hsm_gpu::engine::PositionGrid;
-    use hsm_gpu::math::rotation_xyz;
-    use hsm_gpu::workspace::{bounds::workspace_box, grid::cell_size};
+    use hsm_engines::engine::PositionGrid;
+    use hsm_jobs::workspace::{bounds::workspace_box, grid::cell_size};
+    use hsm_model::math::rotation_xyz;
     let t0 = Instant::now();
     let mut points = 0usize;
     for d in [Design::paper_initial(), Design::paper_optimum()] {
@@ -687,7 +687,7 @@ pub fn check_workspace(e: &dyn Engine, t: &Tol) {
 /// holds every slider the point is singular, with one that does not it is out of stroke,
 /// while its pose status is singular in both.
 fn check_singular_positions(e: &dyn Engine) {
-    use hsm_gpu::engine::PositionGrid;
+    use hsm_engines::engine::PositionGrid;
     let mut r = rng(31);
     let mut checked = 0;
     for _ in 0..1000 {
@@ -761,7 +761,7 @@ pub const EXACT_F32_TOL: ExactTol = ExactTol {
 /// The exact-kinematics Monte Carlo against the fast f64 CPU engine (same seed, same draws), at
 /// Table 2's budget and at 100 times it.
 pub fn check_montecarlo_exact(e: &dyn Engine, trials: u64, t: &ExactTol) {
-    let cpu = hsm_gpu::fast::FastEngine::new();
+    let cpu = hsm_engines::fast::FastEngine::new();
     for d in [Design::paper_initial(), Design::paper_optimum()] {
         let p = Problem::new(d);
         for scale in [1.0, 100.0] {
@@ -825,7 +825,7 @@ pub fn check_montecarlo_exact(e: &dyn Engine, trials: u64, t: &ExactTol) {
 /// design sits at a status boundary (the f32 device's statuses there may differ) or its
 /// smallest link clearance within `t.clearance` of the limit; the f64 engines have no excuse.
 pub fn check_task(e: &dyn Engine, t: &Tol) {
-    use hsm_gpu::design::{TaskShape, TaskSpace};
+    use hsm_model::design::{TaskShape, TaskSpace};
     let near_optimum = TaskSpace {
         shape: TaskShape::Cylinder {
             radius: 120.0,
@@ -853,7 +853,7 @@ pub fn check_task(e: &dyn Engine, t: &Tol) {
     let mut reasons = std::collections::BTreeSet::new();
     check_task_with(e, t, near_optimum, 2, &mut reasons);
     check_task_with(e, t, large, 0, &mut reasons);
-    use hsm_gpu::constraints::TaskReason;
+    use hsm_model::constraints::TaskReason;
     for r in [
         TaskReason::OutOfStroke,
         TaskReason::LinkInterference,
@@ -866,14 +866,14 @@ pub fn check_task(e: &dyn Engine, t: &Tol) {
 fn check_task_with(
     e: &dyn Engine,
     t: &Tol,
-    task: hsm_gpu::design::TaskSpace,
+    task: hsm_model::design::TaskSpace,
     min_passing: usize,
-    reasons: &mut std::collections::BTreeSet<hsm_gpu::constraints::TaskReason>,
+    reasons: &mut std::collections::BTreeSet<hsm_model::constraints::TaskReason>,
 ) {
-    use hsm_gpu::constraints::ConstraintKind;
-    use hsm_gpu::design::{Bounds, Var};
-    use hsm_gpu::engine::{task_reports, LevelTable};
-    use hsm_gpu::task::task_poses;
+    use hsm_engines::engine::{task_reports, LevelTable};
+    use hsm_model::constraints::ConstraintKind;
+    use hsm_model::design::{Bounds, Var};
+    use hsm_model::task::task_poses;
     let base = Problem {
         task: Some(task),
         ..Problem::new(Design::paper_optimum())
@@ -913,7 +913,7 @@ fn check_task_with(
     let (mut excused, mut failing, mut passing) = (0, 0, 0);
     for i in 0..designs.len() {
         let (g, w) = (&got[i], &want[i]);
-        let key = |r: &Option<hsm_gpu::task::TaskReport>| {
+        let key = |r: &Option<hsm_model::task::TaskReport>| {
             r.map(|r| {
                 (
                     r.poses,
@@ -1016,16 +1016,16 @@ fn check_task_with(
     assert_eq!(s.feasible, feasible as u64, "{} summarise_levels", e.name());
 }
 
-/// `Engine::volumes` against the f64 column kernel (`hsm_gpu::room::column_volume`) on the
+/// `Engine::volumes` against the f64 column kernel (`hsm_model::room::column_volume`) on the
 /// paper's designs and 40 random ones, with links clear (50 mm) and interfering (100 mm), and
 /// with an accuracy limit (V_T): f64 engines to 1e-9 of the volume, f32 to 2e-3 (its roots and
 /// distances move the link rule's verdict at a few cells; the volumes are continuous).
 pub fn check_volumes(e: &dyn Engine) {
-    use hsm_gpu::position_error::PositionAccuracy;
-    use hsm_gpu::room::{column_volume, VolumeSpec};
+    use hsm_model::position_error::PositionAccuracy;
+    use hsm_model::room::{column_volume, VolumeSpec};
     let tol = match e.precision() {
-        hsm_gpu::engine::Precision::F32 => 2e-3,
-        hsm_gpu::engine::Precision::F64 => 1e-9,
+        hsm_engines::engine::Precision::F32 => 2e-3,
+        hsm_engines::engine::Precision::F64 => 1e-9,
     };
     let mut r = rng(57);
     let mut designs = vec![Design::paper_initial(), Design::paper_optimum()];

@@ -4,14 +4,14 @@
 
 pub mod conformance;
 
-use hsm_gpu::design::{Bounds, Design};
-use hsm_gpu::engine::Precision;
-use hsm_gpu::error::EngineError;
-use hsm_gpu::error_model::{plucker_matrix, scaled_condition_number};
-use hsm_gpu::geometry::Geometry;
-use hsm_gpu::gpu::{GpuEngine, GpuOptions};
-use hsm_gpu::kinematics::{inverse, Pose};
-use hsm_gpu::region::{centre_height, Region};
+use hsm_engines::engine::Precision;
+use hsm_engines::gpu::{GpuEngine, GpuOptions};
+use hsm_model::design::{Bounds, Design};
+use hsm_model::error::EngineError;
+use hsm_model::error_model::{plucker_matrix, scaled_condition_number};
+use hsm_model::geometry::Geometry;
+use hsm_model::kinematics::{inverse, Pose};
+use hsm_model::region::{centre_height, Region};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use std::sync::OnceLock;
@@ -106,7 +106,7 @@ pub fn required() -> bool {
 fn make(options: GpuOptions) -> Option<GpuEngine> {
     match GpuEngine::new(&options) {
         Ok(e) => {
-            eprintln!("gpu engine: {}", hsm_gpu::engine::Engine::device(&e));
+            eprintln!("gpu engine: {}", hsm_engines::engine::Engine::device(&e));
             Some(e)
         }
         Err(EngineError::NoAdapter(m)) => {
@@ -177,7 +177,7 @@ pub fn gpu_mid_chunks() -> Option<&'static GpuEngine> {
     let e = E
         .get_or_init(|| {
             make(GpuOptions {
-                mc_trials_per_chunk: Some(100 * hsm_gpu::gpu::layout::MC_BLOCK as u64),
+                mc_trials_per_chunk: Some(100 * hsm_engines::gpu::layout::MC_BLOCK as u64),
                 ..options(Precision::F32)
             })
         })
