@@ -339,7 +339,14 @@ fn a_full_sweep_and_merge_take_the_lock_too() {
 
 #[cfg(unix)]
 #[test]
-fn an_interrupt_removes_the_temporary_files() {
+fn an_interrupt_or_a_termination_removes_the_temporary_files() {
+    // One signal path: SIGINT exits 130, SIGTERM 143, both without a temporary file.
+    for (signal, code) in [("-INT", 130), ("-TERM", 143)] {
+        interrupted_run(signal, code);
+    }
+}
+
+fn interrupted_run(signal: &str, code: i32) {
     let dir = tempfile::tempdir().unwrap();
     let table = dir.path().join("p.csv");
     pose_table(&table, 400_000);
@@ -364,7 +371,7 @@ fn an_interrupt_removes_the_temporary_files() {
     }
     std::thread::sleep(Duration::from_millis(50));
     let killed = std::process::Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
+        .args([signal, &child.id().to_string()])
         .status()
         .unwrap();
     assert!(killed.success());
@@ -372,7 +379,7 @@ fn an_interrupt_removes_the_temporary_files() {
     if status.success() {
         return; // finished before the signal arrived
     }
-    assert_eq!(status.code(), Some(130), "{status:?}");
+    assert_eq!(status.code(), Some(code), "{signal}: {status:?}");
     assert!(!tmp.exists(), "temporary file left behind");
     assert!(!out.exists());
 }
@@ -631,4 +638,131 @@ fn reproduce_out_errors_name_the_path() {
         f.to_str().unwrap(),
     );
     assert!(t0.elapsed() < Duration::from_secs(20), "checked after work");
+}
+
+/// The second fault campaign's findings, one case each: inputs that overflow or vanish are
+/// refused naming the input (exit 2), a stdout that cannot take the output is one line and
+/// exit 1 (no panic), folder outputs refuse `-`, and what a command writes loads again.
+#[test]
+fn the_second_fault_campaign_holds() {
+    let dir = tempfile::tempdir().unwrap();
+    let opt = data("paper_optimum.toml");
+    let opt = opt.to_str().unwrap();
+    // Targets far beyond or below any tolerance.
+    fails(
+        &[
+            "tolerance",
+            "--design",
+            opt,
+            "--target",
+            "1e155,1e155,1e155,1,1,1",
+        ],
+        2,
+        "target for x = 1e155",
+    );
+    fails(
+        &[
+            "tolerance",
+            "--design",
+            opt,
+            "--target",
+            "1e-100,30,30,1,1,1",
+        ],
+        2,
+        "target for x = 1e-100",
+    );
+    // The exact Monte Carlo's scale: 0 gave NaN, 1e5 an exact 3 sigma of 0.
+    for scale in ["0", "1e5", "nan"] {
+        fails(
+            &[
+                "montecarlo",
+                "--design",
+                opt,
+                "--exact",
+                "--trials",
+                "10",
+                "--scale",
+                scale,
+            ],
+            2,
+            "--scale/--scales must be in [0.001, 1000]",
+        );
+    }
+    // A vanishing length hung the kinematics; now it is refused.
+    let tiny = dir.path().join("tiny.toml");
+    std::fs::write(&tiny, DESIGN.replace("r_b = 165.0", "r_b = 1e-200")).unwrap();
+    fails(
+        &[
+            "eaf",
+            "--design",
+            tiny.to_str().unwrap(),
+            "--pose",
+            "0,0,1000,0,0,0",
+        ],
+        2,
+        "field `r_b` = 1e-200: must be at least",
+    );
+    // psi = 120 went through radians and back as 119.99999999999999.
+    let psi = dir.path().join("psi.toml");
+    std::fs::write(&psi, DESIGN.replace("psi = 83.6", "psi = 120")).unwrap();
+    fails(
+        &["geaf", "--design", psi.to_str().unwrap()],
+        2,
+        "field `psi` = ",
+    );
+    // A limit is two numbers, not three with the third dropped.
+    let lim = design_file(
+        dir.path(),
+        "lim.toml",
+        "[tolerance_limits]\nlink = [1, 5, 9]\n",
+    );
+    fails(&["geaf", "--design", &lim], 2, "exactly two numbers");
+    // bench --check tolerances.
+    for (flag, v) in [("--geaf-tolerance", "NaN"), ("--mc-tolerance", "-1")] {
+        fails(&["bench", "--check", &format!("{flag}={v}")], 2, flag);
+    }
+    // A stdout that cannot take the output.
+    let full = std::fs::File::create("/dev/full").unwrap();
+    let out = std::process::Command::new(bin())
+        .args(["geaf", "--backend", "cpu", "--design", opt])
+        .stdout(full)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("cannot write to stdout"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    // Folder outputs refuse `-` (it made a folder named `-`).
+    fails(
+        &["workspace", "--design", opt, "--grid", "8", "--out", "-"],
+        2,
+        "writes a folder",
+    );
+    fails(
+        &["tolerance", "--design", opt, "--out", "-"],
+        2,
+        "writes a folder",
+    );
+    // The allocation of a very loose target is written as a budget that loads again.
+    let alloc = dir.path().join("loose");
+    run_ok(&[
+        "tolerance",
+        "--backend",
+        "cpu",
+        "--design",
+        opt,
+        "--target",
+        "1e6,1e6,1e6,10,10,10",
+        "--trials",
+        "0",
+        "--out",
+        alloc.to_str().unwrap(),
+    ]);
+    run_ok(&[
+        "geaf",
+        "--backend",
+        "cpu",
+        "--design",
+        alloc.join("allocated.toml").to_str().unwrap(),
+    ]);
 }

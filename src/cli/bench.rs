@@ -67,6 +67,17 @@ pub fn run(a: &BenchArgs) -> Result<()> {
             "--mc-trials must be 0 (skip the Monte Carlo) or at least 2, got 1",
         ));
     }
+    for (flag, v, hi) in [
+        ("--geaf-tolerance", a.geaf_tolerance, f64::INFINITY),
+        ("--verdict-tolerance", a.verdict_tolerance, 1.0),
+        ("--mc-tolerance", a.mc_tolerance, f64::INFINITY),
+    ] {
+        if !(0.0..=hi).contains(&v) {
+            return Err(super::bad(format!(
+                "{flag} must be a number in [0, {hi}], got {v}"
+            )));
+        }
+    }
     let base = Problem::new(hsm_model::design::Design::paper_initial());
     let designs = random_designs(&base, a.designs, SEED);
     let mut engines: Vec<Timed> = Vec::new();
@@ -194,12 +205,18 @@ pub fn run(a: &BenchArgs) -> Result<()> {
             "notes": notes,
         }))?;
     } else {
-        println!(
+        outln!(
             "{:<10} {:<5} {:>10} {:>14} {:>10} {:>18} {:>10}  device",
-            "engine", "prec", "designs", "EAF/s", "speed-up", "MC trial-poses/s", "volumes/s"
+            "engine",
+            "prec",
+            "designs",
+            "EAF/s",
+            "speed-up",
+            "MC trial-poses/s",
+            "volumes/s"
         );
         for f in &figures {
-            println!(
+            outln!(
                 "{:<10} {:<5} {:>10} {:>14.4e} {:>10} {:>18} {:>10}  {}",
                 f.name,
                 format!("{:?}", f.precision).to_lowercase(),
@@ -215,7 +232,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
             );
         }
         for c in &checks {
-            println!("check: {c}");
+            outln!("check: {c}");
         }
     }
     if failures.is_empty() {

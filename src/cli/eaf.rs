@@ -89,11 +89,11 @@ pub fn run(a: &EafArgs) -> Result<()> {
                 }))?;
             } else {
                 match sol {
-                    None => println!("unreachable: no inverse kinematics at this pose"),
+                    None => outln!("unreachable: no inverse kinematics at this pose"),
                     Some(s) => {
-                        println!("status    {}", v.status.name());
-                        println!("EAF       {:.6e}", v.eaf);
-                        println!(
+                        outln!("status    {}", v.status.name());
+                        outln!("EAF       {:.6e}", v.eaf);
+                        outln!(
                             "lambda    {} mm{}",
                             s.lambda
                                 .iter()

@@ -132,26 +132,26 @@ pub fn run(a: &GeafArgs) -> Result<()> {
                 }))
             } else {
                 match r.geaf_value() {
-                    Some(g) => println!(
+                    Some(g) => outln!(
                         "GEAF      {g:.6e}  (mean EAF over {} region poses)",
                         r.geaf.poses
                     ),
                     None => {
-                        println!("GEAF      undefined (some region pose unreachable or singular)")
+                        outln!("GEAF      undefined (some region pose unreachable or singular)")
                     }
                 }
                 if let Some((z0, z1)) = z {
-                    println!("z limits  {z0:.3} .. {z1:.3} mm");
+                    outln!("z limits  {z0:.3} .. {z1:.3} mm");
                 }
                 if p.task.is_some() {
-                    println!("task      {}", task_line(task.as_ref()));
+                    outln!("task      {}", task_line(task.as_ref()));
                 }
                 if r.feasible() {
-                    println!("feasible  yes");
+                    outln!("feasible  yes");
                 } else {
-                    println!("feasible  no");
+                    outln!("feasible  no");
                     for v in &r.violations {
-                        println!("  - {v}");
+                        outln!("  - {v}");
                     }
                 }
                 Ok(())

@@ -1,5 +1,22 @@
 //! Command-line parsing and the commands of CLI.md.
 
+/// `println!` that returns an error instead of panicking when stdout cannot take the line (a
+/// reader that has exited, a full disk): the command stops with one line and exit code 1.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($arg)*).map_err($crate::cli::stdout_error)?;
+    }};
+}
+
+/// `print!` as [`outln!`].
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        write!(std::io::stdout().lock(), $($arg)*).map_err($crate::cli::stdout_error)?;
+    }};
+}
+
 mod bench;
 mod eaf;
 mod geaf;
@@ -43,6 +60,28 @@ pub fn bad(e: impl std::fmt::Display) -> anyhow::Error {
 /// The process exit code of an error, decided here only (CLI.md): 2 for bad input (the command
 /// line's own [`BadInput`], a design file or table that cannot be used, a design the analysis
 /// is not defined for, bad sweep parameters), 1 for every other failure.
+/// Claim a command's output folder: `-` is refused (a folder is needed), the folder is created
+/// and locked exclusively for the run (the sweep's lock: a second run writing the same folder
+/// at once stops with exit 1 instead of mixing its files with the first's). The lock is held
+/// until the returned value is dropped.
+pub fn claim_out_folder(
+    dir: &Path,
+    command: &str,
+    files: &str,
+) -> Result<hsm_jobs::sweep::FolderLock> {
+    if dir == Path::new("-") {
+        return Err(bad(format!(
+            "--out: {command} writes a folder ({files}), not -"
+        )));
+    }
+    Ok(hsm_jobs::sweep::lock_folder(dir, None, command)?)
+}
+
+/// A failed write to stdout, as an error of the command (exit code 1).
+pub fn stdout_error(e: std::io::Error) -> anyhow::Error {
+    anyhow::anyhow!("cannot write to stdout: {e}")
+}
+
 pub fn exit_code(e: &anyhow::Error) -> u8 {
     let bad_input = e.is::<BadInput>()
         || e.is::<DesignError>()
@@ -177,15 +216,12 @@ pub fn num(v: f64) -> serde_json::Value {
 
 /// Print one JSON object on stdout.
 pub fn print_json(v: &serde_json::Value) -> Result<()> {
-    println!("{}", serde_json::to_string_pretty(v)?);
+    outln!("{}", serde_json::to_string_pretty(v)?);
     Ok(())
 }
 
-/// Exit code of a run interrupted by SIGINT (128 + 2).
-pub const INTERRUPTED: i32 = 130;
-
-/// On SIGINT: remove this process's temporary files (no half-written `.NAME.tmpPID` stays
-/// behind) and exit with [`INTERRUPTED`]. Complete outputs, checkpoints and locks are left as
+/// On SIGINT or SIGTERM (one path for both): remove this process's temporary files (no half-written `.NAME.tmpPID` stays
+/// behind) and exit with 128 + the signal (130, 143). Complete outputs, checkpoints and locks are left as
 /// they are (the lock goes with the process); `--resume` continues.
 fn on_interrupt() {
     #[cfg(unix)]
@@ -195,14 +231,21 @@ fn on_interrupt() {
 #[cfg(unix)]
 fn install_interrupt_handler() {
     // The handler thread of signal-hook: the signal only wakes it, the cleanup runs here.
-    let Ok(mut signals) = signal_hook::iterator::Signals::new([signal_hook::consts::SIGINT]) else {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) else {
         return;
     };
     std::thread::spawn(move || {
-        if signals.forever().next().is_some() {
+        if let Some(signal) = signals.forever().next() {
             let removed = hsm_model::io::remove_temporaries();
-            eprintln!("interrupted: {removed} temporary file(s) removed");
-            std::process::exit(INTERRUPTED);
+            let name = if signal == SIGTERM {
+                "terminated"
+            } else {
+                "interrupted"
+            };
+            eprintln!("{name}: {removed} temporary file(s) removed");
+            // 128 + the signal, as a shell reports a process the signal ended.
+            std::process::exit(128 + signal);
         }
     });
 }

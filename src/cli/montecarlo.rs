@@ -47,13 +47,16 @@ pub const LABELS: [&str; 6] = [
 ];
 
 /// Print a report as a table.
-pub fn print_report(r: &McReport) {
-    println!(
+pub fn print_report(r: &McReport) -> anyhow::Result<()> {
+    outln!(
         "{:<12} {:>14} {:>14} {:>8}",
-        "3 sigma", "Monte Carlo", "analytic", "ratio"
+        "3 sigma",
+        "Monte Carlo",
+        "analytic",
+        "ratio"
     );
     for (j, label) in LABELS.iter().enumerate() {
-        println!(
+        outln!(
             "{:<12} {:>14.6} {:>14.6} {:>8.4}",
             label,
             r.three_sigma_mc[j],
@@ -61,6 +64,7 @@ pub fn print_report(r: &McReport) {
             r.three_sigma_mc[j] / r.three_sigma_analytic[j]
         );
     }
+    Ok(())
 }
 
 pub fn run(a: &McArgs) -> Result<()> {
@@ -72,10 +76,11 @@ pub fn run(a: &McArgs) -> Result<()> {
             a.trials
         )));
     }
+    let [lo, hi] = hsm_model::exact::montecarlo::SCALE_RANGE;
     for s in a.scales.iter().chain([&a.scale]) {
-        if !(s.is_finite() && *s >= 0.0) {
+        if !(lo..=hi).contains(s) {
             return Err(bad(format!(
-                "--scale/--scales must be finite and non-negative, got {s}"
+                "--scale/--scales must be in [{lo}, {hi}] (a factor on every error of the budget), got {s}"
             )));
         }
     }
@@ -98,11 +103,12 @@ pub fn run(a: &McArgs) -> Result<()> {
         v["units"] = serde_json::json!("x, y, z in um; theta_x, theta_y, theta_z in deg");
         print_json(&v)
     } else {
-        println!(
+        outln!(
             "{} trials, seed {}: max over region poses of 3 sigma",
-            report.trials, report.seed
+            report.trials,
+            report.seed
         );
-        print_report(&report);
+        print_report(&report)?;
         Ok(())
     }
 }
@@ -121,17 +127,17 @@ fn run_exact(a: &McArgs, p: &hsm_model::Problem) -> Result<()> {
         v["units"] = serde_json::json!("x, y, z in um; theta_x, theta_y, theta_z in deg");
         return print_json(&v);
     }
-    println!(
+    outln!(
         "{} trials, seed {}, errors x {}: max over region poses of 3 sigma, linear model and exact kinematics",
         r.linear.trials, r.linear.seed, r.scale
     );
-    print_exact_report(&r);
+    print_exact_report(&r)?;
     Ok(())
 }
 
 /// Print an exact report as a table and its convergence line.
-pub fn print_exact_report(r: &ExactReport) {
-    println!(
+pub fn print_exact_report(r: &ExactReport) -> anyhow::Result<()> {
+    outln!(
         "{:<12} {:>14} {:>14} {:>14} {:>11} {:>11} {:>14}",
         "3 sigma",
         "E d_eps (MC)",
@@ -142,7 +148,7 @@ pub fn print_exact_report(r: &ExactReport) {
         "max |exact-lin|"
     );
     for (j, label) in LABELS.iter().enumerate() {
-        println!(
+        outln!(
             "{:<12} {:>14.6} {:>14.6} {:>14.6} {:>11.3e} {:>11.3e} {:>14.4e}",
             label,
             r.linear.three_sigma_mc[j],
@@ -153,7 +159,8 @@ pub fn print_exact_report(r: &ExactReport) {
             r.linearisation_error[j]
         );
     }
-    println!("{}", convergence_line(r));
+    outln!("{}", convergence_line(r));
+    Ok(())
 }
 
 /// One line on the Newton runs.
@@ -191,19 +198,20 @@ fn run_linearity(a: &McArgs, p: &hsm_model::Problem) -> Result<()> {
         });
         return print_json(&v);
     }
-    println!(
+    outln!(
         "{} trials, seed {}: the linear model against the exact kinematics as the errors grow",
-        a.trials, a.seed
+        a.trials,
+        a.seed
     );
-    print_linearity_table(&reports);
+    print_linearity_table(&reports)?;
     Ok(())
 }
 
 /// The linearity table: per scale, the relative gap of the 3 sigma (largest over components),
 /// the linearisation ratio sigma(dX_exact - E d_eps) / sigma(E d_eps) (largest over
 /// components and poses), the largest linearisation error of x and theta_x, failures.
-pub fn print_linearity_table(reports: &[ExactReport]) {
-    println!(
+pub fn print_linearity_table(reports: &[ExactReport]) -> anyhow::Result<()> {
+    outln!(
         "{:>8} {:>14} {:>14} {:>16} {:>18} {:>8} {:>8}",
         "scale",
         "rel. gap 3sig",
@@ -214,7 +222,7 @@ pub fn print_linearity_table(reports: &[ExactReport]) {
         "failed"
     );
     for r in reports {
-        println!(
+        outln!(
             "{:>8} {:>14.3e} {:>14.3e} {:>16.4e} {:>18.4e} {:>8.2} {:>8}",
             r.scale,
             r.max_relative_gap(),
@@ -225,4 +233,5 @@ pub fn print_linearity_table(reports: &[ExactReport]) {
             r.convergence.failed
         );
     }
+    Ok(())
 }

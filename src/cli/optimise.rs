@@ -248,14 +248,14 @@ pub fn run(a: &OptimiseArgs) -> Result<()> {
         }))
     } else {
         match r.tolerance_cost {
-            Some(c) => println!(
+            Some(c) => outln!(
                 "best design (tolerance cost {c:.6}, GEAF {:.6e}, feasible):",
                 r.geaf
             ),
-            None => println!("best design (GEAF {:.6e}, feasible):", r.geaf),
+            None => outln!("best design (GEAF {:.6e}, feasible):", r.geaf),
         }
         for v in Var::ALL {
-            println!(
+            outln!(
                 "  {:<6} {:>12.4} {}",
                 v.name(),
                 r.best.design.get(v),
@@ -263,13 +263,16 @@ pub fn run(a: &OptimiseArgs) -> Result<()> {
             );
         }
         if let (Some(v), Some(min)) = (r.volume_m3, a.min_volume) {
-            println!("collision-free workspace volume {v:.4} m^3 (at least {min} m^3)");
+            outln!("collision-free workspace volume {v:.4} m^3 (at least {min} m^3)");
         }
-        println!(
+        outln!(
             "{} evaluations in {:.2} s ({} restart(s), stopped: {})",
-            r.evaluations, r.seconds, r.restarts, r.stop
+            r.evaluations,
+            r.seconds,
+            r.restarts,
+            r.stop
         );
-        println!(
+        outln!(
             "active constraints: {}",
             if act.is_empty() {
                 "none".to_string()
@@ -278,14 +281,14 @@ pub fn run(a: &OptimiseArgs) -> Result<()> {
             }
         );
         if let (Some((g, cost)), Some(c)) = (&versus_geaf, r.tolerance_cost) {
-            println!(
+            outln!(
                 "the GEAF optimum (GEAF {:.6e}) needs tolerances costing {cost:.6}: this design's are {:.1}% cheaper",
                 g.geaf,
                 100.0 * (1.0 - c / cost)
             );
         }
         if let Some(out) = &a.out {
-            println!("written to {}", out.display());
+            outln!("written to {}", out.display());
         }
         Ok(())
     }

@@ -305,14 +305,11 @@ pub fn run(a: &ParetoArgs) -> Result<()> {
         None => Problem::new(Design::paper_initial()),
     };
     let opts = options(a)?;
-    if let Some(dir) = &a.out {
-        if dir == Path::new("-") {
-            return Err(bad(
-                "--out: a folder is needed (front.csv, front.json, front.png), not -",
-            ));
-        }
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
+    let _lock = a
+        .out
+        .as_deref()
+        .map(|dir| super::claim_out_folder(dir, "pareto", "front.csv, front.json, front.png"))
+        .transpose()?;
     let sel = a.engine.select()?;
     let r = run_search(&start, sel.engine.as_ref(), &opts)?;
     let cmp = PaperComparison::of(&start, &r, opts.max_error_um);
@@ -334,7 +331,7 @@ pub fn run(a: &ParetoArgs) -> Result<()> {
     if a.json {
         return print_json(&json);
     }
-    print_text(&r, &cmp, a.out.as_deref());
+    print_text(&r, &cmp, a.out.as_deref())?;
     Ok(())
 }
 
@@ -350,16 +347,23 @@ pub fn plot_front(
         .with_context(|| format!("writing {}", path.display()))
 }
 
-fn print_text(r: &ParetoResult, cmp: &PaperComparison, out: Option<&Path>) {
-    println!(
+fn print_text(r: &ParetoResult, cmp: &PaperComparison, out: Option<&Path>) -> anyhow::Result<()> {
+    outln!(
         "accuracy-room front ({}): {} designs, checked by the reference engine ({} rejected)",
         r.method.name(),
         r.front.len(),
         r.rejected
     );
-    println!(
+    outln!(
         "{:>12} {:>10} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",
-        "GEAF", "V (m^3)", "h", "beta", "psi", "l", "r_b", "alpha"
+        "GEAF",
+        "V (m^3)",
+        "h",
+        "beta",
+        "psi",
+        "l",
+        "r_b",
+        "alpha"
     );
     // At most about 20 rows: every k-th design and the last.
     let k = r.front.len().div_ceil(20).max(1);
@@ -368,7 +372,7 @@ fn print_text(r: &ParetoResult, cmp: &PaperComparison, out: Option<&Path>) {
             continue;
         }
         let v = d.design.free_vector();
-        println!(
+        outln!(
             "{:>12.4e} {:>10.4} {:>8.1} {:>8.2} {:>8.2} {:>8.1} {:>8.1} {:>8.2}",
             d.geaf,
             d.room_m3(),
@@ -380,12 +384,14 @@ fn print_text(r: &ParetoResult, cmp: &PaperComparison, out: Option<&Path>) {
             v[5]
         );
     }
-    println!(
+    outln!(
         "hypervolume {:.4} (decades x m^3, reference point log10 GEAF = {}, V = {})",
-        r.hypervolume, r.reference_point[0], r.reference_point[1]
+        r.hypervolume,
+        r.reference_point[0],
+        r.reference_point[1]
     );
     match &cmp.best {
-        Some(b) => println!(
+        Some(b) => outln!(
             "paper optimum: GEAF {:.4e} at {:.4} m^3; the front's best with at least that room: \
              GEAF {:.4e} at {:.4} m^3 ({:.3}x the paper's GEAF)",
             cmp.paper_geaf,
@@ -394,18 +400,23 @@ fn print_text(r: &ParetoResult, cmp: &PaperComparison, out: Option<&Path>) {
             b.room_m3(),
             b.geaf / cmp.paper_geaf
         ),
-        None => println!(
+        None => outln!(
             "paper optimum: GEAF {:.4e} at {:.4} m^3; no front design has that much room",
-            cmp.paper_geaf, cmp.paper_room_m3
+            cmp.paper_geaf,
+            cmp.paper_room_m3
         ),
     }
-    println!(
+    outln!(
         "{} evaluations in {:.1} s (volumes on {} columns per side, checked on {})",
-        r.evaluations, r.seconds, r.columns, r.check_columns
+        r.evaluations,
+        r.seconds,
+        r.columns,
+        r.check_columns
     );
     if let Some(dir) = out {
         for f in ["front.csv", "front.json", "front.png"] {
-            println!("wrote {}", dir.join(f).display());
+            outln!("wrote {}", dir.join(f).display());
         }
     }
+    Ok(())
 }

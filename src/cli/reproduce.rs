@@ -246,77 +246,78 @@ pub fn run(a: &ReproduceArgs) -> Result<()> {
             "engine": engine_json(&sel),
         }))
     } else {
-        println!("Table 1: designs and GEAF (mean EAF over the 243 region poses)");
-        print!("{:<16}", "");
+        outln!("Table 1: designs and GEAF (mean EAF over the 243 region poses)");
+        out!("{:<16}", "");
         for r in &rows {
-            print!(" {:>15}", r.name);
+            out!(" {:>15}", r.name);
         }
-        println!();
+        outln!();
         for v in Var::ALL {
-            print!("{:<16}", format!("{} ({})", v.name(), v.unit()));
+            out!("{:<16}", format!("{} ({})", v.name(), v.unit()));
             for r in &rows {
-                print!(" {:>15.4}", r.design.get(v));
+                out!(" {:>15.4}", r.design.get(v));
             }
-            println!();
+            outln!();
         }
-        let line = |label: &str, f: &dyn Fn(&Row) -> String| {
-            print!("{label:<16}");
+        let line = |label: &str, f: &dyn Fn(&Row) -> String| -> Result<()> {
+            out!("{label:<16}");
             for r in &rows {
-                print!(" {:>15}", f(r));
+                out!(" {:>15}", f(r));
             }
-            println!();
+            outln!();
+            Ok(())
         };
         line("GEAF paper", &|r| {
             r.geaf_paper.map_or("-".into(), |g| format!("{g:.4e}"))
-        });
+        })?;
         line("GEAF engine", &|r| {
             r.geaf.map_or("undefined".into(), |g| format!("{g:.4e}"))
-        });
+        })?;
         line("engine/paper", &|r| {
             ratio(r.geaf, r.geaf_paper).map_or("-".into(), |x| format!("{x:.3}"))
-        });
+        })?;
         line("feasible", &|r| {
             (if r.feasible { "yes" } else { "no" }).into()
-        });
-        println!(
+        })?;
+        outln!(
             "GEAF reduction from the initial design: paper optimum {:.1}x (paper reports {:.1}x), engine optimum {:.1}x",
             reduction_paper_opt.unwrap_or(f64::NAN),
             paper::GEAF_REDUCTION,
             reduction_engine_opt.unwrap_or(f64::NAN)
         );
-        println!(
+        outln!(
             "engine optimum: {} evaluations in {:.2} s; active constraints: {}",
             opt.evaluations,
             opt.seconds,
             active(&opt.margins).join(", ")
         );
-        println!();
-        println!(
+        outln!();
+        outln!(
             "Table 3: 3 sigma, max over region poses ({} Monte Carlo trials, seed {}; exact value in brackets)",
             a.trials, a.seed
         );
-        print!("{:<12}", "component");
+        out!("{:<12}", "component");
         for r in &rows {
-            print!(" {:>24}", r.name);
+            out!(" {:>24}", r.name);
             if r.table3_paper.is_some() {
-                print!(" {:>10} {:>6}", "paper", "ratio");
+                out!(" {:>10} {:>6}", "paper", "ratio");
             }
         }
-        println!();
+        outln!();
         for (j, label) in LABELS.iter().enumerate() {
-            print!("{label:<12}");
+            out!("{label:<12}");
             for r in &rows {
-                print!(" {:>24}", format!("{:.5} [{:.5}]", r.mc[j], r.analytic[j]));
+                out!(" {:>24}", format!("{:.5} [{:.5}]", r.mc[j], r.analytic[j]));
                 if let Some(p) = r.table3_paper {
-                    print!(" {:>10} {:>6.3}", format!("{:.5}", p[j]), r.mc[j] / p[j]);
+                    out!(" {:>10} {:>6.3}", format!("{:.5}", p[j]), r.mc[j] / p[j]);
                 }
             }
-            println!();
+            outln!();
         }
-        println!("(ratio: this engine's Monte Carlo / the paper's)");
+        outln!("(ratio: this engine's Monte Carlo / the paper's)");
         let [x1, y1] = xy(1);
         let [x2, y2] = xy(2);
-        println!(
+        outln!(
             "x and y 3 sigma vs the initial design: paper optimum {:.0}% / {:.0}% smaller, engine optimum {:.0}% / {:.0}% smaller (paper: about {:.0}%)",
             100.0 * x1,
             100.0 * y1,
@@ -324,8 +325,8 @@ pub fn run(a: &ReproduceArgs) -> Result<()> {
             100.0 * y2,
             100.0 * paper::XY_REDUCTION
         );
-        println!("{}", paper::TABLE3_RESIDUAL);
-        println!(
+        outln!("{}", paper::TABLE3_RESIDUAL);
+        outln!(
             "Exact kinematics at Table 2's budget ({EXACT_TRIALS} trials): |dX_exact - E d_eps| / |E d_eps| {:.1e} initial, {:.1e} paper optimum; 3 sigma moves by {:.1e} / {:.1e} (relative; {} / {} Newton failures)",
             exact_initial.max_linearisation_ratio(),
             exact_optimum.max_linearisation_ratio(),
@@ -334,17 +335,20 @@ pub fn run(a: &ReproduceArgs) -> Result<()> {
             exact_initial.convergence.failed,
             exact_optimum.convergence.failed
         );
-        println!();
-        println!("Workspace at R = I (paper Fig. 6; grid {WORKSPACE_GRID}^3 over a box that contains it)");
-        println!(
+        outln!();
+        outln!("Workspace at R = I (paper Fig. 6; grid {WORKSPACE_GRID}^3 over a box that contains it)");
+        outln!(
             "{:<16} {:>14} {:>20} {:>22}",
-            "", "volume (m^3)", "collision-free (m^3)", "z range on axis (mm)"
+            "",
+            "volume (m^3)",
+            "collision-free (m^3)",
+            "z range on axis (mm)"
         );
         for (r, w) in rows.iter().zip(&spaces) {
             let z = w
                 .z_range
                 .map_or("-".into(), |[lo, hi]| format!("{lo:.1} .. {hi:.1}"));
-            println!(
+            outln!(
                 "{:<16} {:>14.4} {:>20.4} {:>22}",
                 r.name,
                 w.volume_mm3 * 1e-9,
@@ -352,9 +356,9 @@ pub fn run(a: &ReproduceArgs) -> Result<()> {
                 z
             );
         }
-        println!();
+        outln!();
         if let (Some(lo), Some(hi)) = (front.front.first(), front.front.last()) {
-            println!(
+            outln!(
                 "Accuracy-room front (hsm-gpu pareto, {} evaluations in {:.1} s): {} designs from GEAF {:.4e} at {:.3} m^3 to {:.4e} at {:.3} m^3; hypervolume {:.3}",
                 front.evaluations,
                 front.seconds,
@@ -367,14 +371,14 @@ pub fn run(a: &ReproduceArgs) -> Result<()> {
             );
         }
         match &front_cmp.best {
-            Some(b) => println!(
+            Some(b) => outln!(
                 "paper optimum: GEAF {:.4e} at {:.4} m^3; the front's best with at least that room: GEAF {:.4e} at {:.4} m^3 ({:.3}x the paper's GEAF)",
                 front_cmp.paper_geaf, front_cmp.paper_room_m3, b.geaf, b.volume_m3, b.geaf / front_cmp.paper_geaf
             ),
-            None => println!("paper optimum: no front design has its room"),
+            None => outln!("paper optimum: no front design has its room"),
         }
         for f in &figures {
-            println!("figure: {}", f.display());
+            outln!("figure: {}", f.display());
         }
         Ok(())
     }

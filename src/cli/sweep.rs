@@ -206,9 +206,12 @@ fn run_maps(a: &SweepArgs) -> Result<()> {
             "engine": engine_json(&sel),
         }))
     } else {
-        println!(
+        outln!(
             "{:<12} {:>10} {:>26} {:>14}",
-            "map", "feasible", "best cell", "best GEAF"
+            "map",
+            "feasible",
+            "best cell",
+            "best GEAF"
         );
         for m in &report.summary.maps {
             let (cell, g) = match &m.best {
@@ -218,7 +221,7 @@ fn run_maps(a: &SweepArgs) -> Result<()> {
                 ),
                 None => ("-".into(), "-".into()),
             };
-            println!(
+            outln!(
                 "{:<12} {:>9.1}% {:>26} {:>14}",
                 format!("{}-{}", m.x, m.y),
                 100.0 * m.share_feasible,
@@ -254,8 +257,8 @@ fn full_json(r: &FullResult) -> serde_json::Value {
     })
 }
 
-fn print_full(r: &FullResult) {
-    println!(
+fn print_full(r: &FullResult) -> anyhow::Result<()> {
+    outln!(
         "grid {}^6 = {} designs; shard {}: {} of {} chunks done{}",
         r.grid,
         r.designs_total,
@@ -268,7 +271,7 @@ fn print_full(r: &FullResult) {
             " (incomplete: --resume continues)"
         }
     );
-    println!(
+    outln!(
         "evaluated {}, feasible {} ({:.2}%)",
         r.evaluated,
         r.feasible,
@@ -280,7 +283,7 @@ fn print_full(r: &FullResult) {
     );
     for (k, t) in r.best.iter().take(5).enumerate() {
         let d = &t.design;
-        println!(
+        outln!(
             "  #{:<2} GEAF {:.6e}  h {:.2} mm, beta {:.2} deg, psi {:.2} deg, l {:.2} mm, r_b {:.2} mm, alpha {:.2} deg",
             k + 1,
             t.geaf,
@@ -292,6 +295,7 @@ fn print_full(r: &FullResult) {
             d.alpha
         );
     }
+    Ok(())
 }
 
 fn run_full(a: &SweepArgs, n: usize) -> Result<()> {
@@ -348,7 +352,7 @@ fn run_full(a: &SweepArgs, n: usize) -> Result<()> {
         v["engine"] = engine_json(&sel);
         print_json(&v)
     } else {
-        print_full(r);
+        print_full(r)?;
         eprintln!(
             "written {}; {} designs evaluated in {secs:.2} s ({:.3e} EAF/s)",
             a.out.join(&file).display(),
@@ -367,7 +371,7 @@ pub fn run_merge(a: &MergeArgs) -> Result<()> {
         v["out"] = serde_json::json!(a.out.join(sweep::full_file(Shard::WHOLE)));
         print_json(&v)
     } else {
-        print_full(&r);
+        print_full(&r)?;
         eprintln!(
             "merged into {}",
             a.out.join(sweep::full_file(Shard::WHOLE)).display()

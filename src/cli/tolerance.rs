@@ -79,8 +79,9 @@ pub fn parse_target(s: &str) -> Result<Target> {
     for (k, p) in parts.iter().enumerate() {
         v[k] = p.parse().map_err(|_| {
             bad(format!(
-                "--target: {} = `{p}` is not a number",
-                COMPONENTS[k]
+                "--target: {} = `{}` is not a number",
+                COMPONENTS[k],
+                hsm_model::error::cut(p, 40)
             ))
         })?;
     }
@@ -152,47 +153,52 @@ fn allocation_json(a: &Allocation, per_chain: bool) -> Value {
     Value::Object(m)
 }
 
-fn print_contributions(c: &Contributions, per_chain: bool) {
-    println!("variance shares, %, at each component's worst region pose (region mean in brackets)");
-    print!("{:<16}", "group");
+fn print_contributions(c: &Contributions, per_chain: bool) -> anyhow::Result<()> {
+    outln!("variance shares, %, at each component's worst region pose (region mean in brackets)");
+    out!("{:<16}", "group");
     for k in 0..6 {
-        print!(" {:>17}", COMPONENTS[k]);
+        out!(" {:>17}", COMPONENTS[k]);
     }
-    println!();
+    outln!();
     for g in ErrorGroup::ALL {
-        print!("{:<16}", g.name());
+        out!("{:<16}", g.name());
         for k in 0..6 {
             let w = Contributions::per_group(&c.at_worst[k], &c.sources)[g.index()];
             let m = Contributions::per_group(&c.mean[k], &c.sources)[g.index()];
-            print!(" {:>8.2} ({:>6.2})", 100.0 * w, 100.0 * m);
+            out!(" {:>8.2} ({:>6.2})", 100.0 * w, 100.0 * m);
         }
-        println!();
+        outln!();
     }
-    print!("{:<16}", "3 sigma");
+    out!("{:<16}", "3 sigma");
     for k in 0..6 {
-        print!(" {:>13.6} {:<3}", c.three_sigma[k], COMPONENT_UNITS[k]);
+        out!(" {:>13.6} {:<3}", c.three_sigma[k], COMPONENT_UNITS[k]);
     }
-    println!();
-    print!("{:<16}", "worst pose");
+    outln!();
+    out!("{:<16}", "worst pose");
     for k in 0..6 {
-        print!(" {:>17}", c.worst_pose[k]);
+        out!(" {:>17}", c.worst_pose[k]);
     }
-    println!();
+    outln!();
     if per_chain {
-        println!("per chain (shares at the worst pose, %):");
+        outln!("per chain (shares at the worst pose, %):");
         for (s, src) in c.sources.iter().enumerate() {
-            print!("  {:<18}", src.label());
+            out!("  {:<18}", src.label());
             for k in 0..6 {
-                print!(" {:>8.3}", 100.0 * c.at_worst[k][s]);
+                out!(" {:>8.3}", 100.0 * c.at_worst[k][s]);
             }
-            println!();
+            outln!();
         }
     }
+    Ok(())
 }
 
-fn print_allocation(a: &Allocation, p: &Problem, mc: Option<&(Value, [f64; 6])>) {
-    println!();
-    println!(
+fn print_allocation(
+    a: &Allocation,
+    p: &Problem,
+    mc: Option<&(Value, [f64; 6])>,
+) -> anyhow::Result<()> {
+    outln!();
+    outln!(
         "allocation ({} mode, target {}): minimise sum c_g / t_g",
         a.mode.name(),
         COMPONENTS
@@ -203,13 +209,16 @@ fn print_allocation(a: &Allocation, p: &Problem, mc: Option<&(Value, [f64; 6])>)
             .collect::<Vec<_>>()
             .join(", ")
     );
-    println!(
+    outln!(
         "{:<20} {:>12} {:>12} {:>12}",
-        "source", "tolerance um", "budget um", "uniform um"
+        "source",
+        "tolerance um",
+        "budget um",
+        "uniform um"
     );
     for (src, t) in a.sources.iter().zip(&a.tolerances) {
         let b = src.tolerance_in(&p.budget);
-        println!(
+        outln!(
             "{:<20} {:>12.4} {:>12.4} {:>12.4}",
             src.label(),
             t,
@@ -217,7 +226,7 @@ fn print_allocation(a: &Allocation, p: &Problem, mc: Option<&(Value, [f64; 6])>)
             b * a.uniform_scale
         );
     }
-    println!(
+    outln!(
         "cost {:.6}; the budget scaled by {:.4} meets the target at cost {:.6}{}: reduction {:.1} %",
         a.cost,
         a.uniform_scale,
@@ -229,7 +238,7 @@ fn print_allocation(a: &Allocation, p: &Problem, mc: Option<&(Value, [f64; 6])>)
         },
         100.0 * a.cost_reduction
     );
-    println!(
+    outln!(
         "certificate: duality gap {:.3e} (relative {:.3e}), dual residual {:.2e}; {} undominated (pose, component) constraints, {} iterations",
         a.duality_gap,
         a.duality_gap / a.cost,
@@ -237,32 +246,36 @@ fn print_allocation(a: &Allocation, p: &Problem, mc: Option<&(Value, [f64; 6])>)
         a.constraints,
         a.iterations
     );
-    println!("active constraints (pose, component, value, multiplier):");
+    outln!("active constraints (pose, component, value, multiplier):");
     for c in &a.active {
-        println!(
+        outln!(
             "  pose {:>3} {:<8} {:>12.6} {:<3} multiplier {:.6}",
-            c.pose, COMPONENTS[c.component], c.value, COMPONENT_UNITS[c.component], c.multiplier
+            c.pose,
+            COMPONENTS[c.component],
+            c.value,
+            COMPONENT_UNITS[c.component],
+            c.multiplier
         );
     }
-    print!("{:<16}", "3 sigma");
+    out!("{:<16}", "3 sigma");
     for k in 0..6 {
-        print!(" {:>12.6}", a.three_sigma[k]);
+        out!(" {:>12.6}", a.three_sigma[k]);
     }
-    println!();
+    outln!();
     if a.mode == Mode::Worst {
-        print!("{:<16}", "worst bound");
+        out!("{:<16}", "worst bound");
         for k in 0..6 {
-            print!(" {:>12.6}", a.achieved[k]);
+            out!(" {:>12.6}", a.achieved[k]);
         }
-        println!();
+        outln!();
     }
     if let Some((v, measured)) = mc {
-        print!("{:<16}", "Monte Carlo");
+        out!("{:<16}", "Monte Carlo");
         for m in measured {
-            print!(" {:>12.6}", m);
+            out!(" {:>12.6}", m);
         }
-        println!();
-        println!(
+        outln!();
+        outln!(
             "Monte Carlo check ({} trials, {}): {}",
             v["trials"],
             v["engine"].as_str().unwrap_or("cpu"),
@@ -273,6 +286,7 @@ fn print_allocation(a: &Allocation, p: &Problem, mc: Option<&(Value, [f64; 6])>)
             }
         );
     }
+    Ok(())
 }
 
 pub fn run(a: &ToleranceArgs) -> Result<()> {
@@ -286,8 +300,14 @@ pub fn run(a: &ToleranceArgs) -> Result<()> {
     let sens = Sensitivities::from_error_matrices(&es, a.per_chain);
     let c = contributions(&sens, &p.budget);
     let name = a.design.display().to_string();
+    let _lock = a
+        .out
+        .as_deref()
+        .map(|dir| {
+            super::claim_out_folder(dir, "tolerance", "its tables, charts and allocated.toml")
+        })
+        .transpose()?;
     if let Some(out) = &a.out {
-        std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
         let path = out.join("contributions.png");
         hsm_plot::tolerance::pareto_png(
             &path,
@@ -436,12 +456,12 @@ pub fn run(a: &ToleranceArgs) -> Result<()> {
         }
         print_json(&v)
     } else {
-        print_contributions(&c, a.per_chain);
+        print_contributions(&c, a.per_chain)?;
         if let Some((al, _)) = &alloc {
-            print_allocation(al, &p, mc.as_ref());
+            print_allocation(al, &p, mc.as_ref())?;
         }
         if let Some(out) = &a.out {
-            println!("plots written to {}", out.display());
+            outln!("plots written to {}", out.display());
         }
         Ok(())
     }

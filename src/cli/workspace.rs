@@ -72,13 +72,13 @@ fn spec(a: &WorkspaceArgs) -> Result<WorkspaceSpec> {
     Ok(s)
 }
 
-fn print_text(r: &WorkspaceResult) {
+fn print_text(r: &WorkspaceResult) -> anyhow::Result<()> {
     let [t, p, f] = r.orientation_deg;
-    println!(
+    outln!(
         "constant-orientation workspace at ({t}, {p}, {f}) deg, grid {}^3",
         r.grid
     );
-    println!(
+    outln!(
         "box            x {:.1} .. {:.1}, y {:.1} .. {:.1}, z {:.1} .. {:.1} mm",
         r.bounds.lo[0],
         r.bounds.hi[0],
@@ -87,7 +87,7 @@ fn print_text(r: &WorkspaceResult) {
         r.bounds.lo[2],
         r.bounds.hi[2]
     );
-    println!(
+    outln!(
         "volume         {:.6e} mm^3 ({:.4} m^3), discretisation bound +- {:.3e} mm^3 ({:.2}%)",
         r.volume_mm3,
         r.volume_mm3 * 1e-9,
@@ -95,14 +95,14 @@ fn print_text(r: &WorkspaceResult) {
         100.0 * r.discretisation_bound_mm3 / r.volume_mm3.max(1e-300)
     );
     if let (Some(v), Some(e)) = (r.volume_half_grid_mm3, r.discretisation_estimate_mm3) {
-        println!(
+        outln!(
             "grid N/2       {v:.6e} mm^3: differs by {e:.3e} mm^3 ({:.3}%)",
             100.0 * e / r.volume_mm3.max(1e-300)
         );
     }
-    println!("collision-free {:.6e} mm^3", r.volume_collision_free_mm3);
+    outln!("collision-free {:.6e} mm^3", r.volume_collision_free_mm3);
     if let Some(acc) = &r.accuracy {
-        println!(
+        outln!(
             "3 sigma <= {} um: {:.6e} mm^3 ({:.1}% of the workspace), bound +- {:.3e} mm^3",
             acc.max_error_um,
             acc.volume_mm3,
@@ -111,19 +111,25 @@ fn print_text(r: &WorkspaceResult) {
         );
     }
     match r.z_range {
-        Some([a, b]) => println!("z on the axis   {a:.4} .. {b:.4} mm"),
-        None => println!("z on the axis   the axis misses the workspace"),
+        Some([a, b]) => outln!("z on the axis   {a:.4} .. {b:.4} mm"),
+        None => outln!("z on the axis   the axis misses the workspace"),
     }
     let c = &r.counts;
-    println!(
+    outln!(
         "points         {} (ok {}, out of stroke {}, unreachable {}, singular {}, interfering {})",
-        r.points, c.ok, c.out_of_stroke, c.unreachable, c.singular, c.interfering
+        r.points,
+        c.ok,
+        c.out_of_stroke,
+        c.unreachable,
+        c.singular,
+        c.interfering
     );
-    println!(
+    outln!(
         "grid time      {:.3} s ({:.3e} points/s)",
         r.grid_seconds,
         r.points_per_second()
     );
+    Ok(())
 }
 
 pub fn run(a: &WorkspaceArgs) -> Result<()> {
@@ -132,13 +138,17 @@ pub fn run(a: &WorkspaceArgs) -> Result<()> {
         link_clearance: problem.limits.link_clearance,
         ..spec(a)?
     };
+    let _lock = a
+        .out
+        .as_deref()
+        .map(|dir| super::claim_out_folder(dir, "workspace", "its sections and summary"))
+        .transpose()?;
     let sel = a.engine.select()?;
     let r = workspace::compute(sel.engine.as_ref(), &problem, &spec).map_err(|e| match e {
         WorkspaceError::Engine(e) => anyhow::Error::new(e).context("workspace evaluation failed"),
         e => bad(e),
     })?;
     if let Some(dir) = &a.out {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         let label = a
             .design
             .file_stem()
@@ -163,7 +173,7 @@ pub fn run(a: &WorkspaceArgs) -> Result<()> {
         v["engine"] = engine_json(&sel);
         print_json(&v)
     } else {
-        print_text(&r);
+        print_text(&r)?;
         Ok(())
     }
 }

@@ -161,6 +161,8 @@ pub fn eaf_at(g: &Geometry, frame: &Frame, method: EafMethod) -> EafSample {
     };
     let value = match method {
         EafMethod::Svd => error_matrix(&sol, &frame.position, &frame.rotation)
+            // A non-finite E has no SVD (nalgebra's would not return): no value.
+            .filter(|e| e.iter().all(|v| v.is_finite()))
             .map(|e| e.svd(false, false).singular_values.product()),
         EafMethod::Determinant => {
             let gm = plucker_matrix(&sol, &frame.position);

@@ -6,6 +6,35 @@
 
 use thiserror::Error;
 
+/// A number as messages show it: plainly when it is of ordinary size, in exponent form when
+/// it is huge or tiny (a value of 1e155 is not printed with its 156 digits), so that a message
+/// that echoes an input stays readable.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shown(pub f64);
+
+impl std::fmt::Display for Shown {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let v = self.0;
+        if v == 0.0 || !v.is_finite() || (1e-4..1e9).contains(&v.abs()) {
+            write!(f, "{v}")
+        } else {
+            write!(f, "{v:e}")
+        }
+    }
+}
+
+/// Text from an input, cut to `max` characters (with the number of characters left out), so
+/// that a message never echoes a 50 MB cell.
+pub fn cut(text: &str, max: usize) -> String {
+    let n = text.chars().count();
+    if n <= max {
+        text.to_string()
+    } else {
+        let head: String = text.chars().take(max).collect();
+        format!("{head}... ({} more characters)", n - max)
+    }
+}
+
 /// A design file or design value that cannot be used.
 #[derive(Debug, Error)]
 pub enum DesignError {
@@ -25,14 +54,14 @@ pub enum DesignError {
         error: Box<toml::de::Error>,
     },
     /// A field has a value that describes no buildable HexaSlide.
-    #[error("field `{field}` = {value}: {reason}")]
+    #[error("field `{field}` = {}: {reason}", Shown(*value))]
     Invalid {
         field: String,
         value: f64,
         reason: String,
     },
     /// As [`DesignError::Invalid`], with the file it came from.
-    #[error("{file}: field `{field}` = {value}: {reason}")]
+    #[error("{file}: field `{field}` = {}: {reason}", Shown(*value))]
     InvalidInFile {
         file: String,
         field: String,

@@ -116,15 +116,30 @@ impl CostTable {
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ToleranceLimits {
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::design::optional_two_numbers"
+    )]
     pub actuator: Option<[Real; 2]>,
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::design::optional_two_numbers"
+    )]
     pub link: Option<[Real; 2]>,
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::design::optional_two_numbers"
+    )]
     pub platform_joint: Option<[Real; 2]>,
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::design::optional_two_numbers"
+    )]
     pub base_joint: Option<[Real; 2]>,
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::design::optional_two_numbers"
+    )]
     pub rail_alignment: Option<[Real; 2]>,
 }
 

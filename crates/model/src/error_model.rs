@@ -59,6 +59,10 @@ pub fn scaled_plucker_matrix(g: &Mat6, length: Real) -> Mat6 {
 /// The 2-norm condition number sigma_max / sigma_min of a matrix by SVD: +infinity for a
 /// rank-deficient matrix or one with non-finite entries.
 pub fn condition_number(m: &Mat6) -> Real {
+    // nalgebra's SVD iterates until it converges: on a non-finite matrix, forever.
+    if !m.iter().all(|v| v.is_finite()) {
+        return Real::INFINITY;
+    }
     let sv = m.singular_values();
     let k = sv.max() / sv.min();
     if k.is_nan() {

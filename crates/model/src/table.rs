@@ -222,11 +222,19 @@ impl TableReader {
         name: &str,
     ) -> Result<f64, TableError> {
         let text = &rec[c];
-        let v: f64 = text
-            .parse()
-            .map_err(|_| self.bad_field(row, name, format!("`{text}` is not a number")))?;
+        let v: f64 = text.parse().map_err(|_| {
+            self.bad_field(
+                row,
+                name,
+                format!("`{}` is not a number", crate::error::cut(text, 40)),
+            )
+        })?;
         if !v.is_finite() {
-            return Err(self.bad_field(row, name, format!("`{text}` is not a finite number")));
+            return Err(self.bad_field(
+                row,
+                name,
+                format!("`{}` is not a finite number", crate::error::cut(text, 40)),
+            ));
         }
         Ok(v)
     }

@@ -40,14 +40,22 @@ impl FolderLock {
     }
 }
 
+/// The lock file, opened to be locked. One left by another user that this one may not write
+/// is opened read-only: the lock (`flock`) works on it all the same, only the holder's name
+/// is not written.
 fn open_lock(path: &Path) -> Result<File, SweepError> {
-    std::fs::OpenOptions::new()
+    let rw = std::fs::OpenOptions::new()
         .read(true)
         .write(true)
         .create(true)
         .truncate(false)
-        .open(path)
-        .map_err(|e| io_err(path, e))
+        .open(path);
+    match rw {
+        Err(e) if e.kind() == std::io::ErrorKind::PermissionDenied && path.exists() => {
+            File::open(path).map_err(|e| io_err(path, e))
+        }
+        other => other.map_err(|e| io_err(path, e)),
+    }
 }
 
 fn busy(path: &Path, f: &mut File) -> SweepError {
@@ -64,11 +72,22 @@ fn busy(path: &Path, f: &mut File) -> SweepError {
     }
 }
 
+/// Name the holder in the lock file; a lock file opened read-only (another user's) keeps
+/// its text.
 fn write_holder(path: &Path, f: &mut File, what: &str) -> Result<(), SweepError> {
-    f.set_len(0)
+    match f
+        .set_len(0)
         .and_then(|_| f.rewind())
         .and_then(|_| f.write_all(holder_text(what).as_bytes()))
-        .map_err(|e| io_err(path, e))
+    {
+        Err(e)
+            if matches!(e.kind(), std::io::ErrorKind::PermissionDenied)
+                || e.raw_os_error() == Some(9) =>
+        {
+            Ok(())
+        }
+        other => other.map_err(|e| io_err(path, e)),
+    }
 }
 
 /// Claim `dir` (created if missing) for a run described by `what` (for the lock file): the

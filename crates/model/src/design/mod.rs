@@ -15,6 +15,7 @@ mod task;
 mod values;
 
 pub use file::DesignFile;
+pub(crate) use problem::optional_two_numbers;
 pub use problem::{
     Bounds, ErrorBudget, Limits, Problem, RegionSpec, MAX_ERROR_UM, MC_BYTES_PER_POSE,
     MC_MEMORY_LIMIT,
@@ -32,6 +33,11 @@ use crate::math::Real;
 /// machine, and small enough that no product or square of lengths overflows, in f64 or in the
 /// GPU's f32.
 pub const MAX_LENGTH_MM: Real = 1e6;
+
+/// Smallest length a design may give (mm; 1 nm): below it the geometry's products of lengths
+/// lose every significant digit against the others (a platform radius of 1e-200 mm made the
+/// kinematics spin forever), and no machine is that small.
+pub const MIN_LENGTH_MM: Real = 1e-6;
 
 /// An interval of valid values, each end open or closed.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -152,14 +158,20 @@ impl Var {
             hi,
             hi_open: true,
         };
+        let length = |hi: Real| ValidRange {
+            lo: MIN_LENGTH_MM,
+            lo_open: false,
+            hi,
+            hi_open: hi < MAX_LENGTH_MM,
+        };
         match self {
-            Var::H => open(0.0, 2.0 * r_a),
+            Var::H => length(2.0 * r_a),
             Var::Beta => ValidRange {
                 hi_open: false,
                 ..open(0.0, 90.0)
             },
             Var::Psi => open(0.0, 120.0),
-            Var::L | Var::RB => open(0.0, Real::INFINITY),
+            Var::L | Var::RB => length(MAX_LENGTH_MM),
             Var::Alpha => open(-90.0, 90.0),
         }
     }
@@ -255,6 +267,13 @@ impl Design {
             if v <= 0.0 {
                 return Err(file(name, v, "must be a positive length (mm)"));
             }
+            if v < MIN_LENGTH_MM {
+                return Err(file(
+                    name,
+                    v,
+                    &format!("must be at least {MIN_LENGTH_MM:e} mm (the smallest length)"),
+                ));
+            }
             if v > MAX_LENGTH_MM {
                 return Err(file(
                     name,
@@ -282,18 +301,22 @@ impl Design {
                 ),
             ));
         }
+        // The limits are compared in radians, converted as the file's degrees are: a file's
+        // `psi = 120` becomes exactly 120_f64.to_radians() and is refused (its round trip to
+        // degrees, 119.99999999999999, would pass).
         let deg = |r: Real| r.to_degrees();
-        if !(self.beta > 0.0 && deg(self.beta) <= 90.0) {
+        let rad = |d: Real| d.to_radians();
+        if !(self.beta > 0.0 && self.beta <= rad(90.0)) {
             return Err(file("beta", deg(self.beta), "must be in (0, 90] degrees"));
         }
-        if !(self.psi > 0.0 && deg(self.psi) < 120.0) {
+        if !(self.psi > 0.0 && self.psi < rad(120.0)) {
             return Err(file(
                 "psi",
                 deg(self.psi),
                 "must be in (0, 120) degrees (the pairs are 120 degrees apart)",
             ));
         }
-        if !(deg(self.alpha) > -90.0 && deg(self.alpha) < 90.0) {
+        if !(self.alpha > rad(-90.0) && self.alpha < rad(90.0)) {
             return Err(file(
                 "alpha",
                 deg(self.alpha),

@@ -219,7 +219,7 @@ pub struct Bounds {
 
 /// A bound is exactly two numbers `[lo, hi]`: a longer or shorter list is an error, not
 /// silently cut (a fixed-size array alone would accept `[1, 2, 3]`).
-fn two_numbers<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[Real; 2], D::Error> {
+pub(crate) fn two_numbers<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[Real; 2], D::Error> {
     let v = Vec::<Real>::deserialize(d)?;
     <[Real; 2]>::try_from(v.as_slice()).map_err(|_| {
         serde::de::Error::custom(format!(
@@ -227,6 +227,13 @@ fn two_numbers<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[Real; 2], D::E
             v.len()
         ))
     })
+}
+
+/// [`two_numbers`] for an optional entry (`[tolerance_limits]`).
+pub(crate) fn optional_two_numbers<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> Result<Option<[Real; 2]>, D::Error> {
+    two_numbers(d).map(Some)
 }
 
 impl Default for Bounds {

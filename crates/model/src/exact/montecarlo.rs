@@ -189,12 +189,21 @@ impl ExactReport {
     }
 }
 
-/// The problem with every error of its budget multiplied by `scale` (finite, >= 0).
+/// The range of the exact Monte Carlo's error scale: from a thousandth of the budget, where the
+/// difference from the linear model is still many orders above rounding, to a thousand times
+/// it (errors of centimetres), where the perturbed machine's kinematics still converge on the
+/// paper's designs. At 0 the linearisation ratios are 0/0; at 1e5 no pose converges.
+pub const SCALE_RANGE: [Real; 2] = [1e-3, 1e3];
+
+/// The problem with every error of its budget multiplied by `scale` (in [`SCALE_RANGE`]).
 pub fn scaled_problem(p: &Problem, scale: Real) -> Result<Problem, AnalysisError> {
-    if !(scale.is_finite() && scale >= 0.0) {
+    if !(SCALE_RANGE[0]..=SCALE_RANGE[1]).contains(&scale) {
         return Err(AnalysisError::Input {
             field: "scale".into(),
-            reason: format!("must be a finite, non-negative factor, got {scale}"),
+            reason: format!(
+                "must be in [{}, {}] (a factor on every error of the budget), got {scale}",
+                SCALE_RANGE[0], SCALE_RANGE[1]
+            ),
         });
     }
     let mut q = *p;

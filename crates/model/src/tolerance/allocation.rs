@@ -55,7 +55,12 @@ impl AllocationSpec {
             limits: sens
                 .sources
                 .iter()
-                .map(|s| p.tolerance_limits.of(s.group))
+                // No tolerance above the budget's error-size limit: an allocation is written
+                // as a budget, which must load again.
+                .map(|s| {
+                    let [lo, hi] = p.tolerance_limits.of(s.group);
+                    [lo, hi.min(crate::design::MAX_ERROR_UM)]
+                })
                 .collect(),
             reference: sens.tolerances_of(&p.budget),
             prune: true,
@@ -303,6 +308,7 @@ pub fn allocate(sens: &Sensitivities, spec: &AllocationSpec) -> Result<Allocatio
     let mut solver = DefaultSolver::new(&p_mat, &q, &a_mat, &b, &cones, settings).map_err(|e| {
         ToleranceError::Solver {
             status: e.to_string(),
+            target: target.0,
         }
     })?;
     solver.solve();
@@ -313,6 +319,7 @@ pub fn allocate(sens: &Sensitivities, spec: &AllocationSpec) -> Result<Allocatio
     ) {
         return Err(ToleranceError::Solver {
             status: format!("{:?}", sol.status),
+            target: target.0,
         });
     }
 

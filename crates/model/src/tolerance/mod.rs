@@ -58,14 +58,29 @@ impl Mode {
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Target(pub [Real; 6]);
 
+/// The range of a position target (um): from 1 nm to the budget's error-size limit
+/// ([`crate::design::MAX_ERROR_UM`]), beyond which no allocation could be written as a budget.
+pub const TARGET_POSITION_UM: [Real; 2] = [1e-3, crate::design::MAX_ERROR_UM];
+/// The range of an orientation target (deg): from 1e-7 deg (about 1 nm over a metre) to 10 deg.
+pub const TARGET_ANGLE_DEG: [Real; 2] = [1e-7, 10.0];
+
 impl Target {
-    /// A target whose six values are positive and finite.
+    /// A target whose position values lie in [`TARGET_POSITION_UM`] and whose orientation
+    /// values lie in [`TARGET_ANGLE_DEG`] (a target of 1e155 um or 1e-100 um is refused here,
+    /// not met by tolerances of 0 or by a solver that cannot converge).
     pub fn new(values: [Real; 6]) -> Result<Target, ToleranceError> {
         for (k, &v) in values.iter().enumerate() {
-            if !(v.is_finite() && v > 0.0) {
+            let (range, unit) = if k < 3 {
+                (TARGET_POSITION_UM, "um")
+            } else {
+                (TARGET_ANGLE_DEG, "deg")
+            };
+            if !(range[0]..=range[1]).contains(&v) {
                 return Err(ToleranceError::BadTarget {
                     component: COMPONENTS[k],
                     value: v,
+                    range,
+                    unit,
                 });
             }
         }
@@ -84,11 +99,18 @@ pub enum ToleranceError {
     /// The region or a region pose cannot be used by the error model.
     #[error(transparent)]
     Analysis(#[from] AnalysisError),
-    /// A target value that is not a positive number.
-    #[error("target for {component} = {value}: must be a positive, finite number (um or deg)")]
+    /// A target value outside its range.
+    #[error(
+        "target for {component} = {}: must be in [{}, {}] {unit}",
+        crate::error::Shown(*value),
+        crate::error::Shown(range[0]),
+        crate::error::Shown(range[1])
+    )]
     BadTarget {
         component: &'static str,
         value: Real,
+        range: [Real; 2],
+        unit: &'static str,
     },
     /// Even at the lower tolerance limits the target is missed.
     #[error(
@@ -107,6 +129,10 @@ pub enum ToleranceError {
     #[error("{source_name} does not move the platform in any region pose: its tolerance is unbounded (give it an upper limit in [tolerance_limits])")]
     Unbounded { source_name: String },
     /// The conic solver did not reach an optimum.
-    #[error("the conic solver (Clarabel) stopped with status {status}")]
-    Solver { status: String },
+    #[error(
+        "the conic solver (Clarabel) stopped with status {status} on the allocation for target \
+         {target:?} (um, deg): the target, [cost] or [tolerance_limits] span too many orders of \
+         magnitude"
+    )]
+    Solver { status: String, target: [Real; 6] },
 }
