@@ -1,4 +1,4 @@
-//! The command line of CLI.md: every command, its --json keys, and each kind of bad input.
+//! The command line (README.md, docs/formats.md): every command, its --json keys, and each kind of bad input.
 
 use assert_cmd::Command;
 use serde_json::Value;
@@ -336,7 +336,7 @@ fn reproduce_json_within_ten_percent_of_the_paper() {
             .unwrap();
         assert!(info.info().width > 100, "{f}");
     }
-    // The engine's optimum under every constraint of MODEL.md (the collision rules included):
+    // The engine's optimum under every constraint of docs/model.md (the collision rules included):
     // h = 400, beta = 70, r_b = 700 and a 100 mm rail gap active (issue 9).
     assert!(
         rel(
@@ -587,7 +587,8 @@ fn optimise_for_tolerance_cost_is_never_costlier_than_the_geaf_optimum() {
     fails(&["optimise", "--max-evals", "0"], 2, "--max-evals");
 }
 
-/// `montecarlo --exact` (CLI.md): the exact-kinematics 3 sigma beside the linear one from the
+/// `montecarlo --exact` (docs/model.md, Exact Monte Carlo): the exact-kinematics 3 sigma beside
+/// the linear one from the
 /// same draws, within the linear model's 1e-4 at Table 2's budget, every Newton run converged;
 /// `--scales` prints one row per scale, the linearisation ratio growing with the scale.
 #[test]
@@ -663,4 +664,70 @@ fn bench_gpu_without_adapter_fails() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("no GPU engine ran"), "{err}");
+}
+
+#[test]
+fn init_writes_a_file_every_command_loads() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("my_design.toml");
+    let f = file.to_str().unwrap();
+    hsm().args(["init", f]).assert().success();
+    let text = std::fs::read_to_string(&file).unwrap();
+    for table in [
+        "[region]",
+        "[budget]",
+        "[bounds]",
+        "[limits]",
+        "actuator_width",
+        "link_clearance",
+        "[cost]",
+        "[tolerance_limits]",
+        "# [task]",
+    ] {
+        assert!(text.contains(table), "init's file lacks {table}");
+    }
+    // Never overwritten: exit 2 naming the file, the file unchanged.
+    fails(&["init", f], 2, "my_design.toml exists");
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), text);
+    let cpu = ["--backend", "cpu"];
+    let g = json(&[&["geaf", "--design", f, "--json"][..], &cpu].concat());
+    assert_eq!(g["feasible"], true);
+    let o = json(
+        &[
+            &["optimise", "--design", f, "--max-evals", "200", "--json"][..],
+            &cpu,
+        ]
+        .concat(),
+    );
+    assert_eq!(o["feasible"], true);
+    json(
+        &[
+            &["workspace", "--design", f, "--grid", "16", "--json"][..],
+            &cpu,
+        ]
+        .concat(),
+    );
+    json(
+        &[
+            &[
+                "tolerance",
+                "--design",
+                f,
+                "--target",
+                "40,40,40,0.02,0.02,0.02",
+                "--trials",
+                "0",
+                "--json",
+            ][..],
+            &cpu,
+        ]
+        .concat(),
+    );
+    json(
+        &[
+            &["montecarlo", "--design", f, "--trials", "100", "--json"][..],
+            &cpu,
+        ]
+        .concat(),
+    );
 }

@@ -1,5 +1,6 @@
 //! The collision rules: exact segment-to-segment distance against dense sampling, and the
-//! actuator spacing and link interference numbers of the paper designs (MODEL.md, Constraints).
+//! actuator spacing and link interference numbers of the paper designs (docs/model.md,
+//! Constraints).
 
 use hsm_model::collision::{
     actuator_spacing, link_clearance, region_link_clearance, segment_distance, Closest,

@@ -1,4 +1,4 @@
-//! The exact-kinematics Monte Carlo (MODEL.md): the perturbed machine's forward kinematics
+//! The exact-kinematics Monte Carlo (docs/model.md): the perturbed machine's forward kinematics
 //! solves its loop equations, zero errors give zero offsets, the linear model is its limit for
 //! small errors (the linearisation ratio shrinks in proportion with the scale), and the fast CPU
 //! engine equals the f64 reference on the same draws, bit-identically across thread counts.

@@ -1,5 +1,6 @@
-//! Every value of the independent reference vectors (data/reference/vectors.json, a copy of
-//! ../shared/spec/vectors.json) reproduced by the f64 reference path to relative 1e-9.
+//! Every value of the independent reference vectors (data/reference/vectors.json, the
+//! specification's values, computed independently of this code) reproduced by the f64 reference
+//! path to relative 1e-9.
 
 use hsm_model::accuracy::{eaf_determinant, eaf_svd, geaf, EafMethod};
 use hsm_model::design::{Design, Problem};

@@ -1,4 +1,4 @@
-//! The unit-free singularity verdict (MODEL.md, Singular configurations): invariant under a
+//! The unit-free singularity verdict (docs/model.md, Singular configurations): invariant under a
 //! change of length unit, never singular at a condition number <= 1e6 of the length-scaled G,
 //! singular at genuinely singular poses; the reference and the fast engine agree.
 

@@ -1,4 +1,4 @@
-//! Tolerance analysis and allocation (MODEL.md): contributions against the exact covariance,
+//! Tolerance analysis and allocation (docs/model.md): contributions against the exact covariance,
 //! the allocation's certificate and a brute-force check, the worst-case bound's vertex, Monte
 //! Carlo confirmation on the CPU and GPU engines, and clear errors for bad input.
 #![allow(clippy::needless_range_loop)]

@@ -192,7 +192,7 @@ fn paper_designs_have_a_workspace_around_the_central_region() {
             z0 < centre[2] && centre[2] < z1,
             "{name}: {z0} {z1} {centre:?}"
         );
-        // level and centred, the stroke limits are the z limits of MODEL.md
+        // level and centred, the stroke limits are the z limits of docs/model.md
         let (lo, hi) = Geometry::from_design(&d).z_limits().unwrap();
         assert!(
             (z0 - lo).abs() < 1e-3 && (z1 - hi).abs() < 1e-3,
@@ -440,7 +440,7 @@ fn the_accuracy_constrained_workspace_grows_with_the_limit() {
     assert!(v(&tight) > 0.0);
     assert!(v(&tight) < v(&loose) && v(&loose) < all.volume_mm3);
     assert_eq!(v(&all), all.volume_mm3);
-    // the region centre meets the MODEL.md 3 sigma (about 40 um there)
+    // the region centre meets the docs/model.md 3 sigma (about 40 um there)
     let g = Geometry::from_design(&d);
     let c = tight.region_centre.unwrap();
     let f = Frame {

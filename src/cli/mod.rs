@@ -1,8 +1,9 @@
-//! Command-line parsing and the commands of CLI.md.
+//! Command-line parsing and the commands of the README's tour.
 
 mod bench;
 mod eaf;
 mod geaf;
+mod init;
 mod montecarlo;
 mod optimise;
 mod pareto;
@@ -40,7 +41,7 @@ pub fn bad(e: impl std::fmt::Display) -> anyhow::Error {
     anyhow::Error::new(BadInput(e.to_string()))
 }
 
-/// The process exit code of an error, decided here only (CLI.md): 2 for bad input (the command
+/// The process exit code of an error, decided here only (docs/formats.md, Exit codes): 2 for bad input (the command
 /// line's own [`BadInput`], a design file or table that cannot be used, a design the analysis
 /// is not defined for, bad sweep parameters), 1 for every other failure.
 pub fn exit_code(e: &anyhow::Error) -> u8 {
@@ -72,6 +73,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Write a commented design file with every table at its default (never overwrites).
+    Init(init::InitArgs),
     /// EAF at one pose, or at every pose of a CSV table (mm; R = Rx(theta) Ry(psi) Rz(phi), degrees).
     Eaf(eaf::EafArgs),
     /// GEAF and constraints of one design, or of every design of a CSV table.
@@ -227,6 +230,7 @@ pub fn main() -> Result<()> {
         }
     };
     match cli.command {
+        Command::Init(a) => init::run(&a),
         Command::Eaf(a) => eaf::run(&a),
         Command::Geaf(a) => geaf::run(&a),
         Command::Montecarlo(a) => montecarlo::run(&a),

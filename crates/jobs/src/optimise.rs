@@ -1,5 +1,6 @@
 //! Design optimisation: minimise GEAF over the six free variables subject to the constraints of
-//! MODEL.md, with the CMA-ES of [`hsm_model::cmaes`] whose whole population is assessed in one batch
+//! docs/model.md, with the CMA-ES of [`hsm_model::cmaes`] whose whole population is assessed in
+//! one batch
 //! by the active engine.
 //!
 //! * Variables are scaled to [0, 1] by their bounds, so one step size suits all of them; the

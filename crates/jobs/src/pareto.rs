@@ -1,4 +1,4 @@
-//! The accuracy-room front (MODEL.md, The task space and the accuracy-room trade-off): the
+//! The accuracy-room front (docs/model.md, Task space and the accuracy-room front): the
 //! feasible designs that no other feasible design beats in both GEAF (less is better) and the
 //! collision-free workspace volume V at R = I (more is better; with an accuracy limit, the
 //! accuracy-constrained volume V_T), and its hypervolume in (log10 GEAF, V in m^3) against the
@@ -44,7 +44,7 @@ use serde::Serialize;
 use std::time::Instant;
 use thiserror::Error;
 
-/// The hypervolume's reference point: log10 GEAF = -5, V = 0 m^3 (MODEL.md).
+/// The hypervolume's reference point: log10 GEAF = -5, V = 0 m^3 (docs/model.md).
 pub const REFERENCE_POINT: [f64; 2] = [-5.0, 0.0];
 
 /// mm^3 per m^3.

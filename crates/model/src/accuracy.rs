@@ -80,7 +80,7 @@ impl PoseStatus {
         }
     }
 
-    /// The status of a point of the constant-orientation workspace (MODEL.md, Workspace) whose
+    /// The status of a point of the constant-orientation workspace (docs/model.md, Workspace) whose
     /// pose has status `self` and stroke verdict `in_stroke`: the first condition the point
     /// fails in the order a machine meets them, reach, then stroke, then singularity. It
     /// differs from the pose status only where a pose is singular out of stroke: a

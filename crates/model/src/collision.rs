@@ -1,4 +1,4 @@
-//! The collision rules of MODEL.md ("Constraints"): exact segment-to-segment distance, the
+//! The collision rules of docs/model.md ("Constraints"): exact segment-to-segment distance, the
 //! actuator spacing of neighbouring rails, and the interference of the links with the other
 //! chains' rails and with each other, at one pose and over a design's region.
 //!
@@ -19,7 +19,7 @@ use crate::math::{at, dot, sub, Real, Vec3, CHAINS, V3};
 use crate::region::Region;
 
 // The limits these rules are held to are `[limits] actuator_width` and `link_clearance`
-// (`crate::design::Limits`, MODEL.md's defaults 100 and 50 mm).
+// (`crate::design::Limits`, defaults 100 and 50 mm, docs/model.md).
 
 #[inline(always)]
 fn dist2(a: &V3, b: &V3) -> f64 {

@@ -1,4 +1,4 @@
-//! The design constraints of MODEL.md: workspace, architecture singularity, joint spacing and
+//! The design constraints of docs/model.md: workspace, architecture singularity, joint spacing and
 //! bounds. Each is a [`ConstraintKind`]; each side of one is formulated once, as a [`Measure`]
 //! (value, limit, signed margin), from which both the [`Violation`]s of an assessment and the
 //! optimiser's [`Margin`]s derive. A violation is named and has a scalar measure of how far a
@@ -340,7 +340,8 @@ impl fmt::Display for Violation {
             }
             Violation::ArchitectureSingularity { r0, r_b } => write!(
                 f,
-                "architecture singularity: R_0 = {r0:.3} mm < R_B = {r_b:.3} mm"
+                "architecture singularity: R_0 = {r0:.3} mm < R_B = {r_b:.3} mm (R_0: the rail \
+                 ends' distance from the z axis, docs/model.md, Geometry)"
             ),
             Violation::JointSpacing { chord, length, min } => {
                 write!(f, "joint spacing: {chord} chord {length:.3} mm < {min} mm")

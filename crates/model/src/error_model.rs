@@ -1,4 +1,4 @@
-//! The linear error model of MODEL.md (paper eqs. 2-19): dX = E d_eps with
+//! The linear error model of docs/model.md (paper eqs. 2-19): dX = E d_eps with
 //! E = J [I6 M N1 N2], d_eps = [dLambda(6); dL(6); dCB'(18); dOA_0 + dA(18)].
 
 use crate::kinematics::IkSolution;
@@ -19,7 +19,8 @@ pub const SINGULAR_COS: Real = 1e-9;
 /// Condition number of the length-scaled G ([`scaled_plucker_matrix`]) above which a pose is
 /// singular (Type II).
 ///
-/// MODEL.md requires that no pose with condition number <= 1e6 be called singular, so 1e6 is the
+/// docs/model.md (Singular configurations) requires that no pose with condition number <= 1e6 be
+/// called singular, so 1e6 is the
 /// smallest admissible threshold, and it is the one chosen: the EAF of a pose is 1/|det G| up to
 /// a well-conditioned factor, and an f64 computation of det G (elimination or SVD alike) carries
 /// a relative error of about kappa * eps from the rounding of G's entries alone. At kappa = 1e6

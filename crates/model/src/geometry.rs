@@ -33,7 +33,7 @@ pub fn mirror_chain(i: usize) -> usize {
 }
 
 impl Geometry {
-    /// The nominal geometry of MODEL.md.
+    /// The nominal geometry of docs/model.md.
     pub fn from_design(d: &Design) -> Geometry {
         let mut g = Geometry {
             a0: [Vec3::zeros(); CHAINS],

@@ -1,4 +1,4 @@
-//! Poses, inverse kinematics (the assembly mode of MODEL.md) and forward kinematics (Newton).
+//! Poses, inverse kinematics (the assembly mode of docs/model.md) and forward kinematics (Newton).
 
 use crate::error::ForwardError;
 use crate::geometry::Geometry;

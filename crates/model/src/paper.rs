@@ -54,12 +54,12 @@ pub const XY_REDUCTION: f64 = 0.40;
 pub const TRIALS: u64 = 5000;
 
 /// The paper's Table 3, "simulated maximum pose error" (3 sigma over 5000 trials: x, y, z in um;
-/// theta_x, theta_y, theta_z in deg), initial design (MODEL.md, Reproduction).
+/// theta_x, theta_y, theta_z in deg), initial design (docs/model.md, Reproduction).
 pub const TABLE3_INITIAL: [f64; 6] = [52.470, 51.650, 14.328, 7.3796e-3, 8.9670e-3, 12.936e-3];
 /// The paper's Table 3 for its optimum design.
 pub const TABLE3_OPTIMUM: [f64; 6] = [29.449, 27.190, 11.838, 1.4893e-3, 1.3926e-3, 1.9005e-3];
 
-/// Why this engine's Table 3 differs from the paper's (MODEL.md, Reproduction).
+/// Why this engine's Table 3 differs from the paper's (docs/model.md, Reproduction).
 pub const TABLE3_RESIDUAL: &str = "The engine/paper ratios of Table 3 lie between about 0.7 and 2 \
 per component, every component smaller for the optimum as in the paper. A search over 565 \
 alternative geometry conventions (angle placements, splay modes and signs, rail frames, R_A, \

@@ -1,5 +1,5 @@
 //! The analytic 3 sigma position error of an error budget at a solved pose: the largest
-//! position component of the covariance E S E^T (MODEL.md, Monte Carlo; S from the design's
+//! position component of the covariance E S E^T (docs/model.md, Monte Carlo; S from the design's
 //! Table 2 budget), in micrometres. The engines' accuracy-constrained workspace census
 //! (`hsm_engines::engine::Engine::accurate_positions`) is decided by it; the workspace job wraps it
 //! in `hsm_jobs::workspace::accuracy`.

@@ -1,4 +1,5 @@
-//! The central region of the workspace over which GEAF is averaged (MODEL.md, eq. 27).
+//! The central region of the workspace over which GEAF is averaged (docs/model.md, EAF and GEAF;
+//! the paper's eq. 27).
 
 use crate::design::RegionSpec;
 use crate::geometry::Geometry;

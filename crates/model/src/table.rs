@@ -1,4 +1,4 @@
-//! Input tables (CSV with a header row): pose tables and design tables of CLI.md, read with
+//! Input tables (CSV with a header row): pose tables and design tables of docs/formats.md, read with
 //! errors that name the file, row and column. [`PoseTable`] and [`DesignTable`] read a table
 //! in chunks of rows (memory bounded by the chunk, not the table); [`read_poses`] and
 //! [`read_designs`] read a whole table.

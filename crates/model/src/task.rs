@@ -1,8 +1,9 @@
-//! The constraint `task` (MODEL.md, "The task space and the accuracy-room trade-off"): the
+//! The constraint `task` (docs/model.md, "Task space and the accuracy-room front"): the
 //! poses of a design file's `[task]` ([`crate::design::TaskSpace`]) and their verdicts.
 //!
 //! ## The poses
-//! The task centre is the region centre (MODEL.md, eq. 27: on the axis at `height_fraction` of
+//! The task centre is the region centre (docs/model.md, EAF and GEAF: on the axis at
+//! `height_fraction` of
 //! the way from z_min to z_max, so it moves with the design) raised by `offset_z`. Around it,
 //! in this order ([`task_points`]):
 //! * the lattice of `grid` values per axis over the shape's bounding box, both ends included

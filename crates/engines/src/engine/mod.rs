@@ -197,7 +197,7 @@ pub trait Engine: Send + Sync {
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<McReport, EngineError>;
     /// The status of `design` at every point of `grid` at one orientation (`angles`, rad; R =
-    /// Rx Ry Rz), in the grid's order: the constant-orientation workspace's census (MODEL.md,
+    /// Rx Ry Rz), in the grid's order: the constant-orientation workspace's census (docs/model.md,
     /// Workspace), in the workspace's order of verdicts ([`PoseStatus::at_position`]: a
     /// singular pose out of stroke is out of stroke). This default takes the statuses of
     /// [`Engine::eaf_grid`] at those poses and the stroke verdict of the f64 inverse
@@ -257,7 +257,7 @@ pub trait Engine: Send + Sync {
             .collect())
     }
     /// The room of each design at R = I by columns ([`hsm_model::room::columns`]): the volumes of
-    /// MODEL.md's accuracy-room front (reachable and in stroke; free of link interference at
+    /// docs/model.md's accuracy-room front (reachable and in stroke; free of link interference at
     /// `spec`'s clearance; with a limit, within it by `accuracy`, the design file's budget), in
     /// the designs' order. The default is the f64 column kernel on the host, a design per
     /// rayon task on the calling pool.
@@ -269,7 +269,7 @@ pub trait Engine: Send + Sync {
     ) -> Result<Vec<ColumnVolume>, EngineError> {
         Ok(hsm_model::room::columns::volumes(designs, spec, accuracy))
     }
-    /// Exact-kinematics Monte Carlo (MODEL.md) of one problem with every error multiplied by
+    /// Exact-kinematics Monte Carlo (docs/model.md) of one problem with every error multiplied by
     /// `scale`: dX_exact of the perturbed machine beside E d_eps from the same draws. The
     /// default is the f64 reference path ([`hsm_model::exact::montecarlo::run`]) on the calling
     /// thread pool.

@@ -1,4 +1,4 @@
-//! The fast CPU engine's Monte Carlo (MODEL.md, Monte Carlo): the same trials as
+//! The fast CPU engine's Monte Carlo (docs/model.md, Monte Carlo): the same trials as
 //! [`hsm_model::montecarlo::simulate`] (the same Philox draws, blocks and order of blocks), mapped
 //! through each region pose by a fused kernel instead of a product with the 6 x 48 E.
 //!

@@ -2,7 +2,7 @@
 //! [`crate::engine::Engine::position_statuses`]: the status of one design at every point of a
 //! [`PositionGrid`] at one orientation, without the EAF.
 //!
-//! What the workspace needs per point is the status only (MODEL.md, Workspace), in the
+//! What the workspace needs per point is the status only (docs/model.md, Workspace), in the
 //! workspace's order of verdicts ([`PoseStatus::at_position`]: reach, stroke, singularity): the
 //! six loop discriminants, lambda_i and the stroke test, and, only for a point within stroke,
 //! the unit-free singularity verdict. So, compared with the general pose kernel

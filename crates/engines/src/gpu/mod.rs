@@ -1,4 +1,5 @@
-//! The GPU engine: the model of MODEL.md in WGSL compute shaders (`shaders/`), run through wgpu.
+//! The GPU engine: the model of docs/model.md in WGSL compute shaders (`shaders/`), run through
+//! wgpu.
 //!
 //! One [`GpuEngine`] holds the device, queue, pipelines and a pool of buffers that grow and are
 //! reused across calls. Work is cut into chunks under the adapter's real limits (storage binding

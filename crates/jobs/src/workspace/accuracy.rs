@@ -1,5 +1,5 @@
 //! The accuracy-constrained part of the workspace: the points inside where the largest 3 sigma
-//! position error of the analytic covariance (MODEL.md; the design's Table 2 budget) is at
+//! position error of the analytic covariance (docs/model.md; the design's Table 2 budget) is at
 //! most a limit in micrometres (`--max-error`).
 //!
 //! The model is [`hsm_model::position_error::PositionAccuracy`] (the covariance without E, derived

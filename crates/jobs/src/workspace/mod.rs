@@ -1,4 +1,4 @@
-//! The constant-orientation workspace of a design (MODEL.md, Workspace; the paper's Fig. 6):
+//! The constant-orientation workspace of a design (docs/model.md, Workspace; the paper's Fig. 6):
 //! the platform-centre positions at one orientation where every chain is reachable, in stroke
 //! and not singular.
 //!
@@ -127,7 +127,7 @@ impl WorkspaceSpec {
 
 /// The link-interference hook of the collision-free volume: whether, at `frame`, some link
 /// segment A_i-B_i comes closer than `clearance` to another chain's rail segment or another
-/// link (MODEL.md, Constraints).
+/// link (docs/model.md, Constraints).
 #[inline]
 pub fn interferes(g: &Geometry, frame: &Frame, clearance: Real) -> bool {
     hsm_model::kinematics::inverse_frame(g, frame).is_ok_and(|sol| {
@@ -235,7 +235,8 @@ pub struct WorkspaceResult {
     pub z_intervals: Vec<[Real; 2]>,
     /// How z_range was found.
     pub z_range_method: String,
-    /// The central region's centre (MODEL.md) and half-widths (mm); None when the design has no
+    /// The central region's centre (docs/model.md) and half-widths (mm); None when the design has
+    /// no
     /// region (a link cannot reach the centred pose).
     pub region_centre: Option<[Real; 3]>,
     pub region_half: [Real; 3],

@@ -1,4 +1,4 @@
-//! The design file (CLI.md): the eight [`DesignValues`] at the top level and the optional
+//! The design file (docs/formats.md): the eight [`DesignValues`] at the top level and the optional
 //! `[region]`, `[budget]`, `[bounds]`, `[limits]`, `[cost]`, `[tolerance_limits]` and `[task]` tables, read with errors that name the file
 //! and the key, and written with only the tables that differ from the defaults.
 

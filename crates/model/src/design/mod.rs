@@ -75,7 +75,7 @@ impl std::fmt::Display for ValidRange {
     }
 }
 
-/// The eight architecture variables of MODEL.md. Lengths in mm, angles in radians.
+/// The eight architecture variables of docs/model.md. Lengths in mm, angles in radians.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Design {
     /// Radius of the circle through the rail start points A_i,0.

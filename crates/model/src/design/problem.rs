@@ -1,6 +1,6 @@
 //! The problem around a design: the central region ([`RegionSpec`]), the error budget
 //! ([`ErrorBudget`]), the bounds of the free variables ([`Bounds`]) and the other limits
-//! ([`Limits`]), each with MODEL.md's defaults and its validation.
+//! ([`Limits`]), each with the defaults of docs/model.md and its validation.
 
 use super::{Design, TaskSpace, Var, MAX_LENGTH_MM};
 use crate::error::DesignError;
@@ -8,7 +8,7 @@ use crate::error_groups::{CostTable, ToleranceLimits};
 use crate::math::Real;
 use serde::{Deserialize, Serialize};
 
-/// The central region over which GEAF is averaged (MODEL.md defaults).
+/// The central region over which GEAF is averaged (the defaults of docs/model.md).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RegionSpec {
@@ -375,7 +375,7 @@ pub struct Problem {
 }
 
 impl Problem {
-    /// A problem with MODEL.md defaults around `design`.
+    /// A problem with the defaults of docs/model.md around `design`.
     pub fn new(design: Design) -> Problem {
         Problem {
             design,

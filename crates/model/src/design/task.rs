@@ -1,5 +1,5 @@
-//! The task space of a design file (`[task]`, MODEL.md "The task space and the accuracy-room
-//! trade-off"): a cylinder or box of platform-centre positions around the region centre, a
+//! The task space of a design file (`[task]`, docs/model.md, "Task space and the accuracy-room
+//! front"): a cylinder or box of platform-centre positions around the region centre, a
 //! tilt range, a sampling grid and an optional accuracy limit. This is the specification and its
 //! validation; the poses it stands for and the constraint `task` are [`crate::task`]'s.
 //!
@@ -61,7 +61,7 @@ impl TaskShape {
     }
 }
 
-/// `[task]`: the poses a machine must serve (MODEL.md). Angles in degrees, lengths in mm.
+/// `[task]`: the poses a machine must serve (docs/model.md). Angles in degrees, lengths in mm.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "RawTask", into = "RawTask")]
 pub struct TaskSpace {

@@ -1,4 +1,4 @@
-//! The perturbed machine (MODEL.md, "Exact-kinematics Monte Carlo"): one trial's 48 errors
+//! The perturbed machine (docs/model.md, "Exact Monte Carlo"): one trial's 48 errors
 //! applied to the HexaSlide itself, and its forward kinematics by Newton from the commanded pose.
 //!
 //! Errors (um, the column order of E, [`crate::error_model::columns`]) move the machine so:

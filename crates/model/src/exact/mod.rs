@@ -1,4 +1,4 @@
-//! Exact-kinematics Monte Carlo (MODEL.md): does the linear model dX = E d_eps hold?
+//! Exact-kinematics Monte Carlo (docs/model.md): does the linear model dX = E d_eps hold?
 //!
 //! Each trial's 48 errors are applied to the machine itself ([`machine`]: the perturbed machine
 //! and its forward kinematics by Newton from the commanded pose, in the difference

@@ -89,7 +89,7 @@ impl Default for VolumeSpec {
 pub struct ColumnVolume {
     /// Reachable and in stroke (mm^3).
     pub volume_mm3: Real,
-    /// ... and free of link interference (mm^3): V of MODEL.md's accuracy-room front.
+    /// ... and free of link interference (mm^3): V of the accuracy-room front (docs/model.md).
     pub volume_collision_free_mm3: Real,
     /// ... and within the accuracy limit (mm^3), with one.
     pub volume_accurate_mm3: Option<Real>,

@@ -1,4 +1,4 @@
-//! Tolerance analysis and allocation (MODEL.md, "Tolerance analysis and allocation").
+//! Tolerance analysis and allocation (docs/model.md, "Tolerance allocation").
 //!
 //! With independent sources the variance of pose component k at region pose p is
 //! `sum_s w_pks t_s^2`, a sum over the error sources s (the five groups of Table 2, or each
