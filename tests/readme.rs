@@ -17,11 +17,7 @@ fn pages(root: &Path) -> Vec<PathBuf> {
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|e| e == "md"))
-        .filter(|p| {
-            std::fs::read_to_string(p)
-                .unwrap()
-                .contains("```console")
-        })
+        .filter(|p| std::fs::read_to_string(p).unwrap().contains("```console"))
         .collect();
     docs.sort();
     pages.extend(docs);
@@ -33,7 +29,7 @@ fn documentation_examples() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let pages = pages(root);
     let dir = tempfile::tempdir().unwrap();
-    let mut cases = trycmd::TestCases::new();
+    let cases = trycmd::TestCases::new();
     cases
         .default_bin_name("hsm-gpu")
         .register_bin("hsm-gpu", Path::new(env!("CARGO_BIN_EXE_hsm-gpu")));
