@@ -1,4 +1,4 @@
-//! Command-line parsing and the commands of CLI.md.
+//! Command-line parsing and the commands of the README's tour.
 
 /// `println!` that returns an error instead of panicking when stdout cannot take the line (a
 /// reader that has exited, a full disk): the command stops with one line and exit code 1.
@@ -20,6 +20,7 @@ macro_rules! out {
 mod bench;
 mod eaf;
 mod geaf;
+mod init;
 mod montecarlo;
 mod optimise;
 mod pareto;
@@ -57,7 +58,7 @@ pub fn bad(e: impl std::fmt::Display) -> anyhow::Error {
     anyhow::Error::new(BadInput(e.to_string()))
 }
 
-/// The process exit code of an error, decided here only (CLI.md): 2 for bad input (the command
+/// The process exit code of an error, decided here only (docs/formats.md, Exit codes): 2 for bad input (the command
 /// line's own [`BadInput`], a design file or table that cannot be used, a design the analysis
 /// is not defined for, bad sweep parameters), 1 for every other failure.
 /// Claim a command's output folder: `-` is refused (a folder is needed), the folder is created
@@ -111,6 +112,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Write a commented design file with every table at its default (never overwrites).
+    Init(init::InitArgs),
     /// EAF at one pose, or at every pose of a CSV table (mm; R = Rx(theta) Ry(psi) Rz(phi), degrees).
     Eaf(eaf::EafArgs),
     /// GEAF and constraints of one design, or of every design of a CSV table.
@@ -270,6 +273,7 @@ pub fn main() -> Result<()> {
         }
     };
     match cli.command {
+        Command::Init(a) => init::run(&a),
         Command::Eaf(a) => eaf::run(&a),
         Command::Geaf(a) => geaf::run(&a),
         Command::Montecarlo(a) => montecarlo::run(&a),
