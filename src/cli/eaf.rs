@@ -4,11 +4,11 @@ use super::table_out::{check_stdout_format, TableOut, CHUNK};
 use super::{bad, engine_json, load_problem, print_json, EngineArgs};
 use anyhow::Result;
 use clap::Args;
-use hsm_gpu::accuracy::PoseStatus;
-use hsm_gpu::geometry::Geometry;
-use hsm_gpu::kinematics::{inverse, Pose};
-use hsm_gpu::report::eaf::eaf_at;
-use hsm_gpu::table::{pose_component_error, PoseTable, POSE_COLUMNS};
+use hsm_jobs::report::eaf::eaf_at;
+use hsm_model::accuracy::PoseStatus;
+use hsm_model::geometry::Geometry;
+use hsm_model::kinematics::{inverse, Pose};
+use hsm_model::table::{pose_component_error, PoseTable, POSE_COLUMNS};
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
@@ -83,11 +83,11 @@ pub fn run(a: &EafArgs) -> Result<()> {
                 print_json(&at.json(engine_json(&sel)))?;
             } else {
                 match sol {
-                    None => println!("unreachable: no inverse kinematics at this pose"),
+                    None => outln!("unreachable: no inverse kinematics at this pose"),
                     Some(s) => {
-                        println!("status    {}", v.status.name());
-                        println!("EAF       {:.6e}", v.eaf);
-                        println!(
+                        outln!("status    {}", v.status.name());
+                        outln!("EAF       {:.6e}", v.eaf);
+                        outln!(
                             "lambda    {} mm{}",
                             s.lambda
                                 .iter()

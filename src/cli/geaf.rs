@@ -4,10 +4,10 @@ use super::table_out::{check_stdout_format, TableOut, CHUNK};
 use super::{bad, engine_json, load_problem, print_json, EngineArgs};
 use anyhow::Result;
 use clap::Args;
-use hsm_gpu::design::Problem;
-use hsm_gpu::report::geaf::{assess_table, geaf, violation_strings};
-use hsm_gpu::table::DesignTable;
-use hsm_gpu::task::TaskReport;
+use hsm_jobs::report::geaf::{assess_table, geaf, violation_strings};
+use hsm_model::design::Problem;
+use hsm_model::table::DesignTable;
+use hsm_model::task::TaskReport;
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
@@ -85,26 +85,26 @@ pub fn run(a: &GeafArgs) -> Result<()> {
                 print_json(&report.json(&p, engine_json(&sel)))
             } else {
                 match r.geaf_value() {
-                    Some(g) => println!(
+                    Some(g) => outln!(
                         "GEAF      {g:.6e}  (mean EAF over {} region poses)",
                         r.geaf.poses
                     ),
                     None => {
-                        println!("GEAF      undefined (some region pose unreachable or singular)")
+                        outln!("GEAF      undefined (some region pose unreachable or singular)")
                     }
                 }
                 if let Some((z0, z1)) = z {
-                    println!("z limits  {z0:.3} .. {z1:.3} mm");
+                    outln!("z limits  {z0:.3} .. {z1:.3} mm");
                 }
                 if p.task.is_some() {
-                    println!("task      {}", task_line(task.as_ref()));
+                    outln!("task      {}", task_line(task.as_ref()));
                 }
                 if r.feasible() {
-                    println!("feasible  yes");
+                    outln!("feasible  yes");
                 } else {
-                    println!("feasible  no");
+                    outln!("feasible  no");
                     for v in &r.violations {
-                        println!("  - {v}");
+                        outln!("  - {v}");
                     }
                 }
                 Ok(())
@@ -113,7 +113,7 @@ pub fn run(a: &GeafArgs) -> Result<()> {
         (base, Some(path)) => {
             let base = match base {
                 Some(b) => load_problem(b)?,
-                None => Problem::new(hsm_gpu::design::Design::paper_initial()),
+                None => Problem::new(hsm_model::design::Design::paper_initial()),
             };
             let out = a.out.as_ref().expect("clap requires --out");
             let mut table = DesignTable::open(path, &base.design)?;

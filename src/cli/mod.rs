@@ -1,8 +1,26 @@
-//! Command-line parsing and the commands of CLI.md.
+//! Command-line parsing and the commands of the README's tour.
+
+/// `println!` that returns an error instead of panicking when stdout cannot take the line (a
+/// reader that has exited, a full disk): the command stops with one line and exit code 1.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($arg)*).map_err($crate::cli::stdout_error)?;
+    }};
+}
+
+/// `print!` as [`outln!`].
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        write!(std::io::stdout().lock(), $($arg)*).map_err($crate::cli::stdout_error)?;
+    }};
+}
 
 mod bench;
 mod eaf;
 mod geaf;
+mod init;
 mod montecarlo;
 mod optimise;
 mod pareto;
@@ -15,11 +33,11 @@ mod workspace;
 
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use hsm_gpu::backend::{self, Backend, FallbackReport, Selection};
-use hsm_gpu::design::Problem;
-use hsm_gpu::engine::Precision;
-use hsm_gpu::error::{DesignError, EngineError, TableError};
-use hsm_gpu::sweep::SweepError;
+use hsm_engines::backend::{self, Backend, FallbackReport, Selection};
+use hsm_engines::engine::Precision;
+use hsm_jobs::sweep::SweepError;
+use hsm_model::design::Problem;
+use hsm_model::error::{DesignError, EngineError, TableError};
 use std::path::Path;
 
 /// Bad input the command line itself finds (a flag out of range, a missing option): exit
@@ -40,9 +58,31 @@ pub fn bad(e: impl std::fmt::Display) -> anyhow::Error {
     anyhow::Error::new(BadInput(e.to_string()))
 }
 
-/// The process exit code of an error, decided here only (CLI.md): 2 for bad input (the command
+/// The process exit code of an error, decided here only (docs/formats.md, Exit codes): 2 for bad input (the command
 /// line's own [`BadInput`], a design file or table that cannot be used, a design the analysis
 /// is not defined for, bad sweep parameters), 1 for every other failure.
+/// Claim a command's output folder: `-` is refused (a folder is needed), the folder is created
+/// and locked exclusively for the run (the sweep's lock: a second run writing the same folder
+/// at once stops with exit 1 instead of mixing its files with the first's). The lock is held
+/// until the returned value is dropped.
+pub fn claim_out_folder(
+    dir: &Path,
+    command: &str,
+    files: &str,
+) -> Result<hsm_jobs::sweep::FolderLock> {
+    if dir == Path::new("-") {
+        return Err(bad(format!(
+            "--out: {command} writes a folder ({files}), not -"
+        )));
+    }
+    Ok(hsm_jobs::sweep::lock_folder(dir, None, command)?)
+}
+
+/// A failed write to stdout, as an error of the command (exit code 1).
+pub fn stdout_error(e: std::io::Error) -> anyhow::Error {
+    anyhow::anyhow!("cannot write to stdout: {e}")
+}
+
 pub fn exit_code(e: &anyhow::Error) -> u8 {
     let bad_input = e.is::<BadInput>()
         || e.is::<DesignError>()
@@ -72,6 +112,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Write a commented design file with every table at its default (never overwrites).
+    Init(init::InitArgs),
     /// EAF at one pose, or at every pose of a CSV table (mm; R = Rx(theta) Ry(psi) Rz(phi), degrees).
     Eaf(eaf::EafArgs),
     /// GEAF and constraints of one design, or of every design of a CSV table.
@@ -151,7 +193,7 @@ pub fn warn_on_fallback() -> FallbackReport {
     Box::new(|event| eprintln!("warning: {event}"))
 }
 
-pub use hsm_gpu::report::{engine_json, num};
+pub use hsm_jobs::report::{engine_json, num};
 
 /// Load a design file (its [`DesignError`] is bad input).
 pub fn load_problem(path: &Path) -> Result<Problem> {
@@ -160,15 +202,12 @@ pub fn load_problem(path: &Path) -> Result<Problem> {
 
 /// Print one JSON object on stdout.
 pub fn print_json(v: &serde_json::Value) -> Result<()> {
-    println!("{}", serde_json::to_string_pretty(v)?);
+    outln!("{}", serde_json::to_string_pretty(v)?);
     Ok(())
 }
 
-/// Exit code of a run interrupted by SIGINT (128 + 2).
-pub const INTERRUPTED: i32 = 130;
-
-/// On SIGINT: remove this process's temporary files (no half-written `.NAME.tmpPID` stays
-/// behind) and exit with [`INTERRUPTED`]. Complete outputs, checkpoints and locks are left as
+/// On SIGINT or SIGTERM (one path for both): remove this process's temporary files (no half-written `.NAME.tmpPID` stays
+/// behind) and exit with 128 + the signal (130, 143). Complete outputs, checkpoints and locks are left as
 /// they are (the lock goes with the process); `--resume` continues.
 fn on_interrupt() {
     #[cfg(unix)]
@@ -178,14 +217,21 @@ fn on_interrupt() {
 #[cfg(unix)]
 fn install_interrupt_handler() {
     // The handler thread of signal-hook: the signal only wakes it, the cleanup runs here.
-    let Ok(mut signals) = signal_hook::iterator::Signals::new([signal_hook::consts::SIGINT]) else {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) else {
         return;
     };
     std::thread::spawn(move || {
-        if signals.forever().next().is_some() {
-            let removed = hsm_gpu::io::remove_temporaries();
-            eprintln!("interrupted: {removed} temporary file(s) removed");
-            std::process::exit(INTERRUPTED);
+        if let Some(signal) = signals.forever().next() {
+            let removed = hsm_model::io::remove_temporaries();
+            let name = if signal == SIGTERM {
+                "terminated"
+            } else {
+                "interrupted"
+            };
+            eprintln!("{name}: {removed} temporary file(s) removed");
+            // 128 + the signal, as a shell reports a process the signal ended.
+            std::process::exit(128 + signal);
         }
     });
 }
@@ -210,6 +256,7 @@ pub fn main() -> Result<()> {
         }
     };
     match cli.command {
+        Command::Init(a) => init::run(&a),
         Command::Eaf(a) => eaf::run(&a),
         Command::Geaf(a) => geaf::run(&a),
         Command::Montecarlo(a) => montecarlo::run(&a),
@@ -240,12 +287,12 @@ pub fn write_csv(path: &Path, header: &[String], rows: &[Vec<String>]) -> Result
         std::io::stdout().write_all(&buf)?;
         return Ok(());
     }
-    hsm_gpu::io::write_atomic(path, &buf)?;
+    hsm_model::io::write_atomic(path, &buf)?;
     Ok(())
 }
 
 /// Plot best GEAF against evaluations.
-pub fn plot_convergence(path: &Path, log: &[hsm_gpu::optimise::LogRow]) -> Result<()> {
+pub fn plot_convergence(path: &Path, log: &[hsm_jobs::optimise::LogRow]) -> Result<()> {
     let points: Vec<(f64, f64)> = log
         .iter()
         .map(|r| (r.evaluations as f64, r.best_geaf))
@@ -257,16 +304,11 @@ pub fn plot_convergence(path: &Path, log: &[hsm_gpu::optimise::LogRow]) -> Resul
         .filter(|w| w[1].run != w[0].run)
         .map(|w| w[0].evaluations as f64)
         .collect();
-    hsm_gpu::plot::convergence_restarts_png(
-        path,
-        &points,
-        &restarts,
-        "optimise: best feasible GEAF",
-    )
-    .with_context(|| format!("writing {}", path.display()))
+    hsm_plot::convergence_restarts_png(path, &points, &restarts, "optimise: best feasible GEAF")
+        .with_context(|| format!("writing {}", path.display()))
 }
 
 /// Draw the designs side by side (top and side views).
-pub fn plot_designs(path: &Path, designs: &[(&str, hsm_gpu::design::Design)]) -> Result<()> {
-    hsm_gpu::plot::designs_png(path, designs).with_context(|| format!("writing {}", path.display()))
+pub fn plot_designs(path: &Path, designs: &[(&str, hsm_model::design::Design)]) -> Result<()> {
+    hsm_plot::designs_png(path, designs).with_context(|| format!("writing {}", path.display()))
 }

@@ -6,9 +6,9 @@ use super::progress::Progress;
 use super::{bad, engine_json, load_problem, print_json, EngineArgs};
 use anyhow::Result;
 use clap::Args;
-use hsm_gpu::exact::ExactReport;
-use hsm_gpu::montecarlo::McReport;
-use hsm_gpu::report;
+use hsm_jobs::report;
+use hsm_model::exact::ExactReport;
+use hsm_model::montecarlo::McReport;
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
@@ -48,13 +48,16 @@ pub const LABELS: [&str; 6] = [
 ];
 
 /// Print a report as a table.
-pub fn print_report(r: &McReport) {
-    println!(
+pub fn print_report(r: &McReport) -> anyhow::Result<()> {
+    outln!(
         "{:<12} {:>14} {:>14} {:>8}",
-        "3 sigma", "Monte Carlo", "analytic", "ratio"
+        "3 sigma",
+        "Monte Carlo",
+        "analytic",
+        "ratio"
     );
     for (j, label) in LABELS.iter().enumerate() {
-        println!(
+        outln!(
             "{:<12} {:>14.6} {:>14.6} {:>8.4}",
             label,
             r.three_sigma_mc[j],
@@ -62,6 +65,7 @@ pub fn print_report(r: &McReport) {
             r.three_sigma_mc[j] / r.three_sigma_analytic[j]
         );
     }
+    Ok(())
 }
 
 pub fn run(a: &McArgs) -> Result<()> {
@@ -73,10 +77,11 @@ pub fn run(a: &McArgs) -> Result<()> {
             a.trials
         )));
     }
+    let [lo, hi] = hsm_model::exact::montecarlo::SCALE_RANGE;
     for s in a.scales.iter().chain([&a.scale]) {
-        if !(s.is_finite() && *s >= 0.0) {
+        if !(lo..=hi).contains(s) {
             return Err(bad(format!(
-                "--scale/--scales must be finite and non-negative, got {s}"
+                "--scale/--scales must be in [{lo}, {hi}] (a factor on every error of the budget), got {s}"
             )));
         }
     }
@@ -96,17 +101,18 @@ pub fn run(a: &McArgs) -> Result<()> {
     if a.json {
         print_json(&report::montecarlo::json(&report, engine_json(&sel)))
     } else {
-        println!(
+        outln!(
             "{} trials, seed {}: max over region poses of 3 sigma",
-            report.trials, report.seed
+            report.trials,
+            report.seed
         );
-        print_report(&report);
+        print_report(&report)?;
         Ok(())
     }
 }
 
 /// `--exact`: the exact-kinematics Monte Carlo at one scale.
-fn run_exact(a: &McArgs, p: &hsm_gpu::Problem) -> Result<()> {
+fn run_exact(a: &McArgs, p: &hsm_model::Problem) -> Result<()> {
     let sel = a.engine.select()?;
     let pb = Progress::bar(a.trials, "trials");
     let r = sel
@@ -116,17 +122,17 @@ fn run_exact(a: &McArgs, p: &hsm_gpu::Problem) -> Result<()> {
     if a.json {
         return print_json(&report::montecarlo::exact_json(&r, engine_json(&sel)));
     }
-    println!(
+    outln!(
         "{} trials, seed {}, errors x {}: max over region poses of 3 sigma, linear model and exact kinematics",
         r.linear.trials, r.linear.seed, r.scale
     );
-    print_exact_report(&r);
+    print_exact_report(&r)?;
     Ok(())
 }
 
 /// Print an exact report as a table and its convergence line.
-pub fn print_exact_report(r: &ExactReport) {
-    println!(
+pub fn print_exact_report(r: &ExactReport) -> anyhow::Result<()> {
+    outln!(
         "{:<12} {:>14} {:>14} {:>14} {:>11} {:>11} {:>14}",
         "3 sigma",
         "E d_eps (MC)",
@@ -137,7 +143,7 @@ pub fn print_exact_report(r: &ExactReport) {
         "max |exact-lin|"
     );
     for (j, label) in LABELS.iter().enumerate() {
-        println!(
+        outln!(
             "{:<12} {:>14.6} {:>14.6} {:>14.6} {:>11.3e} {:>11.3e} {:>14.4e}",
             label,
             r.linear.three_sigma_mc[j],
@@ -148,7 +154,8 @@ pub fn print_exact_report(r: &ExactReport) {
             r.linearisation_error[j]
         );
     }
-    println!("{}", convergence_line(r));
+    outln!("{}", convergence_line(r));
+    Ok(())
 }
 
 /// One line on the Newton runs.
@@ -161,7 +168,7 @@ pub fn convergence_line(r: &ExactReport) -> String {
 }
 
 /// `--scales`: the linearity table.
-fn run_linearity(a: &McArgs, p: &hsm_gpu::Problem) -> Result<()> {
+fn run_linearity(a: &McArgs, p: &hsm_model::Problem) -> Result<()> {
     let sel = a.engine.select()?;
     let n = a.scales.len() as u64;
     let pb = Progress::bar(a.trials * n, "trials");
@@ -184,19 +191,20 @@ fn run_linearity(a: &McArgs, p: &hsm_gpu::Problem) -> Result<()> {
             engine_json(&sel),
         ));
     }
-    println!(
+    outln!(
         "{} trials, seed {}: the linear model against the exact kinematics as the errors grow",
-        a.trials, a.seed
+        a.trials,
+        a.seed
     );
-    print_linearity_table(&reports);
+    print_linearity_table(&reports)?;
     Ok(())
 }
 
 /// The linearity table: per scale, the relative gap of the 3 sigma (largest over components),
 /// the linearisation ratio sigma(dX_exact - E d_eps) / sigma(E d_eps) (largest over
 /// components and poses), the largest linearisation error of x and theta_x, failures.
-pub fn print_linearity_table(reports: &[ExactReport]) {
-    println!(
+pub fn print_linearity_table(reports: &[ExactReport]) -> anyhow::Result<()> {
+    outln!(
         "{:>8} {:>14} {:>14} {:>16} {:>18} {:>8} {:>8}",
         "scale",
         "rel. gap 3sig",
@@ -207,7 +215,7 @@ pub fn print_linearity_table(reports: &[ExactReport]) {
         "failed"
     );
     for r in reports {
-        println!(
+        outln!(
             "{:>8} {:>14.3e} {:>14.3e} {:>16.4e} {:>18.4e} {:>8.2} {:>8}",
             r.scale,
             r.max_relative_gap(),
@@ -218,4 +226,5 @@ pub fn print_linearity_table(reports: &[ExactReport]) {
             r.convergence.failed
         );
     }
+    Ok(())
 }

@@ -3,10 +3,10 @@
 use super::{bad, engine_json, load_problem, print_json, EngineArgs};
 use anyhow::{Context, Result};
 use clap::Args;
-use hsm_gpu::design::{Design, Problem, Var};
-use hsm_gpu::fast::FastEngine;
-use hsm_gpu::optimise::{active, optimise, LogRow, Objective, OptimiseOptions, OptimiseResult};
-use hsm_gpu::report::optimise::{optimise_objective, RunError};
+use hsm_engines::fast::FastEngine;
+use hsm_jobs::optimise::{active, optimise, LogRow, Objective, OptimiseOptions, OptimiseResult};
+use hsm_jobs::report::optimise::{optimise_objective, RunError};
+use hsm_model::design::{Design, Problem, Var};
 use std::path::PathBuf;
 
 #[derive(Clone, Copy, clap::ValueEnum, Debug, PartialEq, Eq)]
@@ -61,9 +61,9 @@ pub struct OptimiseArgs {
     engine: EngineArgs,
 }
 
-pub use hsm_gpu::report::optimise::MAX_MIN_VOLUME_M3;
+pub use hsm_jobs::report::optimise::MAX_MIN_VOLUME_M3;
 
-pub use hsm_gpu::report::design_json;
+pub use hsm_jobs::report::design_json;
 
 /// Write the log CSV.
 pub fn write_log(path: &std::path::Path, log: &[LogRow]) -> Result<()> {
@@ -169,7 +169,7 @@ pub fn run(a: &OptimiseArgs) -> Result<()> {
             r.geaf,
             r.best.to_toml()
         );
-        hsm_gpu::io::write_atomic(out, text.as_bytes())
+        hsm_model::io::write_atomic(out, text.as_bytes())
             .with_context(|| format!("writing {}", out.display()))?;
     }
     if let Some(log) = &a.log {
@@ -183,14 +183,14 @@ pub fn run(a: &OptimiseArgs) -> Result<()> {
         print_json(&run.json(&start, &objective, a.min_volume, engine_json(&sel)))
     } else {
         match r.tolerance_cost {
-            Some(c) => println!(
+            Some(c) => outln!(
                 "best design (tolerance cost {c:.6}, GEAF {:.6e}, feasible):",
                 r.geaf
             ),
-            None => println!("best design (GEAF {:.6e}, feasible):", r.geaf),
+            None => outln!("best design (GEAF {:.6e}, feasible):", r.geaf),
         }
         for v in Var::ALL {
-            println!(
+            outln!(
                 "  {:<6} {:>12.4} {}",
                 v.name(),
                 r.best.design.get(v),
@@ -198,13 +198,16 @@ pub fn run(a: &OptimiseArgs) -> Result<()> {
             );
         }
         if let (Some(v), Some(min)) = (r.volume_m3, a.min_volume) {
-            println!("collision-free workspace volume {v:.4} m^3 (at least {min} m^3)");
+            outln!("collision-free workspace volume {v:.4} m^3 (at least {min} m^3)");
         }
-        println!(
+        outln!(
             "{} evaluations in {:.2} s ({} restart(s), stopped: {})",
-            r.evaluations, r.seconds, r.restarts, r.stop
+            r.evaluations,
+            r.seconds,
+            r.restarts,
+            r.stop
         );
-        println!(
+        outln!(
             "active constraints: {}",
             if act.is_empty() {
                 "none".to_string()
@@ -213,14 +216,14 @@ pub fn run(a: &OptimiseArgs) -> Result<()> {
             }
         );
         if let (Some((g, cost)), Some(c)) = (&versus_geaf, r.tolerance_cost) {
-            println!(
+            outln!(
                 "the GEAF optimum (GEAF {:.6e}) needs tolerances costing {cost:.6}: this design's are {:.1}% cheaper",
                 g.geaf,
                 100.0 * (1.0 - c / cost)
             );
         }
         if let Some(out) = &a.out {
-            println!("written to {}", out.display());
+            outln!("written to {}", out.display());
         }
         Ok(())
     }

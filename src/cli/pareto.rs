@@ -3,11 +3,10 @@
 use super::{bad, engine_json, load_problem, print_json, EngineArgs};
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
-use hsm_gpu::design::{Design, Problem, Var};
-use hsm_gpu::pareto::{pareto, Method, ParetoOptions, ParetoResult};
+use hsm_jobs::pareto::{pareto, Method, ParetoOptions, ParetoResult};
+use hsm_jobs::report::pareto::{check_max_error, check_search};
+use hsm_model::design::{Design, Problem, Var};
 use std::path::{Path, PathBuf};
-
-use hsm_gpu::report::pareto::{check_max_error, check_search};
 
 #[derive(Clone, Copy, ValueEnum, Debug, PartialEq, Eq)]
 pub enum MethodArg {
@@ -40,7 +39,7 @@ pub struct ParetoArgs {
     #[arg(long, value_enum, default_value = "hybrid")]
     method: MethodArg,
     /// Columns per side of the search's volumes (the check uses 4 times as many).
-    #[arg(long, default_value_t = hsm_gpu::room::columns::DEFAULT_COLUMNS)]
+    #[arg(long, default_value_t = hsm_model::room::columns::DEFAULT_COLUMNS)]
     columns: usize,
     /// Write front.csv, front.json and front.png here.
     #[arg(long)]
@@ -72,23 +71,24 @@ pub fn parse_max_error(s: &str) -> Result<[f64; 3]> {
     Ok(v)
 }
 
-pub use hsm_gpu::report::pareto::{result_json, PaperComparison};
+pub use hsm_jobs::report::pareto::{result_json, PaperComparison};
+
 /// The figure's markers: the paper's two designs and the front's GEAF end.
-fn markers<'a>(cmp: &PaperComparison, r: &'a ParetoResult) -> Vec<hsm_gpu::plot::FrontMarker<'a>> {
+fn markers<'a>(cmp: &PaperComparison, r: &'a ParetoResult) -> Vec<hsm_plot::FrontMarker<'a>> {
     let mut m = vec![
-        hsm_gpu::plot::FrontMarker {
+        hsm_plot::FrontMarker {
             label: "paper initial",
             geaf: cmp.initial_geaf,
             room_m3: cmp.initial_room_m3,
         },
-        hsm_gpu::plot::FrontMarker {
+        hsm_plot::FrontMarker {
             label: "paper optimum",
             geaf: cmp.paper_geaf,
             room_m3: cmp.paper_room_m3,
         },
     ];
     if let Some(d) = r.front.first() {
-        m.push(hsm_gpu::plot::FrontMarker {
+        m.push(hsm_plot::FrontMarker {
             label: "GEAF optimum",
             geaf: d.geaf,
             room_m3: d.room_m3(),
@@ -135,7 +135,7 @@ fn write_front_csv(path: &Path, r: &ParetoResult) -> Result<()> {
 /// Run the search on `engine` with a progress line on stderr.
 pub fn run_search(
     start: &Problem,
-    engine: &dyn hsm_gpu::engine::Engine,
+    engine: &dyn hsm_engines::engine::Engine,
     opts: &ParetoOptions,
 ) -> Result<ParetoResult> {
     let pb = super::progress::Progress::spinner("pareto");
@@ -173,21 +173,18 @@ pub fn run(a: &ParetoArgs) -> Result<()> {
         None => Problem::new(Design::paper_initial()),
     };
     let opts = options(a)?;
-    if let Some(dir) = &a.out {
-        if dir == Path::new("-") {
-            return Err(bad(
-                "--out: a folder is needed (front.csv, front.json, front.png), not -",
-            ));
-        }
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
+    let _lock = a
+        .out
+        .as_deref()
+        .map(|dir| super::claim_out_folder(dir, "pareto", "front.csv, front.json, front.png"))
+        .transpose()?;
     let sel = a.engine.select()?;
     let r = run_search(&start, sel.engine.as_ref(), &opts)?;
     let cmp = PaperComparison::of(&start, &r, opts.max_error_um);
     let json = result_json(&r, &cmp, Some(engine_json(&sel)));
     if let Some(dir) = &a.out {
         write_front_csv(&dir.join("front.csv"), &r)?;
-        hsm_gpu::io::write_atomic(
+        hsm_model::io::write_atomic(
             &dir.join("front.json"),
             serde_json::to_string_pretty(&json)?.as_bytes(),
         )
@@ -202,7 +199,7 @@ pub fn run(a: &ParetoArgs) -> Result<()> {
     if a.json {
         return print_json(&json);
     }
-    print_text(&r, &cmp, a.out.as_deref());
+    print_text(&r, &cmp, a.out.as_deref())?;
     Ok(())
 }
 
@@ -214,20 +211,27 @@ pub fn plot_front(
     accurate: bool,
 ) -> Result<()> {
     let room = if accurate { "V_T" } else { "V" };
-    hsm_gpu::plot::front_png(path, r, &markers(cmp, r), room)
+    hsm_plot::front_png(path, r, &markers(cmp, r), room)
         .with_context(|| format!("writing {}", path.display()))
 }
 
-fn print_text(r: &ParetoResult, cmp: &PaperComparison, out: Option<&Path>) {
-    println!(
+fn print_text(r: &ParetoResult, cmp: &PaperComparison, out: Option<&Path>) -> anyhow::Result<()> {
+    outln!(
         "accuracy-room front ({}): {} designs, checked by the reference engine ({} rejected)",
         r.method.name(),
         r.front.len(),
         r.rejected
     );
-    println!(
+    outln!(
         "{:>12} {:>10} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",
-        "GEAF", "V (m^3)", "h", "beta", "psi", "l", "r_b", "alpha"
+        "GEAF",
+        "V (m^3)",
+        "h",
+        "beta",
+        "psi",
+        "l",
+        "r_b",
+        "alpha"
     );
     // At most about 20 rows: every k-th design and the last.
     let k = r.front.len().div_ceil(20).max(1);
@@ -236,7 +240,7 @@ fn print_text(r: &ParetoResult, cmp: &PaperComparison, out: Option<&Path>) {
             continue;
         }
         let v = d.design.free_vector();
-        println!(
+        outln!(
             "{:>12.4e} {:>10.4} {:>8.1} {:>8.2} {:>8.2} {:>8.1} {:>8.1} {:>8.2}",
             d.geaf,
             d.room_m3(),
@@ -248,12 +252,14 @@ fn print_text(r: &ParetoResult, cmp: &PaperComparison, out: Option<&Path>) {
             v[5]
         );
     }
-    println!(
+    outln!(
         "hypervolume {:.4} (decades x m^3, reference point log10 GEAF = {}, V = {})",
-        r.hypervolume, r.reference_point[0], r.reference_point[1]
+        r.hypervolume,
+        r.reference_point[0],
+        r.reference_point[1]
     );
     match &cmp.best {
-        Some(b) => println!(
+        Some(b) => outln!(
             "paper optimum: GEAF {:.4e} at {:.4} m^3; the front's best with at least that room: \
              GEAF {:.4e} at {:.4} m^3 ({:.3}x the paper's GEAF)",
             cmp.paper_geaf,
@@ -262,18 +268,23 @@ fn print_text(r: &ParetoResult, cmp: &PaperComparison, out: Option<&Path>) {
             b.room_m3(),
             b.geaf / cmp.paper_geaf
         ),
-        None => println!(
+        None => outln!(
             "paper optimum: GEAF {:.4e} at {:.4} m^3; no front design has that much room",
-            cmp.paper_geaf, cmp.paper_room_m3
+            cmp.paper_geaf,
+            cmp.paper_room_m3
         ),
     }
-    println!(
+    outln!(
         "{} evaluations in {:.1} s (volumes on {} columns per side, checked on {})",
-        r.evaluations, r.seconds, r.columns, r.check_columns
+        r.evaluations,
+        r.seconds,
+        r.columns,
+        r.check_columns
     );
     if let Some(dir) = out {
         for f in ["front.csv", "front.json", "front.png"] {
-            println!("wrote {}", dir.join(f).display());
+            outln!("wrote {}", dir.join(f).display());
         }
     }
+    Ok(())
 }

@@ -4,10 +4,10 @@
 //! and least of RUNS runs after 2 warm-up runs).
 //! `cargo bench -p hsm-gpu-python --bench eaf_overhead [-- cpu|auto|reference [RUNS]]`.
 
-use hsm_gpu::backend::{select, Backend};
-use hsm_gpu::design::Problem;
-use hsm_gpu::engine::Precision;
-use hsm_gpu::kinematics::Pose;
+use hsm_gpu::engines::backend::{select, Backend};
+use hsm_gpu::engines::engine::Precision;
+use hsm_gpu::model::design::Problem;
+use hsm_gpu::model::kinematics::Pose;
 use hsm_gpu::report::eaf::{eaf_batch, pose_from_row};
 use std::time::Instant;
 

@@ -1,9 +1,9 @@
 //! The engine of `backend=` and `precision=`, chosen as the command line chooses it
-//! (`hsm_gpu::backend::select`), once per process and choice: a GPU adapter is opened once.
+//! (`hsm_gpu::engines::backend::select`), once per process and choice: a GPU adapter is opened once.
 
 use crate::errors::{bad, to_py_err};
-use hsm_gpu::backend::{self, Backend, Selection};
-use hsm_gpu::engine::Precision;
+use hsm_gpu::engines::backend::{self, Backend, Selection};
+use hsm_gpu::engines::engine::Precision;
 use pyo3::PyResult;
 use std::sync::{Arc, Mutex};
 

@@ -2,7 +2,7 @@
 //! (`src/cli/mod.rs`, `exit_code`): bad input is `ValueError`, every other failure
 //! `RuntimeError`.
 
-use hsm_gpu::error::{DesignError, EngineError, TableError};
+use hsm_gpu::model::error::{DesignError, EngineError, TableError};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::PyErr;
 use std::error::Error;

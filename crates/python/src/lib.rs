@@ -14,21 +14,21 @@ use convert::{json_to_py, py_to_json};
 use engines::{select, EngineChoice};
 use errors::{bad, message, runtime, to_py_err, Fail};
 
-// The library's paths, in one place (remapped when the library becomes a workspace of crates).
-use hsm_gpu::design::{Design, DesignValues, Problem, Var};
-use hsm_gpu::error::DesignError;
-use hsm_gpu::kinematics::Pose;
-use hsm_gpu::optimise::{optimise as run_optimise, Objective, OptimiseOptions};
-use hsm_gpu::pareto::{pareto as run_pareto, Method, ParetoOptions};
+// The library's paths, through the facade crate hsm_gpu, in one place.
+use hsm_gpu::jobs::optimise::{optimise as run_optimise, Objective, OptimiseOptions};
+use hsm_gpu::jobs::pareto::{pareto as run_pareto, Method, ParetoOptions};
+use hsm_gpu::jobs::workspace::{self as ws, WorkspaceError, WorkspaceSpec};
+use hsm_gpu::model::design::{Design, DesignValues, Problem, Var};
+use hsm_gpu::model::error::DesignError;
+use hsm_gpu::model::kinematics::Pose;
+use hsm_gpu::model::room::columns::DEFAULT_COLUMNS;
+use hsm_gpu::model::tolerance::{Mode, Target, ToleranceError};
 use hsm_gpu::report::eaf::{eaf_batch, pose_from_row, status_names};
 use hsm_gpu::report::geaf::{assess_table, geaf as geaf_report, violation_strings};
 use hsm_gpu::report::optimise::{optimise_objective, RunError};
 use hsm_gpu::report::pareto::{check_max_error, check_search, result_json, PaperComparison};
 use hsm_gpu::report::tolerance::Analysis;
 use hsm_gpu::report::{engine_json, montecarlo as mc_report, tolerance as tol_report};
-use hsm_gpu::room::columns::DEFAULT_COLUMNS;
-use hsm_gpu::tolerance::{Mode, Target, ToleranceError};
-use hsm_gpu::workspace::{self as ws, WorkspaceError, WorkspaceSpec};
 
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyReadonlyArray2, PyUntypedArrayMethods};
@@ -442,7 +442,7 @@ fn optimise<'py>(
         ..OptimiseOptions::default()
     };
     let sel = select(EngineChoice::parse(backend, precision)?)?;
-    let polish = hsm_gpu::fast::FastEngine::new();
+    let polish = hsm_gpu::FastEngine::new();
     let v = py.detach(|| {
         let (run, ()) = optimise_objective(&start, &opts, |p, o| {
             run_optimise(p, sel.engine.as_ref(), &polish, o, |_| {}).map(|r| (r, ()))
