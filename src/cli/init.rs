@@ -224,7 +224,7 @@ pub fn run(a: &InitArgs) -> Result<()> {
     };
     f.write_all(text.as_bytes())
         .with_context(|| format!("writing {}", a.file.display()))?;
-    println!(
+    outln!(
         "wrote {}: the paper's initial design and every table at its default",
         a.file.display()
     );

@@ -167,7 +167,8 @@ pub struct EngineArgs {
 }
 
 impl EngineArgs {
-    /// Choose the engine and say which on stderr.
+    /// Choose the engine. Stderr hears of it only when `auto` fell back to the CPU (one short
+    /// note); `--json` names the engine in its `engine` object.
     pub fn select(&self) -> Result<Selection> {
         let backend = match self.backend {
             BackendArg::Auto => Backend::Auto,
@@ -183,7 +184,6 @@ impl EngineArgs {
         if let Some(why) = &s.fallback {
             eprintln!("note: {why}");
         }
-        eprintln!("engine: {} on {}", s.engine.name(), s.engine.device());
         Ok(s)
     }
 }

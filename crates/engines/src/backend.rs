@@ -86,10 +86,23 @@ pub fn select(
             }),
             Err(e) => Ok(Selection {
                 engine: cpu(),
-                fallback: Some(format!("no hardware GPU ({e}); using the fast CPU path")),
+                fallback: Some(fallback_note(&e)),
             }),
         },
     }
+}
+
+/// Why `auto` runs on the CPU, in one short line: no adapter at all, or only a software one
+/// (which `--backend gpu` would take).
+fn fallback_note(e: &EngineError) -> String {
+    let why = match e {
+        EngineError::NoAdapter(text) if text.contains("software adapter") => {
+            "no hardware GPU (only a software adapter, which --backend gpu takes)"
+        }
+        EngineError::NoAdapter(_) => "no GPU adapter",
+        _ => "the GPU could not be opened",
+    };
+    format!("{why}; running on the fast CPU path")
 }
 
 #[cfg(feature = "gpu")]

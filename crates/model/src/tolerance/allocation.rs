@@ -55,12 +55,7 @@ impl AllocationSpec {
             limits: sens
                 .sources
                 .iter()
-                // No tolerance above the budget's error-size limit: an allocation is written
-                // as a budget, which must load again.
-                .map(|s| {
-                    let [lo, hi] = p.tolerance_limits.of(s.group);
-                    [lo, hi.min(crate::design::MAX_ERROR_UM)]
-                })
+                .map(|s| p.tolerance_limits.of(s.group))
                 .collect(),
             reference: sens.tolerances_of(&p.budget),
             prune: true,
@@ -142,7 +137,32 @@ fn undominated(rows: &[Vec<Real>]) -> Vec<usize> {
 }
 
 /// Solve the allocation problem on precomputed sensitivities.
+///
+/// No tolerance exceeds the budget's error-size limit ([`crate::design::MAX_ERROR_UM`]): an
+/// allocation is written as a budget, which must load again. An optimum above it (a very loose
+/// target) is solved again with that limit as every source's upper limit.
 pub fn allocate(sens: &Sensitivities, spec: &AllocationSpec) -> Result<Allocation, ToleranceError> {
+    let cap = crate::design::MAX_ERROR_UM;
+    let a = allocate_within(sens, spec)?;
+    if a.tolerances.iter().all(|&t| t <= cap) {
+        return Ok(a);
+    }
+    let capped = AllocationSpec {
+        limits: spec
+            .limits
+            .iter()
+            .map(|&[lo, hi]| [lo, hi.min(cap)])
+            .collect(),
+        ..spec.clone()
+    };
+    allocate_within(sens, &capped)
+}
+
+/// [`allocate`] within the spec's limits as given.
+fn allocate_within(
+    sens: &Sensitivities,
+    spec: &AllocationSpec,
+) -> Result<Allocation, ToleranceError> {
     let n = sens.n();
     assert!(
         spec.cost.len() == n && spec.limits.len() == n && spec.reference.len() == n,
