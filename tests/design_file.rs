@@ -137,9 +137,9 @@ fn bounds_must_lie_in_each_variables_valid_range() {
         ("psi = [20, 120]", "bounds.psi", "(0, 120)"),
         ("psi = [0, 110]", "bounds.psi", "(0, 120)"),
         ("alpha = [-90, 40]", "bounds.alpha", "(-90, 90)"),
-        ("h = [150, 2000]", "bounds.h", "(0, 2000)"),
-        ("l = [0, 1400]", "bounds.l", "(0, infinity)"),
-        ("r_b = [-5, 700]", "bounds.r_b", "(0, infinity)"),
+        ("h = [150, 2000]", "bounds.h", "[0.000001, 2000)"),
+        ("l = [0, 1400]", "bounds.l", "[0.000001, 1000000]"),
+        ("r_b = [-5, 700]", "bounds.r_b", "[0.000001, 1000000]"),
     ] {
         let e = err(&format!("{GOOD}[bounds]\n{table}\n"));
         assert!(
@@ -184,4 +184,56 @@ fn collision_limits_load_and_are_checked() {
     assert!(e.contains("limits.link_clearance"), "{e}");
     let e = err(&format!("{GOOD}[limits]\nrail_width = 1\n"));
     assert!(e.contains("rail_width"), "{e}");
+}
+
+/// The default bounds follow the machine: a machine of r_a = 600 mm and lambda_max = 500 mm
+/// gets h and r_b scaled by 0.6 and l by 1100 / 1800 (never r_b above r_a), the paper's machine
+/// the defaults themselves; a partial `[bounds]` keeps the machine's defaults for the rest.
+#[test]
+fn default_bounds_scale_with_the_machine() {
+    use hsm_model::design::Bounds;
+    let paper = Problem::from_toml_str(GOOD, "paper.toml").unwrap();
+    assert_eq!(paper.bounds, Bounds::default());
+    let small = GOOD
+        .replace("r_a = 1000.0", "r_a = 600.0")
+        .replace("lambda_max = 800.0", "lambda_max = 500.0")
+        .replace("l = 992.8", "l = 600.0")
+        .replace("h = 220.0", "h = 130.0")
+        .replace("r_b = 165.0", "r_b = 100.0");
+    let p = Problem::from_toml_str(&small, "small.toml").unwrap();
+    let close = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).abs() < 1e-9 && (a[1] - b[1]).abs() < 1e-9;
+    assert!(close(p.bounds.h, [90.0, 240.0]), "{:?}", p.bounds.h);
+    assert!(close(p.bounds.r_b, [60.0, 420.0]), "{:?}", p.bounds.r_b);
+    let k = 1100.0 / 1800.0;
+    assert!(
+        close(p.bounds.l, [600.0 * k, 1400.0 * k]),
+        "{:?}",
+        p.bounds.l
+    );
+    assert!(p.bounds.r_b[1] <= p.design.r_a);
+    assert_eq!(p.bounds.beta, Bounds::default().beta);
+    // A partial table: l given, the others the machine's.
+    let partial = format!("{small}[bounds]\nl = [500.0, 900.0]\n");
+    let q = Problem::from_toml_str(&partial, "partial.toml").unwrap();
+    assert_eq!(q.bounds.l, [500.0, 900.0]);
+    assert_eq!(q.bounds.r_b, p.bounds.r_b);
+    // The file of a problem names only bounds that differ from the machine's defaults, and
+    // loads back to the same problem.
+    for prob in [&p, &q] {
+        let text = prob.to_toml();
+        assert_eq!(text.contains("[bounds]"), prob.bounds != p.bounds, "{text}");
+        let back = Problem::from_toml_str(&text, "back.toml").unwrap();
+        assert_eq!(back.bounds, prob.bounds);
+    }
+}
+
+/// A start design outside its own bounds is refused, naming the variable and the bounds.
+#[test]
+fn a_start_design_outside_its_bounds_is_refused() {
+    let text = with("l = 992.8", "l = 700.0") + "[bounds]\nl = [800.0, 1400.0]\n";
+    let e = err(&text);
+    assert!(
+        e.contains("field `l` = 700") && e.contains("outside its bounds [800, 1400]"),
+        "{e}"
+    );
 }

@@ -133,6 +133,13 @@ pub fn run(a: &OptimiseArgs) -> Result<()> {
         Some(p) => load_problem(p)?,
         None => Problem::new(Design::paper_initial()),
     };
+    start.design_within_bounds()?;
+    if let Some(out) = &a.out {
+        // Before the search: a path that cannot be written fails now, not after it.
+        hsm_model::io::AtomicFile::create(out)
+            .map(drop)
+            .map_err(|e| bad(format!("--out {}: cannot write there ({e})", out.display())))?;
+    }
     if a.max_evals == 0 {
         return Err(bad("--max-evals: must be at least 1"));
     }

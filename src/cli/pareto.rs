@@ -304,6 +304,7 @@ pub fn run(a: &ParetoArgs) -> Result<()> {
         Some(p) => load_problem(p)?,
         None => Problem::new(Design::paper_initial()),
     };
+    start.design_within_bounds()?;
     let opts = options(a)?;
     let _lock = a
         .out

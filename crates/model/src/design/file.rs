@@ -2,7 +2,7 @@
 //! `[region]`, `[budget]`, `[bounds]`, `[limits]`, `[cost]`, `[tolerance_limits]` and `[task]` tables, read with errors that name the file
 //! and the key, and written with only the tables that differ from the defaults.
 
-use super::problem::{Bounds, ErrorBudget, Limits, Problem, RegionSpec};
+use super::problem::{Bounds, BoundsTable, ErrorBudget, Limits, Problem, RegionSpec};
 use super::{DesignValues, TaskSpace};
 use crate::error::DesignError;
 use crate::error_groups::{CostTable, ToleranceLimits};
@@ -24,7 +24,7 @@ pub struct DesignFile {
     pub design: DesignValues,
     pub region: Option<RegionSpec>,
     pub budget: Option<ErrorBudget>,
-    pub bounds: Option<Bounds>,
+    pub bounds: Option<BoundsTable>,
     pub limits: Option<Limits>,
     pub cost: Option<CostTable>,
     pub tolerance_limits: Option<ToleranceLimits>,
@@ -207,11 +207,15 @@ impl Serialize for DesignFile {
 impl DesignFile {
     /// The problem this file describes (defaults for the tables it leaves out); not validated.
     pub fn into_problem(self) -> Problem {
+        let design = self.design.to_design();
         Problem {
-            design: self.design.to_design(),
+            design,
             region: self.region.unwrap_or_default(),
             budget: self.budget.unwrap_or_default(),
-            bounds: self.bounds.unwrap_or_default(),
+            bounds: self
+                .bounds
+                .unwrap_or_default()
+                .resolve(design.r_a, design.lambda_max),
             limits: self.limits.unwrap_or_default(),
             cost: self.cost.unwrap_or_default(),
             tolerance_limits: self.tolerance_limits.unwrap_or_default(),
@@ -225,7 +229,8 @@ impl DesignFile {
             design: DesignValues::from(&p.design),
             region: (p.region != RegionSpec::default()).then_some(p.region),
             budget: (p.budget != ErrorBudget::default()).then_some(p.budget),
-            bounds: (p.bounds != Bounds::default()).then_some(p.bounds),
+            bounds: (p.bounds != Bounds::for_machine(p.design.r_a, p.design.lambda_max))
+                .then(|| BoundsTable::from(p.bounds)),
             limits: (p.limits != Limits::default()).then_some(p.limits),
             cost: (p.cost != CostTable::default()).then_some(p.cost),
             tolerance_limits: (p.tolerance_limits != ToleranceLimits::default())

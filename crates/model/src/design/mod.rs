@@ -17,8 +17,8 @@ mod values;
 pub use file::DesignFile;
 pub(crate) use problem::optional_two_numbers;
 pub use problem::{
-    Bounds, ErrorBudget, Limits, Problem, RegionSpec, MAX_ERROR_UM, MC_BYTES_PER_POSE,
-    MC_MEMORY_LIMIT,
+    Bounds, BoundsTable, ErrorBudget, Limits, Problem, RegionSpec, DEFAULT_BOUNDS_MACHINE,
+    MAX_ERROR_UM, MC_BYTES_PER_POSE, MC_MEMORY_LIMIT,
 };
 pub use task::{
     circle_points, TaskShape, TaskSpace, DEFAULT_TASK_GRID, DEFAULT_TASK_LEVELS,

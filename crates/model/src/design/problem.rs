@@ -217,6 +217,71 @@ pub struct Bounds {
     pub alpha: [Real; 2],
 }
 
+/// `[bounds]` as a file gives it: the variables it names; the others take the machine's
+/// defaults ([`Bounds::for_machine`]) when the problem is built.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BoundsTable {
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "optional_two_numbers"
+    )]
+    pub h: Option<[Real; 2]>,
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "optional_two_numbers"
+    )]
+    pub beta: Option<[Real; 2]>,
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "optional_two_numbers"
+    )]
+    pub psi: Option<[Real; 2]>,
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "optional_two_numbers"
+    )]
+    pub l: Option<[Real; 2]>,
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "optional_two_numbers"
+    )]
+    pub r_b: Option<[Real; 2]>,
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "optional_two_numbers"
+    )]
+    pub alpha: Option<[Real; 2]>,
+}
+
+impl BoundsTable {
+    /// The bounds of a machine: the table's, and the machine's defaults for the rest.
+    pub fn resolve(&self, r_a: Real, lambda_max: Real) -> Bounds {
+        let d = Bounds::for_machine(r_a, lambda_max);
+        Bounds {
+            h: self.h.unwrap_or(d.h),
+            beta: self.beta.unwrap_or(d.beta),
+            psi: self.psi.unwrap_or(d.psi),
+            l: self.l.unwrap_or(d.l),
+            r_b: self.r_b.unwrap_or(d.r_b),
+            alpha: self.alpha.unwrap_or(d.alpha),
+        }
+    }
+}
+
+impl From<Bounds> for BoundsTable {
+    fn from(b: Bounds) -> BoundsTable {
+        BoundsTable {
+            h: Some(b.h),
+            beta: Some(b.beta),
+            psi: Some(b.psi),
+            l: Some(b.l),
+            r_b: Some(b.r_b),
+            alpha: Some(b.alpha),
+        }
+    }
+}
+
 /// A bound is exactly two numbers `[lo, hi]`: a longer or shorter list is an error, not
 /// silently cut (a fixed-size array alone would accept `[1, 2, 3]`).
 pub(crate) fn two_numbers<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[Real; 2], D::Error> {
@@ -249,7 +314,28 @@ impl Default for Bounds {
     }
 }
 
+/// The machine the default bounds ([`Bounds::default`]) were drawn for, the paper's: base
+/// radius r_a = 1000 mm and stroke lambda_max = 800 mm.
+pub const DEFAULT_BOUNDS_MACHINE: [Real; 2] = [1000.0, 800.0];
+
 impl Bounds {
+    /// The default bounds of a machine of base radius `r_a` and stroke `lambda_max` (mm): those
+    /// of [`Bounds::default`] with h and r_b in proportion to r_a (so r_b <= 0.7 r_a), l in
+    /// proportion to r_a + lambda_max, both against [`DEFAULT_BOUNDS_MACHINE`], and the angles
+    /// as they are. The paper's machine gets the defaults themselves.
+    pub fn for_machine(r_a: Real, lambda_max: Real) -> Bounds {
+        let d = Bounds::default();
+        let [ra0, lm0] = DEFAULT_BOUNDS_MACHINE;
+        let radial = r_a / ra0;
+        let reach = (r_a + lambda_max) / (ra0 + lm0);
+        Bounds {
+            h: d.h.map(|v| v * radial),
+            r_b: d.r_b.map(|v| v * radial),
+            l: d.l.map(|v| v * reach),
+            ..d
+        }
+    }
+
     /// The [lo, hi] of a variable.
     pub fn of(&self, v: Var) -> [Real; 2] {
         match v {
@@ -388,7 +474,7 @@ impl Problem {
             design,
             region: RegionSpec::default(),
             budget: ErrorBudget::default(),
-            bounds: Bounds::default(),
+            bounds: Bounds::for_machine(design.r_a, design.lambda_max),
             limits: Limits::default(),
             cost: CostTable::default(),
             tolerance_limits: ToleranceLimits::default(),
@@ -429,6 +515,30 @@ impl Problem {
                 MC_MEMORY_LIMIT >> 20
             ),
         })
+    }
+
+    /// The design lies inside its bounds (to rounding of the degrees' round trip): checked where
+    /// it is a search's start (optimise, pareto, sweep), which moves it only inside them, so a
+    /// start outside is a mistake in the file. Analyses of one design (geaf, eaf, ...) take any.
+    pub fn design_within_bounds(&self) -> Result<(), DesignError> {
+        for v in Var::ALL {
+            let x = self.design.get(v);
+            let [lo, hi] = self.bounds.of(v);
+            let slack = 1e-9 * (1.0 + lo.abs().max(hi.abs()));
+            if !(x >= lo - slack && x <= hi + slack) {
+                return Err(DesignError::Invalid {
+                    field: v.name().to_string(),
+                    value: x,
+                    reason: format!(
+                        "the start design lies outside its bounds [{lo}, {hi}] {} (`[bounds]`, \
+                         or the defaults for r_a and lambda_max): widen the bounds or move the \
+                         design inside",
+                        v.unit()
+                    ),
+                });
+            }
+        }
+        Ok(())
     }
 
     /// Validate the design and every table.
