@@ -408,6 +408,7 @@ fn optimise<'py>(
     let start = design
         .map(|d| d.problem)
         .unwrap_or_else(|| Problem::new(Design::paper_initial()));
+    start.design_within_bounds().map_err(to_py_err)?;
     if max_evals == 0 {
         return Err(bad("max_evals: must be at least 1"));
     }
@@ -582,6 +583,7 @@ fn pareto<'py>(
     let start = design
         .map(|d| d.problem)
         .unwrap_or_else(|| Problem::new(Design::paper_initial()));
+    start.design_within_bounds().map_err(to_py_err)?;
     let columns = columns.unwrap_or(DEFAULT_COLUMNS);
     check_search(evals, points, columns)
         .map_err(|(option, why)| bad(format!("{option}: {why}")))?;

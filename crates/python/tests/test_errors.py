@@ -97,6 +97,16 @@ def test_a_design_the_analysis_is_undefined_for_is_bad_input_as_in_the_cli(tmp_p
     assert r.stderr.strip().splitlines()[-1] == f"error: {e.value}"
 
 
+def test_a_start_design_outside_its_bounds_is_refused_as_in_the_cli(tmp_path):
+    path = tmp_path / "outside.toml"
+    path.write_text(PAPER["initial"].read_text() + "\n[bounds]\nh = [250.0, 400.0]\n")
+    for command, call in [("optimise", hsm.optimise), ("pareto", hsm.pareto)]:
+        r = cli(command, "--design", str(path), "--backend", "cpu", expect=2)
+        with pytest.raises(ValueError) as e:
+            call(hsm.Design.load(path), backend="cpu")
+        assert r.stderr.strip().splitlines()[-1] == f"error: {e.value}"
+
+
 def test_engine_calls_release_the_gil(d):
     poses = np.repeat(ONE, 300_000, axis=0)
     span = []
