@@ -12,6 +12,7 @@
 pub mod accuracy;
 pub mod backend;
 pub mod bench;
+pub mod calibration;
 pub mod cmaes;
 pub mod collision;
 pub mod constraints;

@@ -34,6 +34,7 @@ const LAYERS: &[(&str, &[&str])] = &[
             "position_error",
             "room",
             "task",
+            "calibration",
         ],
     ),
     ("engines", &["engine", "fast", "gpu"]),

@@ -1,6 +1,7 @@
 //! Command-line parsing and the commands of CLI.md.
 
 mod bench;
+mod calibrate;
 mod eaf;
 mod geaf;
 mod montecarlo;
@@ -97,6 +98,9 @@ enum Command {
     /// The front of GEAF against the collision-free workspace volume (the accuracy-room
     /// trade-off), checked by the reference engine.
     Pareto(pareto::ParetoArgs),
+    /// Calibration pose planning: what N measured poses identify and the accuracy after
+    /// calibration.
+    Calibrate(calibrate::CalibrateArgs),
 }
 
 #[derive(Clone, Copy, ValueEnum, Debug, PartialEq, Eq)]
@@ -238,6 +242,7 @@ pub fn main() -> Result<()> {
         Command::Workspace(a) => workspace::run(&a),
         Command::Tolerance(a) => tolerance::run(&a),
         Command::Pareto(a) => pareto::run(&a),
+        Command::Calibrate(a) => calibrate::run(&a),
     }
 }
 

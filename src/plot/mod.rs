@@ -18,6 +18,7 @@
 //!
 //! Images are drawn into memory and written atomically.
 
+pub mod calibration;
 pub mod colour;
 pub mod convergence;
 pub mod designs;
