@@ -29,6 +29,10 @@ const ITERATIONS: usize = 400;
 const ROUNDS: usize = 4;
 /// Stop when d_max <= m (1 + this).
 const EQUIVALENCE_GAP: Real = 1e-3;
+/// Iterations between prunings of the support.
+const PRUNE_EVERY: usize = 25;
+/// Weights below this times the largest leave the support.
+const PRUNE_WEIGHT: Real = 1e-6;
 
 /// The D bound of N-pose plans.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -88,10 +92,9 @@ pub fn d_bound(red: &Reduced, n: usize, plan: &[usize]) -> Option<DBound> {
         s
     };
     let mut weights: Vec<Real> = vec![1.0 / support.len() as Real; support.len()];
-    for _round in 0..ROUNDS {
+    let build = |support: &[usize]| {
         // Each support candidate's information as a column of m^2 numbers.
-        let mk = DMatrix::from_fn(m * m, support.len(), |_, _| 0.0);
-        let mut mk = mk;
+        let mut mk = DMatrix::zeros(m * m, support.len());
         mk.as_mut_slice()
             .par_chunks_mut(m * m)
             .zip(support.par_iter())
@@ -100,12 +103,14 @@ pub fn d_bound(red: &Reduced, n: usize, plan: &[usize]) -> Option<DBound> {
                 let info = &b * b.transpose();
                 dst.copy_from_slice(info.as_slice());
             });
-        for _ in 0..ITERATIONS {
+        mk
+    };
+    for round in 0..ROUNDS {
+        let mut mk = build(&support);
+        for it in 0..ITERATIONS {
             let w = DVector::from_column_slice(&weights);
             let mw = DMatrix::from_column_slice(m, m, (&mk * &w).as_slice());
-            let Some(minv) = mw.cholesky().map(|c| c.inverse()) else {
-                return None;
-            };
+            let minv = mw.cholesky().map(|c| c.inverse())?;
             let d = mk.transpose() * DVector::from_column_slice(minv.as_slice());
             let dmax = d.iter().copied().fold(0.0, Real::max);
             for (wk, dk) in weights.iter_mut().zip(d.iter()) {
@@ -115,6 +120,21 @@ pub fn d_bound(red: &Reduced, n: usize, plan: &[usize]) -> Option<DBound> {
             weights.iter_mut().for_each(|w| *w /= total);
             if dmax <= mf * (1.0 + EQUIVALENCE_GAP) {
                 break;
+            }
+            // Candidates whose weight has all but vanished leave the support (the final
+            // d_max over every candidate brings back any that the optimum needs).
+            if it % PRUNE_EVERY == PRUNE_EVERY - 1 {
+                let wmax = weights.iter().copied().fold(0.0, Real::max);
+                let keep: Vec<usize> = (0..support.len())
+                    .filter(|&i| weights[i] > PRUNE_WEIGHT * wmax)
+                    .collect();
+                if keep.len() < support.len() {
+                    support = keep.iter().map(|&i| support[i]).collect();
+                    weights = keep.iter().map(|&i| weights[i]).collect();
+                    let total: Real = weights.iter().sum();
+                    weights.iter_mut().for_each(|w| *w /= total);
+                    mk = build(&support);
+                }
             }
         }
         let w = DVector::from_column_slice(&weights);
@@ -146,7 +166,7 @@ pub fn d_bound(red: &Reduced, n: usize, plan: &[usize]) -> Option<DBound> {
         let total: Real = merged.iter().map(|x| x.1).sum();
         support = merged.iter().map(|x| x.0).collect();
         weights = merged.iter().map(|x| x.1 / total).collect();
-        if _round + 1 == ROUNDS {
+        if round + 1 == ROUNDS {
             return Some(result);
         }
     }

@@ -28,15 +28,20 @@ const CHUNK: usize = 2048;
 /// Candidates whose stacked Phi gives the identifiable subspace of a pool.
 const BASIS_SAMPLE: usize = 512;
 /// Rank-6 updates between exact recomputations of M^-1 and every Z_k (rounding drift).
-const REFRESH_EVERY: usize = 24;
+const REFRESH_EVERY: usize = 64;
 /// Candidates the A and accuracy exchanges evaluate exactly per step, from each shortlist.
 const SHORTLIST: usize = 64;
 /// Region functionals of largest variance that score every candidate for the shortlist.
 const WORST_FUNCTIONALS: usize = 16;
 /// Additions tried per exchange step before the exchange stops.
 const TRIES: usize = 4;
-/// Ridge relative to a pose's mean information per direction.
+/// Ridge of the greedy start relative to a pose's mean information per direction: it keeps
+/// the rank-6 updates well conditioned while the plan has fewer than m / 6 poses.
 const RIDGE: Real = 1e-6;
+/// Ridge of the exchanges (a full-rank plan): far below any eigenvalue that matters, so that
+/// log det and the variances are the plan's own even where N is barely above m / 6 (with the
+/// greedy ridge, directions weaker than it would all look alike).
+const EXCHANGE_RIDGE: Real = 1e-12;
 /// Stream tag of the random sets (the Philox key is the seed plus the tag).
 pub const RANDOM_SET_TAG: u64 = 0xCA1B_0000_0000_0002;
 
@@ -256,9 +261,9 @@ impl Planner {
         self.reduced.m
     }
 
-    fn empty_state(&self) -> State {
+    fn empty_state(&self, ridge: Real) -> State {
         let k = self.reduced.len();
-        let delta = RIDGE * self.reduced.mean_information();
+        let delta = ridge * self.reduced.mean_information();
         let mut s = State {
             delta,
             minv: DMatrix::zeros(0, 0),
@@ -275,10 +280,16 @@ impl Planner {
     /// M^-1 and every Z_k computed afresh from the plan.
     fn refresh(&self, s: &mut State) {
         let red = &self.reduced;
-        let m = red.information(&s.chosen) + DMatrix::identity(red.m, red.m) * s.delta;
-        let chol = m
-            .cholesky()
-            .expect("the ridged information is positive definite");
+        let info = red.information(&s.chosen);
+        // A rank-deficient plan under the fine ridge can lose definiteness to rounding: raise
+        // the ridge until it holds.
+        let chol = loop {
+            let m = &info + DMatrix::identity(red.m, red.m) * s.delta;
+            match m.cholesky() {
+                Some(c) => break c,
+                None => s.delta *= 1e3,
+            }
+        };
         s.log_det = chol.l_dirty().diagonal().iter().map(|x| 2.0 * x.ln()).sum();
         s.minv = chol.inverse();
         let minv = &s.minv;
@@ -310,7 +321,8 @@ impl Planner {
         let Some(l) = cholesky6(&t) else {
             return false;
         };
-        s.log_det += sign * log_det6(&l);
+        // det(M +/- B^T B) = det M det(I +/- Z_k), T = I +/- Z_k either way.
+        s.log_det += log_det6(&l);
         // W = U L^-T: row-wise forward substitution on U's rows.
         let mut w = u.clone();
         for row in 0..red.m {
@@ -395,7 +407,7 @@ impl Planner {
             return Real::INFINITY;
         };
         match c {
-            Criterion::D => -(s.log_det + sign * log_det6(&l)),
+            Criterion::D => -(s.log_det + log_det6(&l)),
             Criterion::A => {
                 let b = self.reduced.block(k);
                 let u = &s.minv * b;
@@ -504,10 +516,13 @@ impl Planner {
 
     /// Greedy D: each step adds the candidate of largest ln det(I + Z_k).
     fn greedy(&self, n: usize) -> State {
-        let mut s = self.empty_state();
+        let mut s = self.empty_state(RIDGE);
         for _ in 0..n.min(self.reduced.len()) {
             let (k, _) = self.best_adds(&s, Criterion::D, 1)[0];
             self.change(&mut s, k, 1.0);
+        }
+        if R * s.chosen.len() >= self.reduced.m {
+            s.delta = EXCHANGE_RIDGE * self.reduced.mean_information();
         }
         self.refresh(&mut s);
         s
@@ -575,7 +590,12 @@ impl Planner {
     /// The criterion's value of a set of candidates (ridged, as the exchange sees it): for
     /// accuracy, 3 sigma (E's row units, um) of the worst position component.
     pub fn criterion_value(&self, chosen: &[usize], c: Criterion) -> Real {
-        let mut s = self.empty_state();
+        let ridge = if R * chosen.len() >= self.reduced.m {
+            EXCHANGE_RIDGE
+        } else {
+            RIDGE
+        };
+        let mut s = self.empty_state(ridge);
         s.chosen = chosen.to_vec();
         for &k in chosen {
             s.in_plan[k] = true;

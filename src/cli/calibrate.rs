@@ -75,6 +75,9 @@ pub struct CalibrateArgs {
     /// Write the plan as a pose table (CSV, loadable by `eaf --poses`).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Write the candidates (the pool drawn, or the table read) as a pose table.
+    #[arg(long)]
+    candidates_out: Option<PathBuf>,
     /// Folder for accuracy.png (3 sigma after calibration against N) and poses.png.
     #[arg(long)]
     figures: Option<PathBuf>,
@@ -156,6 +159,10 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
     let r = study::run(&p, &spec).map_err(as_bad_input)?;
     if let Some(out) = &a.out {
         write_plan(out, &r.plan_poses).with_context(|| format!("writing {}", out.display()))?;
+    }
+    if let Some(out) = &a.candidates_out {
+        write_plan(out, &r.candidate_poses)
+            .with_context(|| format!("writing {}", out.display()))?;
     }
     if let Some(dir) = &a.figures {
         figures(dir, &p, &spec, &r)?;
