@@ -284,3 +284,55 @@ fn print_report(r: &CalibrationReport) {
         _ => println!("D: log det {:.3}", r.d_log_det),
     }
 }
+
+/// `reproduce`'s calibration line: the paper's optimum planned with 30 poses (criterion
+/// accuracy) from a pool of [`DEFAULT_POOL`] candidates within 250 mm and 10 deg of the
+/// region centre, default tracker noise.
+pub fn paper_optimum_study(seed: u64) -> Result<CalibrationReport> {
+    let p = hsm_gpu::Problem::new(hsm_gpu::Design::paper_optimum());
+    let spec = StudySpec {
+        source: Source::Pool(PoolSpec {
+            count: DEFAULT_POOL,
+            tilt_deg: 10.0,
+            reach_mm: 250.0,
+            seed,
+        }),
+        poses: 30,
+        noise: Noise::default(),
+        criterion: Criterion::Accuracy,
+        seed,
+        simulate: None,
+    };
+    study::run(&p, &spec).map_err(as_bad_input)
+}
+
+/// The calibration study as `reproduce --json` reports it.
+pub fn study_json(r: &CalibrationReport) -> serde_json::Value {
+    serde_json::json!({
+        "poses": r.poses,
+        "candidates": r.candidates,
+        "criterion": r.criterion,
+        "identifiable": r.identifiable,
+        "three_sigma_before": r.three_sigma_before,
+        "three_sigma_after": r.three_sigma_after,
+        "three_sigma_after_greedy_d": r.three_sigma_after_greedy_d,
+        "random_median_after": r.random_median_after,
+    })
+}
+
+/// The calibration study as `reproduce` prints it.
+pub fn study_line(r: &CalibrationReport) -> String {
+    let xyz = |v: &[f64; 6]| format!("{:.1}, {:.1}, {:.1}", v[0], v[1], v[2]);
+    format!(
+        "Calibration of the paper optimum ({} planned poses of {} drawn within 250 mm and 10 deg, \
+         tracker 10 um and 0.001 deg; {} of 48 errors identifiable): x, y, z 3 sigma {} um \
+         before, {} after ({} with {} random poses, median)",
+        r.poses,
+        r.candidates,
+        r.identifiable,
+        xyz(&r.three_sigma_before),
+        xyz(&r.three_sigma_after),
+        xyz(&r.random_median_after),
+        r.poses
+    )
+}

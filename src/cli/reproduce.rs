@@ -146,6 +146,7 @@ pub fn run(a: &ReproduceArgs) -> Result<()> {
         },
     )?;
     let front_cmp = super::pareto::PaperComparison::of(&front_problem, &front, None);
+    let calibration = super::calibrate::paper_optimum_study(a.seed)?;
     let mut figures = Vec::new();
     if !a.no_figures {
         let p = a.out_dir.join("front.png");
@@ -230,6 +231,7 @@ pub fn run(a: &ReproduceArgs) -> Result<()> {
                 "dominates_paper_optimum": front_cmp.json(),
             },
             "figures": figures,
+            "calibration": super::calibrate::study_json(&calibration),
             "exact_kinematics": {
                 "trials": EXACT_TRIALS,
                 "initial": {
@@ -373,6 +375,7 @@ pub fn run(a: &ReproduceArgs) -> Result<()> {
             ),
             None => println!("paper optimum: no front design has its room"),
         }
+        println!("{}", super::calibrate::study_line(&calibration));
         for f in &figures {
             println!("figure: {}", f.display());
         }
