@@ -4,6 +4,9 @@
 //! simulated calibration through the exact kinematics, and `hsm-gpu calibrate` on the paper's
 //! optimum with the candidate table of data/.
 
+// The checks compare component k of several arrays at once.
+#![allow(clippy::needless_range_loop)]
+
 use assert_cmd::Command;
 use hsm_gpu::calibration::continuous::d_bound;
 use hsm_gpu::calibration::identifiability::{Identifiability, RANK_TOLERANCE};

@@ -57,7 +57,7 @@ fn variances(red: &Reduced, minv: &DMatrix<Real>) -> Vec<Real> {
             let first = c * chunk;
             let n = chunk.min(k - first);
             let cols = red.cols.columns(R * first, R * n);
-            let p = minv * &cols;
+            let p = minv * cols;
             (0..n)
                 .map(|i| {
                     (0..R)
@@ -100,7 +100,7 @@ pub fn d_bound(red: &Reduced, n: usize, plan: &[usize]) -> Option<DBound> {
             .zip(support.par_iter())
             .for_each(|(dst, &c)| {
                 let b = red.block(c);
-                let info = &b * b.transpose();
+                let info = b * b.transpose();
                 dst.copy_from_slice(info.as_slice());
             });
         mk

@@ -296,7 +296,7 @@ impl Planner {
         s.z.par_chunks_mut(CHUNK).enumerate().for_each(|(c, z)| {
             let first = c * CHUNK;
             let cols = red.cols.columns(R * first, R * z.len());
-            let p = minv * &cols;
+            let p = minv * cols;
             for (i, zk) in z.iter_mut().enumerate() {
                 for r in 0..R {
                     for t in 0..R {
@@ -340,7 +340,7 @@ impl Planner {
         s.z.par_chunks_mut(CHUNK).enumerate().for_each(|(c, z)| {
             let first = c * CHUNK;
             let cols = red.cols.columns(R * first, R * z.len());
-            let y = &wt * &cols; // 6 x 6c
+            let y = &wt * cols; // 6 x 6c
             for (i, zk) in z.iter_mut().enumerate() {
                 let yk = y.columns(R * i, R);
                 for r in 0..R {
@@ -478,7 +478,7 @@ impl Planner {
                 .flat_map_iter(|(c, z)| {
                     let first = c * CHUNK;
                     let cols = red.cols.columns(R * first, R * z.len());
-                    let h = &gwt * &cols; // |W| x 6c
+                    let h = &gwt * cols; // |W| x 6c
                     let out: Vec<Real> = z
                         .iter()
                         .enumerate()

@@ -180,8 +180,8 @@ pub fn simulate(
             let b = nom.solve(&truth);
             let lam = inverse(&gid, pose).ok()?.lambda;
             let mut comp = truth;
-            for i in 0..CHAINS {
-                comp.d_lambda[i] = lam[i] - est.d_lambda[i] + truth.d_lambda[i] - nom.lambda[i];
+            for (i, l) in lam.iter().enumerate() {
+                comp.d_lambda[i] = l - est.d_lambda[i] + truth.d_lambda[i] - nom.lambda[i];
             }
             let a = nom.solve(&comp);
             if !(a.converged && b.converged) {
