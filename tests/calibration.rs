@@ -145,6 +145,27 @@ fn region_poses_identify_42_errors_with_the_independent_figures() {
             ind[j]
         );
     }
+    println!("243 region poses: before {before:?}, after {after:?}");
+}
+
+/// Ten random poses do worse than no calibration (MODEL.md): the median over 100 random sets
+/// of 10 candidates is above the uncalibrated 3 sigma in x, y and z; thirty do better.
+#[test]
+fn ten_random_poses_are_worse_than_none() {
+    let p = optimum();
+    let noise = Noise::default();
+    let (_, poses) = read_poses(Path::new("data/calibration_candidates.csv")).unwrap();
+    let c = pool::from_poses(&p, &poses).unwrap();
+    let blocks = blocks_of(&p, &c.errors, &noise);
+    let pred = Predictor::new(&p).unwrap();
+    let before = pred.three_sigma_before();
+    let ten = study::random_median(&blocks, 10, 100, 1, &pred);
+    let thirty = study::random_median(&blocks, 30, 100, 1, &pred);
+    for j in 0..3 {
+        assert!(ten[j] > before[j], "{j}: {} vs {}", ten[j], before[j]);
+        assert!(thirty[j] < before[j], "{j}: {} vs {}", thirty[j], before[j]);
+    }
+    println!("random median: 10 poses {ten:?}, 30 poses {thirty:?}");
 }
 
 /// The prediction against repeated identification: errors from the prior, noisy measurements

@@ -71,6 +71,8 @@ pub struct CalibrationReport {
     pub chosen: Vec<usize>,
     pub three_sigma_before: [Real; POSE_COMPONENTS],
     pub three_sigma_after: [Real; POSE_COMPONENTS],
+    /// Exchanges the plan's search accepted after its greedy D start.
+    pub exchanges: usize,
     /// The greedy D-optimal plan from the same candidates.
     pub greedy_d: Vec<usize>,
     pub three_sigma_after_greedy_d: [Real; POSE_COMPONENTS],
@@ -225,6 +227,7 @@ pub fn run(p: &Problem, spec: &StudySpec) -> Result<CalibrationReport, AnalysisE
         chosen: plan.chosen.clone(),
         three_sigma_before: pred.three_sigma_before(),
         three_sigma_after,
+        exchanges: plan.exchanges,
         greedy_d: plan.greedy_d.clone(),
         three_sigma_after_greedy_d,
         random_median_after,
