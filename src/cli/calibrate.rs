@@ -217,7 +217,11 @@ fn figures(
     .with_context(|| format!("writing {}", path.display()))?;
     let path = dir.join("poses.png");
     let g = hsm_gpu::geometry::Geometry::from_design(&p.design);
-    hsm_gpu::plot::calibration::poses_png(&path, &g, &r.candidate_poses, &r.plan_poses)
+    let region = hsm_gpu::region::Region::new(&g, &p.region)
+        .ok_or_else(|| as_bad_input(AnalysisError::NoRegion))?;
+    let half = hsm_gpu::math::Vec3::new(p.region.half_x, p.region.half_y, p.region.half_z);
+    let corners = (region.centre - half, region.centre + half);
+    hsm_gpu::plot::calibration::poses_png(&path, &g, corners, &r.candidate_poses, &r.plan_poses)
         .with_context(|| format!("writing {}", path.display()))?;
     Ok(())
 }

@@ -10,7 +10,7 @@ use super::style::{font, render, PlotError};
 use crate::calibration::study::CurvePoint;
 use crate::geometry::Geometry;
 use crate::kinematics::Pose;
-use crate::math::{Real, CHAINS};
+use crate::math::{Real, Vec3, CHAINS};
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -125,15 +125,18 @@ pub fn accuracy_png(
     })
 }
 
-/// The candidates (grey) and the chosen poses (red) in top and side views, with the rails.
+/// The candidates (grey) and the chosen poses (red) in top and side views, with the rails
+/// (black) and the box of the region poses (blue; `region`: its lower and upper corners).
 pub fn poses_png(
     path: &Path,
     g: &Geometry,
+    region: (Vec3, Vec3),
     candidates: &[Pose],
     chosen: &[Pose],
 ) -> Result<(), PlotError> {
     render(path, POSES_SIZE, |root| {
-        let (left, right) = root.split_horizontally(POSES_SIZE.0 / 2);
+        let (body, footer) = root.split_vertically(POSES_SIZE.1 - 30);
+        let (left, right) = body.split_horizontally(POSES_SIZE.0 / 2);
         let grey = RGBColor(170, 170, 170);
         let red = RGBColor(214, 39, 40);
         let rail = RGBColor(60, 60, 60);
@@ -193,7 +196,17 @@ pub fn poses_png(
                     .iter()
                     .map(|p| Circle::new((p.position[a], p.position[b]), 5, red.filled())),
             )?;
+            let (lo, hi) = region;
+            chart.draw_series(std::iter::once(Rectangle::new(
+                [(lo[a], lo[b]), (hi[a], hi[b])],
+                RGBColor(31, 119, 180).stroke_width(2),
+            )))?;
         }
+        footer.draw(&Text::new(
+            "grey: candidates;  red: chosen;  blue: the box of the region poses;  black: rails",
+            (20, 4),
+            font(14),
+        ))?;
         Ok(())
     })
 }
