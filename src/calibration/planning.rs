@@ -32,7 +32,7 @@ const REFRESH_EVERY: usize = 64;
 /// Candidates the A and accuracy exchanges evaluate exactly per step, from each shortlist.
 const SHORTLIST: usize = 64;
 /// Region functionals of largest variance that score every candidate for the shortlist.
-const WORST_FUNCTIONALS: usize = 16;
+const WORST_FUNCTIONALS: usize = 8;
 /// Additions tried per exchange step before the exchange stops.
 const TRIES: usize = 4;
 /// Ridge of the greedy start relative to a pose's mean information per direction: it keeps
@@ -42,6 +42,8 @@ const RIDGE: Real = 1e-6;
 /// log det and the variances are the plan's own even where N is barely above m / 6 (with the
 /// greedy ridge, directions weaker than it would all look alike).
 const EXCHANGE_RIDGE: Real = 1e-12;
+/// Width of [`block_products`]: the 6 columns of W, or the worst functionals.
+const LANES: usize = 8;
 /// Stream tag of the random sets (the Philox key is the seed plus the tag).
 pub const RANDOM_SET_TAG: u64 = 0xCA1B_0000_0000_0002;
 
@@ -186,6 +188,39 @@ fn quad6(l: &Sym6, h: &[Real; R]) -> Real {
     s
 }
 
+/// Up to [`LANES`] columns of an m x q matrix interleaved, w[c * LANES + q] (zero-padded), for
+/// [`block_products`].
+fn interleave(w: &DMatrix<Real>) -> Vec<Real> {
+    assert!(w.ncols() <= LANES);
+    let mut out = vec![0.0; w.nrows() * LANES];
+    for c in 0..w.nrows() {
+        for q in 0..w.ncols() {
+            out[c * LANES + q] = w[(c, q)];
+        }
+    }
+    out
+}
+
+/// y[r][q] = b_r . w_q for the 6 rows b_r of a candidate's block (6 m contiguous numbers) and
+/// the interleaved columns w_q: one 8-lane multiply-add per entry of the block. The products
+/// of a thin matrix with every block; a general matrix product would first copy (pack) all
+/// blocks, and that copy took 40 % of a plan's time.
+#[inline]
+fn block_products(wi: &[Real], block: &[Real], m: usize) -> [[Real; LANES]; R] {
+    let mut y = [[0.0; LANES]; R];
+    for (r, yr) in y.iter_mut().enumerate() {
+        let b = &block[r * m..(r + 1) * m];
+        let mut acc = [0.0; LANES];
+        for (x, w) in b.iter().zip(wi.chunks_exact(LANES)) {
+            for q in 0..LANES {
+                acc[q] += w[q] * x;
+            }
+        }
+        *yr = acc;
+    }
+    y
+}
+
 /// I + sign Z.
 fn shifted(z: &Sym6, sign: Real) -> Sym6 {
     std::array::from_fn(|q| (if q % 7 == 0 { 1.0 } else { 0.0 }) + sign * z[q])
@@ -280,6 +315,25 @@ impl Planner {
     /// M^-1 and every Z_k computed afresh from the plan.
     fn refresh(&self, s: &mut State) {
         let red = &self.reduced;
+        if s.chosen.is_empty() {
+            // M = delta I: Z_k = B_k B_k^T / delta, without the m x m products.
+            s.log_det = red.m as Real * s.delta.ln();
+            s.minv = DMatrix::identity(red.m, red.m) / s.delta;
+            let inv = 1.0 / s.delta;
+            s.z.par_chunks_mut(CHUNK).enumerate().for_each(|(c, z)| {
+                let first = c * CHUNK;
+                for (i, zk) in z.iter_mut().enumerate() {
+                    let b = red.block(first + i);
+                    for r in 0..R {
+                        for t in 0..R {
+                            zk[r * R + t] = b.column(r).dot(&b.column(t)) * inv;
+                        }
+                    }
+                }
+            });
+            s.updates = 0;
+            return;
+        }
         let info = red.information(&s.chosen);
         // A rank-deficient plan under the fine ridge can lose definiteness to rounding: raise
         // the ridge until it holds.
@@ -312,40 +366,24 @@ impl Planner {
     /// False (and nothing changed) when dropping would leave M singular.
     fn change(&self, s: &mut State, k: usize, sign: Real) -> bool {
         let red = &self.reduced;
-        let b = red.block(k);
-        let u = &s.minv * b; // m x 6
-        let zk = b.transpose() * &u;
-        let t: Sym6 = std::array::from_fn(|q| {
-            (if q % 7 == 0 { 1.0 } else { 0.0 }) + sign * zk[(q / R, q % R)]
-        });
-        let Some(l) = cholesky6(&t) else {
+        let Some((l, w)) = self.rank6(s, k, sign) else {
             return false;
         };
         // det(M +/- B^T B) = det M det(I +/- Z_k), T = I +/- Z_k either way.
         s.log_det += log_det6(&l);
-        // W = U L^-T: row-wise forward substitution on U's rows.
-        let mut w = u.clone();
-        for row in 0..red.m {
-            for i in 0..R {
-                let mut v = w[(row, i)];
-                for q in 0..i {
-                    v -= l[i * R + q] * w[(row, q)];
-                }
-                w[(row, i)] = v / l[i * R + i];
-            }
-        }
         // M^-1 -= sign W W^T (adding lowers it).
         s.minv.gemm(-sign, &w, &w.transpose(), 1.0);
-        let wt = w.transpose();
+        let wi = interleave(&w);
+        let m = red.m;
+        let all = red.cols.as_slice();
         s.z.par_chunks_mut(CHUNK).enumerate().for_each(|(c, z)| {
             let first = c * CHUNK;
-            let cols = red.cols.columns(R * first, R * z.len());
-            let y = &wt * cols; // 6 x 6c
             for (i, zk) in z.iter_mut().enumerate() {
-                let yk = y.columns(R * i, R);
+                let k = first + i;
+                let y = block_products(&wi, &all[R * m * k..R * m * (k + 1)], m);
                 for r in 0..R {
                     for t in r..R {
-                        let d = yk.column(r).dot(&yk.column(t));
+                        let d: Real = (0..R).map(|q| y[r][q] * y[t][q]).sum();
                         zk[r * R + t] -= sign * d;
                         if t != r {
                             zk[t * R + r] -= sign * d;
@@ -368,6 +406,32 @@ impl Planner {
         true
     }
 
+    /// For adding (sign 1) or dropping (sign -1) candidate k: the Cholesky factor L of
+    /// T = I +/- Z_k (from B_k afresh) and W = M^-1 B_k^T L^-T, so that the new M^-1 is
+    /// M^-1 -/+ W W^T. `None` when T is not positive definite (a drop that leaves M singular).
+    fn rank6(&self, s: &State, k: usize, sign: Real) -> Option<(Sym6, DMatrix<Real>)> {
+        let red = &self.reduced;
+        let b = red.block(k);
+        let u = &s.minv * b; // m x 6
+        let zk = b.transpose() * &u;
+        let t: Sym6 = std::array::from_fn(|q| {
+            (if q % 7 == 0 { 1.0 } else { 0.0 }) + sign * zk[(q / R, q % R)]
+        });
+        let l = cholesky6(&t)?;
+        // W = U L^-T: row-wise forward substitution on U's rows.
+        let mut w = u;
+        for row in 0..red.m {
+            for i in 0..R {
+                let mut v = w[(row, i)];
+                for q in 0..i {
+                    v -= l[i * R + q] * w[(row, q)];
+                }
+                w[(row, i)] = v / l[i * R + i];
+            }
+        }
+        Some((l, w))
+    }
+
     /// The D gain ln det(I + Z_k) of every candidate (-inf for those in the plan).
     fn d_gains(&self, s: &State) -> Vec<Real> {
         s.z.par_iter()
@@ -383,7 +447,11 @@ impl Planner {
 
     /// The variances of the accuracy functionals (ridged M^-1), and G = M^-1 C.
     fn variances(&self, s: &State) -> (Vec<Real>, DMatrix<Real>) {
-        let g = &s.minv * &self.functionals;
+        self.variances_of(&s.minv)
+    }
+
+    fn variances_of(&self, minv: &DMatrix<Real>) -> (Vec<Real>, DMatrix<Real>) {
+        let g = minv * &self.functionals;
         let var = (0..g.ncols())
             .map(|f| self.functionals.column(f).dot(&g.column(f)) + self.constants[f])
             .collect();
@@ -401,16 +469,26 @@ impl Planner {
     }
 
     /// The value after adding (sign 1) or dropping (sign -1) candidate k, exactly.
-    fn value_after(&self, s: &State, c: Criterion, k: usize, sign: Real, var: &VarCache) -> Real {
-        let t = shifted(&s.z[k], sign);
+    #[allow(clippy::too_many_arguments)]
+    fn value_after(
+        &self,
+        minv: &DMatrix<Real>,
+        log_det: Real,
+        zk: &Sym6,
+        c: Criterion,
+        k: usize,
+        sign: Real,
+        var: &VarCache,
+    ) -> Real {
+        let t = shifted(zk, sign);
         let Some(l) = cholesky6(&t) else {
             return Real::INFINITY;
         };
         match c {
-            Criterion::D => -(s.log_det + log_det6(&l)),
+            Criterion::D => -(log_det + log_det6(&l)),
             Criterion::A => {
                 let b = self.reduced.block(k);
-                let u = &s.minv * b;
+                let u = minv * b;
                 let utu = u.transpose() * &u;
                 // trace(T^-1 U^T U) = sum over columns of L^-1 (U^T U) L^-T's diagonal
                 let mut tr = 0.0;
@@ -420,7 +498,7 @@ impl Planner {
                 if let Some(li) = lc.try_inverse() {
                     tr = (li * um * li.transpose()).trace();
                 }
-                s.minv.trace() - sign * tr
+                minv.trace() - sign * tr
             }
             Criterion::Accuracy => {
                 let (var, g) = (&var.var, &var.g);
@@ -455,7 +533,10 @@ impl Planner {
         } else {
             short
                 .par_iter()
-                .map(|&k| (k, self.value_after(s, c, k, 1.0, &cache)))
+                .map(|&k| {
+                    let v = self.value_after(&s.minv, s.log_det, &s.z[k], c, k, 1.0, &cache);
+                    (k, v)
+                })
                 .collect()
         };
         out.sort_by(|a, b| a.1.total_cmp(&b.1));
@@ -470,48 +551,31 @@ impl Planner {
         order.sort_by(|&a, &b| cache.var[b].total_cmp(&cache.var[a]));
         order.truncate(WORST_FUNCTIONALS);
         let gw = DMatrix::from_fn(self.reduced.m, order.len(), |r, c| cache.g[(r, order[c])]);
-        let gwt = gw.transpose();
+        let wi = interleave(&gw);
         let red = &self.reduced;
-        let scores: Vec<Real> =
-            s.z.par_chunks(CHUNK)
-                .enumerate()
-                .flat_map_iter(|(c, z)| {
-                    let first = c * CHUNK;
-                    let cols = red.cols.columns(R * first, R * z.len());
-                    let h = &gwt * cols; // |W| x 6c
-                    let out: Vec<Real> = z
-                        .iter()
-                        .enumerate()
-                        .map(|(i, zk)| {
-                            if s.in_plan[first + i] {
-                                return Real::NEG_INFINITY;
-                            }
-                            let Some(l) = cholesky6(&shifted(zk, 1.0)) else {
-                                return Real::NEG_INFINITY;
-                            };
-                            let worst = (0..order.len())
-                                .map(|f| {
-                                    let hf: [Real; R] = std::array::from_fn(|r| h[(f, R * i + r)]);
-                                    cache.var[order[f]] - quad6(&l, &hf)
-                                })
-                                .fold(0.0, Real::max);
-                            -worst
-                        })
-                        .collect();
-                    out.into_iter()
-                })
-                .collect();
+        let m = red.m;
+        let all = red.cols.as_slice();
+        let scores: Vec<Real> = (0..red.len())
+            .into_par_iter()
+            .with_min_len(CHUNK)
+            .map(|k| {
+                if s.in_plan[k] {
+                    return Real::NEG_INFINITY;
+                }
+                let Some(l) = cholesky6(&shifted(&s.z[k], 1.0)) else {
+                    return Real::NEG_INFINITY;
+                };
+                let y = block_products(&wi, &all[R * m * k..R * m * (k + 1)], m);
+                let worst = (0..order.len())
+                    .map(|f| {
+                        let hf: [Real; R] = std::array::from_fn(|r| y[r][f]);
+                        cache.var[order[f]] - quad6(&l, &hf)
+                    })
+                    .fold(0.0, Real::max);
+                -worst
+            })
+            .collect();
         top(&scores, SHORTLIST)
-    }
-
-    /// The plan pose whose removal leaves the best value, with that value.
-    fn best_remove(&self, s: &State, c: Criterion) -> (usize, Real) {
-        let cache = VarCache::new(self, s, c);
-        s.chosen
-            .par_iter()
-            .map(|&k| (k, self.value_after(s, c, k, -1.0, &cache)))
-            .min_by(|a, b| a.1.total_cmp(&b.1))
-            .expect("a plan to drop from")
     }
 
     /// Greedy D: each step adds the candidate of largest ln det(I + Z_k).
@@ -528,8 +592,34 @@ impl Planner {
         s
     }
 
-    /// DETMAX exchange for criterion c: add one of the best [`TRIES`] additions, drop the
-    /// pose of least loss, keep the pair when the value falls. Returns the exchanges made.
+    /// The best drop after adding candidate k, and the value it leaves, without touching the
+    /// other candidates: M^-1 after the addition is M^-1 - W W^T, and a plan pose's Z_j
+    /// follows from its block alone. `None` when k cannot be added.
+    fn best_pair(&self, s: &State, c: Criterion, k: usize) -> Option<(usize, Real)> {
+        let (l, w) = self.rank6(s, k, 1.0)?;
+        let mut minv = s.minv.clone();
+        minv.gemm(-1.0, &w, &w.transpose(), 1.0);
+        let log_det = s.log_det + log_det6(&l);
+        let cache = VarCache::of(self, &minv, c);
+        let wi = interleave(&w);
+        let red = &self.reduced;
+        let (m, all) = (red.m, red.cols.as_slice());
+        s.chosen
+            .par_iter()
+            .map(|&j| {
+                let y = block_products(&wi, &all[R * m * j..R * m * (j + 1)], m);
+                let zj: Sym6 = std::array::from_fn(|q| {
+                    let (r, t) = (q / R, q % R);
+                    s.z[j][q] - (0..R).map(|i| y[r][i] * y[t][i]).sum::<Real>()
+                });
+                (j, self.value_after(&minv, log_det, &zj, c, j, -1.0, &cache))
+            })
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+    }
+
+    /// DETMAX exchange for criterion c: for one of the best [`TRIES`] additions, the drop of
+    /// least loss after it ([`Planner::best_pair`]); the pair is made when the value falls.
+    /// Returns the exchanges made.
     fn exchange(&self, s: &mut State, c: Criterion, max_steps: usize) -> usize {
         let mut current = self.value(s, c);
         let mut done = 0;
@@ -539,24 +629,26 @@ impl Planner {
         for _ in 0..max_steps {
             let mut improved = false;
             for (k, _) in self.best_adds(s, c, TRIES) {
-                if !self.change(s, k, 1.0) {
+                let Some((j, v)) = self.best_pair(s, c, k) else {
+                    continue;
+                };
+                let tol = 1e-9 * current.abs().max(1e-300);
+                if !(v < current - tol) || !self.change(s, k, 1.0) {
                     continue;
                 }
-                let (j, v) = self.best_remove(s, c);
-                let tol = 1e-9 * current.abs().max(1e-300);
-                if j != k && v < current - tol && self.change(s, j, -1.0) {
-                    current = self.value(s, c);
-                    improved = true;
-                    done += 1;
-                    break;
+                if !self.change(s, j, -1.0) {
+                    self.change(s, k, -1.0);
+                    continue;
                 }
-                self.change(s, k, -1.0);
+                current = self.value(s, c);
+                improved = true;
+                done += 1;
+                break;
             }
             if !improved {
                 break;
             }
         }
-        self.refresh(s);
         done
     }
 
@@ -617,8 +709,12 @@ struct VarCache {
 
 impl VarCache {
     fn new(p: &Planner, s: &State, c: Criterion) -> VarCache {
+        VarCache::of(p, &s.minv, c)
+    }
+
+    fn of(p: &Planner, minv: &DMatrix<Real>, c: Criterion) -> VarCache {
         if c == Criterion::Accuracy {
-            let (var, g) = p.variances(s);
+            let (var, g) = p.variances_of(minv);
             VarCache { var, g }
         } else {
             VarCache {
