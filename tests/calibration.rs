@@ -544,6 +544,30 @@ fn calibrate_command_line() {
     );
     let text = String::from_utf8_lossy(&eaf.stdout);
     assert_eq!(text.lines().count(), 13);
+    let bad_table = dir.path().join("bad.csv");
+    std::fs::write(
+        &bad_table,
+        "x,y,z,theta,psi,phi\n0,0,900,0,0,0\n0,0,5000,0,0,0\n",
+    )
+    .unwrap();
+    let o = hsm()
+        .args([
+            "calibrate",
+            "--design",
+            "data/paper_optimum.toml",
+            "--poses",
+            "1",
+            "--candidates",
+        ])
+        .arg(&bad_table)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--candidates row 2") && err.contains("unreachable"),
+        "{err}"
+    );
     for (args, flag) in [
         (vec!["--noise", "0,0.001"], "--noise"),
         (vec!["--noise", "10"], "--noise"),

@@ -172,7 +172,7 @@ pub fn run(p: &Problem, spec: &StudySpec) -> Result<CalibrationReport, AnalysisE
     }
     let t0 = Instant::now();
     let pred = Predictor::new(p)?;
-    let cands = candidates(p, &spec.source)?;
+    let mut cands = candidates(p, &spec.source)?;
     if spec.poses > cands.len() {
         return Err(input(
             "poses",
@@ -184,6 +184,8 @@ pub fn run(p: &Problem, spec: &StudySpec) -> Result<CalibrationReport, AnalysisE
         ));
     }
     let blocks = scaled_blocks(&cands, p, &spec.noise);
+    // Only the scaled blocks are used from here (230 MB of E for 1e5 candidates).
+    drop(std::mem::take(&mut cands.errors));
     let t_cand = t0.elapsed().as_secs_f64();
 
     let t1 = Instant::now();
