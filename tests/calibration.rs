@@ -593,3 +593,83 @@ fn calibrate_command_line() {
         assert!(err.contains(flag), "{args:?}: {err}");
     }
 }
+
+/// `--figures`: both PNGs decode at their pixel size and are drawn (not blank), and the
+/// accuracy curve's planned values lie below the random medians.
+#[test]
+fn calibrate_figures() {
+    let dir = tempfile::tempdir().unwrap();
+    let figs = dir.path().join("figs");
+    let out = hsm()
+        .args([
+            "calibrate",
+            "--design",
+            "data/paper_optimum.toml",
+            "--pool",
+            "300",
+            "--poses",
+            "12",
+            "--figures",
+        ])
+        .arg(&figs)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for (name, size) in [
+        ("accuracy.png", hsm_gpu::plot::calibration::ACCURACY_SIZE),
+        ("poses.png", hsm_gpu::plot::calibration::POSES_SIZE),
+    ] {
+        let path = figs.join(name);
+        let file = std::fs::File::open(&path).unwrap();
+        let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+            .read_info()
+            .unwrap();
+        let mut buf = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        assert_eq!((info.width, info.height), size, "{name}");
+        let ch = info.color_type.samples();
+        let drawn = buf[..info.buffer_size()]
+            .chunks(ch)
+            .filter(|p| p[..3] != [255, 255, 255])
+            .count();
+        assert!(
+            drawn as f64 > 0.02 * (size.0 * size.1) as f64,
+            "{name}: {drawn} pixels drawn"
+        );
+    }
+    let p = optimum();
+    let c = pool::draw(
+        &p,
+        &PoolSpec {
+            count: 300,
+            tilt_deg: 10.0,
+            reach_mm: 250.0,
+            seed: 1,
+        },
+    )
+    .unwrap();
+    let noise = Noise::default();
+    let blocks = blocks_of(&p, &c.errors, &noise);
+    let pred = Predictor::new(&p).unwrap();
+    let planner = Planner::new(&blocks, &pred.region, &pred.scaling.kappa);
+    for point in study::curve(
+        &blocks,
+        &pred,
+        &planner,
+        &[10, 20, 30],
+        Criterion::Accuracy,
+        1,
+    ) {
+        for j in 0..3 {
+            assert!(
+                point.planned[j] < point.random_median[j],
+                "N {} component {j}",
+                point.poses
+            );
+        }
+    }
+}
