@@ -15,6 +15,7 @@ const LAYERS: &[(&str, &[&[&str]])] = &[
         "model",
         &[&[
             "math",
+            "pair",
             "exact_sum",
             "error",
             "philox",
@@ -37,6 +38,7 @@ const LAYERS: &[(&str, &[&[&str]])] = &[
             "position_error",
             "room",
             "task",
+            "calibration",
         ]],
     ),
     ("engines", &[&["engine", "fast", "gpu"], &["backend"]]),
@@ -58,6 +60,7 @@ const LAYERS: &[(&str, &[&[&str]])] = &[
             "text",
             "tolerance",
             "workspace",
+            "calibration",
         ]],
     ),
 ];

@@ -717,6 +717,13 @@ fn the_second_fault_campaign_holds() {
         "[tolerance_limits]\nlink = [1, 5, 9]\n",
     );
     fails(&["geaf", "--design", &lim], 2, "exactly two numbers");
+    // A search's start outside its own bounds (l = 992.8 with l in [1000, 1400]).
+    let outside = design_file(dir.path(), "out.toml", "[bounds]\nl = [1000.0, 1400.0]\n");
+    fails(
+        &["optimise", "--design", &outside, "--max-evals", "10"],
+        2,
+        "field `l` = 992.8: the start design lies outside its bounds [1000, 1400]",
+    );
     // bench --check tolerances.
     for (flag, v) in [("--geaf-tolerance", "NaN"), ("--mc-tolerance", "-1")] {
         fails(&["bench", "--check", &format!("{flag}={v}")], 2, flag);

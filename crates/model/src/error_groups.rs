@@ -118,27 +118,27 @@ impl CostTable {
 pub struct ToleranceLimits {
     #[serde(
         skip_serializing_if = "Option::is_none",
-        deserialize_with = "crate::design::optional_two_numbers"
+        deserialize_with = "crate::pair::optional_two_numbers"
     )]
     pub actuator: Option<[Real; 2]>,
     #[serde(
         skip_serializing_if = "Option::is_none",
-        deserialize_with = "crate::design::optional_two_numbers"
+        deserialize_with = "crate::pair::optional_two_numbers"
     )]
     pub link: Option<[Real; 2]>,
     #[serde(
         skip_serializing_if = "Option::is_none",
-        deserialize_with = "crate::design::optional_two_numbers"
+        deserialize_with = "crate::pair::optional_two_numbers"
     )]
     pub platform_joint: Option<[Real; 2]>,
     #[serde(
         skip_serializing_if = "Option::is_none",
-        deserialize_with = "crate::design::optional_two_numbers"
+        deserialize_with = "crate::pair::optional_two_numbers"
     )]
     pub base_joint: Option<[Real; 2]>,
     #[serde(
         skip_serializing_if = "Option::is_none",
-        deserialize_with = "crate::design::optional_two_numbers"
+        deserialize_with = "crate::pair::optional_two_numbers"
     )]
     pub rail_alignment: Option<[Real; 2]>,
 }

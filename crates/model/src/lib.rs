@@ -11,6 +11,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod accuracy;
+pub mod calibration;
 pub mod cmaes;
 pub mod collision;
 pub mod constraints;
@@ -25,6 +26,7 @@ pub mod io;
 pub mod kinematics;
 pub mod math;
 pub mod montecarlo;
+pub mod pair;
 pub mod paper;
 pub mod philox;
 pub mod position_error;

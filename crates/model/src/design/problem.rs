@@ -203,17 +203,17 @@ impl ErrorBudget {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Bounds {
-    #[serde(deserialize_with = "two_numbers")]
+    #[serde(deserialize_with = "crate::pair::two_numbers")]
     pub h: [Real; 2],
-    #[serde(deserialize_with = "two_numbers")]
+    #[serde(deserialize_with = "crate::pair::two_numbers")]
     pub beta: [Real; 2],
-    #[serde(deserialize_with = "two_numbers")]
+    #[serde(deserialize_with = "crate::pair::two_numbers")]
     pub psi: [Real; 2],
-    #[serde(deserialize_with = "two_numbers")]
+    #[serde(deserialize_with = "crate::pair::two_numbers")]
     pub l: [Real; 2],
-    #[serde(deserialize_with = "two_numbers")]
+    #[serde(deserialize_with = "crate::pair::two_numbers")]
     pub r_b: [Real; 2],
-    #[serde(deserialize_with = "two_numbers")]
+    #[serde(deserialize_with = "crate::pair::two_numbers")]
     pub alpha: [Real; 2],
 }
 
@@ -224,32 +224,32 @@ pub struct Bounds {
 pub struct BoundsTable {
     #[serde(
         skip_serializing_if = "Option::is_none",
-        deserialize_with = "optional_two_numbers"
+        deserialize_with = "crate::pair::optional_two_numbers"
     )]
     pub h: Option<[Real; 2]>,
     #[serde(
         skip_serializing_if = "Option::is_none",
-        deserialize_with = "optional_two_numbers"
+        deserialize_with = "crate::pair::optional_two_numbers"
     )]
     pub beta: Option<[Real; 2]>,
     #[serde(
         skip_serializing_if = "Option::is_none",
-        deserialize_with = "optional_two_numbers"
+        deserialize_with = "crate::pair::optional_two_numbers"
     )]
     pub psi: Option<[Real; 2]>,
     #[serde(
         skip_serializing_if = "Option::is_none",
-        deserialize_with = "optional_two_numbers"
+        deserialize_with = "crate::pair::optional_two_numbers"
     )]
     pub l: Option<[Real; 2]>,
     #[serde(
         skip_serializing_if = "Option::is_none",
-        deserialize_with = "optional_two_numbers"
+        deserialize_with = "crate::pair::optional_two_numbers"
     )]
     pub r_b: Option<[Real; 2]>,
     #[serde(
         skip_serializing_if = "Option::is_none",
-        deserialize_with = "optional_two_numbers"
+        deserialize_with = "crate::pair::optional_two_numbers"
     )]
     pub alpha: Option<[Real; 2]>,
 }
@@ -280,25 +280,6 @@ impl From<Bounds> for BoundsTable {
             alpha: Some(b.alpha),
         }
     }
-}
-
-/// A bound is exactly two numbers `[lo, hi]`: a longer or shorter list is an error, not
-/// silently cut (a fixed-size array alone would accept `[1, 2, 3]`).
-pub(crate) fn two_numbers<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[Real; 2], D::Error> {
-    let v = Vec::<Real>::deserialize(d)?;
-    <[Real; 2]>::try_from(v.as_slice()).map_err(|_| {
-        serde::de::Error::custom(format!(
-            "a bound is exactly two numbers [lo, hi], got {} ({v:?})",
-            v.len()
-        ))
-    })
-}
-
-/// [`two_numbers`] for an optional entry (`[tolerance_limits]`).
-pub(crate) fn optional_two_numbers<'de, D: serde::Deserializer<'de>>(
-    d: D,
-) -> Result<Option<[Real; 2]>, D::Error> {
-    two_numbers(d).map(Some)
 }
 
 impl Default for Bounds {
