@@ -227,11 +227,13 @@ fn default_bounds_scale_with_the_machine() {
     }
 }
 
-/// A start design outside its own bounds is refused, naming the variable and the bounds.
+/// A search's start design outside its own bounds is refused, naming the variable and the
+/// bounds (an analysis of the one design, geaf, takes it).
 #[test]
 fn a_start_design_outside_its_bounds_is_refused() {
     let text = with("l = 992.8", "l = 700.0") + "[bounds]\nl = [800.0, 1400.0]\n";
-    let e = err(&text);
+    let p = Problem::from_toml_str(&text, "test.toml").unwrap();
+    let e = p.design_within_bounds().unwrap_err().to_string();
     assert!(
         e.contains("field `l` = 700") && e.contains("outside its bounds [800, 1400]"),
         "{e}"

@@ -15,7 +15,6 @@ mod task;
 mod values;
 
 pub use file::DesignFile;
-pub(crate) use problem::optional_two_numbers;
 pub use problem::{
     Bounds, BoundsTable, ErrorBudget, Limits, Problem, RegionSpec, DEFAULT_BOUNDS_MACHINE,
     MAX_ERROR_UM, MC_BYTES_PER_POSE, MC_MEMORY_LIMIT,
