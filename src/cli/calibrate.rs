@@ -5,9 +5,10 @@
 //! exact kinematics.
 
 use super::montecarlo::LABELS;
-use super::{bad, load_problem, num, print_json, write_csv, BackendArg, EngineArgs};
+use super::{bad, load_problem, print_json, write_csv, BackendArg, EngineArgs};
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
+use hsm_jobs::report::calibrate::DEFAULT_POOL;
 use hsm_model::calibration::planning::{Criterion, Planner};
 use hsm_model::calibration::pool::PoolSpec;
 use hsm_model::calibration::prediction::Predictor;
@@ -18,8 +19,6 @@ use hsm_model::kinematics::Pose;
 use hsm_model::table::{read_poses, POSE_COLUMNS};
 use std::path::{Path, PathBuf};
 
-/// Pool size when neither --candidates nor --pool is given.
-const DEFAULT_POOL: usize = 1500;
 /// Plan sizes of the accuracy-against-N figure (those up to the candidates' count, and N).
 const CURVE_POSES: [usize; 11] = [7, 8, 10, 12, 15, 20, 25, 30, 40, 50, 60];
 
@@ -168,10 +167,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
         figures(dir, &p, &spec, &r)?;
     }
     if a.json {
-        let mut v = serde_json::to_value(&r)?;
-        v["d_bound"] = r.d_bound.map_or(serde_json::Value::Null, num);
-        v["units"] = serde_json::json!("x, y, z in um; theta_x, theta_y, theta_z in deg");
-        return print_json(&v);
+        return print_json(&hsm_jobs::report::calibrate::json(&r));
     }
     print_report(&r)?;
     Ok(())

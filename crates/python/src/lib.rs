@@ -18,11 +18,17 @@ use errors::{bad, message, runtime, to_py_err, Fail};
 use hsm_gpu::jobs::optimise::{optimise as run_optimise, Objective, OptimiseOptions};
 use hsm_gpu::jobs::pareto::{pareto as run_pareto, Method, ParetoOptions};
 use hsm_gpu::jobs::workspace::{self as ws, WorkspaceError, WorkspaceSpec};
+use hsm_gpu::model::calibration::planning::Criterion;
+use hsm_gpu::model::calibration::pool::PoolSpec;
+use hsm_gpu::model::calibration::study::{self, Source, StudySpec};
+use hsm_gpu::model::calibration::Noise;
 use hsm_gpu::model::design::{Design, DesignValues, Problem, Var};
+use hsm_gpu::model::error::AnalysisError;
 use hsm_gpu::model::error::DesignError;
 use hsm_gpu::model::kinematics::Pose;
 use hsm_gpu::model::room::columns::DEFAULT_COLUMNS;
 use hsm_gpu::model::tolerance::{Mode, Target, ToleranceError};
+use hsm_gpu::report::calibrate::{self as cal_report, DEFAULT_POOL};
 use hsm_gpu::report::eaf::{eaf_batch, pose_from_row, status_names};
 use hsm_gpu::report::geaf::{assess_table, geaf as geaf_report, violation_strings};
 use hsm_gpu::report::optimise::{optimise_objective, RunError};
@@ -631,6 +637,101 @@ fn pareto<'py>(
     json_to_py(py, &v)
 }
 
+/// Calibration pose planning (`calibrate --json`): a plan of `poses` poses from `candidates`
+/// (an (M, 6) float64 pose array) or a pool of `pool` poses (default 1500) drawn within `tilt`
+/// degrees and `reach` mm of the region centre; `noise` is the tracker's sigma (um per position
+/// axis, degrees per rotation axis; None: the CLI's 10 um, 0.001 deg). Runs on the CPU whatever `backend` says (as the CLI).
+#[pyfunction]
+#[pyo3(signature = (design, poses, candidates = None, pool = None, tilt = 10.0, reach = 250.0, noise = None, criterion = "accuracy", simulate = None, seed = 1, backend = "auto", precision = "f32"))]
+#[allow(clippy::too_many_arguments)]
+fn calibrate<'py>(
+    py: Python<'py>,
+    design: PyRef<'py, PyDesign>,
+    poses: usize,
+    candidates: Option<&Bound<'py, PyAny>>,
+    pool: Option<usize>,
+    tilt: f64,
+    reach: f64,
+    noise: Option<(f64, f64)>,
+    criterion: &str,
+    simulate: Option<u64>,
+    seed: u64,
+    backend: &str,
+    precision: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    EngineChoice::parse(backend, precision)?;
+    let noise = noise.unwrap_or((10.0, 0.001));
+    let p = &design.problem;
+    let criterion = match criterion {
+        "d" => Criterion::D,
+        "a" => Criterion::A,
+        "accuracy" => Criterion::Accuracy,
+        c => {
+            return Err(bad(format!(
+                "criterion: expected d, a or accuracy, got `{c}`"
+            )))
+        }
+    };
+    for (v, what) in [
+        (noise.0, "the position sigma (um)"),
+        (noise.1, "the orientation sigma (deg)"),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(bad(format!(
+                "noise: {what} must be finite and positive, got {v}"
+            )));
+        }
+    }
+    if let Some(t) = simulate {
+        if t < 2 {
+            return Err(bad(format!("simulate must be at least 2 trials, got {t}")));
+        }
+    }
+    let rows = match (candidates, pool) {
+        (Some(_), Some(_)) => return Err(bad("candidates: not with pool (give one of the two)")),
+        (Some(c), None) => Some(rows6(c, "candidates", "x, y, z, theta, psi, phi")?),
+        (None, _) => None,
+    };
+    let view = rows.as_ref().map(|r| r.as_array());
+    let v = py.detach(|| {
+        let source = match view {
+            Some(view) => Source::Poses(
+                view.outer_iter()
+                    .enumerate()
+                    .map(|(i, r)| {
+                        pose_from_row([r[0], r[1], r[2], r[3], r[4], r[5]], "candidates", i)
+                    })
+                    .collect::<Result<_, _>>()
+                    .map_err(to_py_err)?,
+            ),
+            None => Source::Pool(PoolSpec {
+                count: pool.unwrap_or(DEFAULT_POOL),
+                tilt_deg: tilt,
+                reach_mm: reach,
+                seed,
+            }),
+        };
+        let spec = StudySpec {
+            source,
+            poses,
+            noise: Noise {
+                position_um: noise.0,
+                orientation_deg: noise.1,
+            },
+            criterion,
+            seed,
+            simulate,
+        };
+        study::run(p, &spec)
+            .map(|r| cal_report::json(&r))
+            .map_err(|e| match e {
+                AnalysisError::Input { field, reason } => bad(format!("{field}: {reason}")),
+                other => bad(format!("design: {other}")),
+            })
+    })?;
+    json_to_py(py, &v)
+}
+
 /// The native module; the package `hsm_gpu` re-exports it.
 #[pymodule]
 #[pyo3(name = "_native")]
@@ -644,6 +745,7 @@ fn hsm_gpu_native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(workspace, m)?)?;
     m.add_function(wrap_pyfunction!(tolerance, m)?)?;
     m.add_function(wrap_pyfunction!(pareto, m)?)?;
+    m.add_function(wrap_pyfunction!(calibrate, m)?)?;
     m.add("STATUS_NAMES", status_names().to_vec())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -78,6 +78,10 @@ def test_an_empty_batch(d):
         (lambda d: hsm.pareto(d, max_error=[10.0, 0.0, 10.0]), "max_error: y = 0"),
         (lambda d: hsm.pareto(d, method="grid"), "method: expected hybrid"),
         (lambda d: hsm.assess(d, np.zeros((2, 7))), r"designs: expected shape \(N, 6\)"),
+        (lambda d: hsm.calibrate(d, poses=10, criterion="e"), "criterion: expected d, a or accuracy"),
+        (lambda d: hsm.calibrate(d, poses=10, noise=(0.0, 0.001)), "noise: the position sigma"),
+        (lambda d: hsm.calibrate(d, poses=10, simulate=1), "simulate must be at least 2 trials"),
+        (lambda d: hsm.calibrate(d, poses=10, pool=100, candidates=np.zeros((3, 6))), "not with pool"),
     ],
 )
 def test_bad_arguments_raise_value_error(d, call, match):

@@ -193,3 +193,20 @@ def test_gpu(precision):
             assert r["eaf"][i] == (js["eaf"] if js["eaf"] is not None else np.inf)
         mc = hsm.montecarlo(d, trials=500, seed=4, backend="gpu", precision=precision)
         assert_same(mc, cli_json("montecarlo", "--design", path, "--trials", "500", "--seed", "4", *gpu))
+
+
+def test_calibrate_from_a_pool():
+    path = str(PAPER["optimum"])
+    got = hsm.calibrate(hsm.Design.load(path), poses=12, pool=200, seed=3, simulate=20)
+    want = cli_json("calibrate", "--design", path, "--pool", "200", "--poses", "12", "--seed", "3", "--simulate", "20")
+    assert_same(got, want)
+
+
+def test_calibrate_from_candidates(tmp_path):
+    path = str(PAPER["optimum"])
+    pool = tmp_path / "pool.csv"
+    cli("calibrate", "--design", path, "--pool", "150", "--poses", "10", "--candidates-out", str(pool))
+    candidates = np.loadtxt(pool, delimiter=",", skiprows=1)
+    got = hsm.calibrate(hsm.Design.load(path), poses=10, candidates=candidates, criterion="d")
+    want = cli_json("calibrate", "--design", path, "--candidates", str(pool), "--poses", "10", "--criterion", "d")
+    assert_same(got, want)

@@ -3,6 +3,7 @@
 //! (`crates/python`) give the same keys and the same numbers. Printing, files and progress
 //! bars stay with their callers.
 
+pub mod calibrate;
 pub mod eaf;
 pub mod geaf;
 pub mod montecarlo;

@@ -11,6 +11,7 @@ __all__ = [
     "Design",
     "__version__",
     "assess",
+    "calibrate",
     "eaf",
     "geaf",
     "montecarlo",
@@ -155,3 +156,23 @@ def pareto(
 ) -> Dict[str, Any]:
     """As ``hsm-gpu pareto --json``: front, hypervolume, reference_point, evaluations.
     ``columns`` None: the CLI's default (32)."""
+
+def calibrate(
+    design: Design,
+    poses: int,
+    candidates: Optional[npt.NDArray[np.float64]] = None,
+    pool: Optional[int] = None,
+    tilt: float = 10.0,
+    reach: float = 250.0,
+    noise: Optional[Tuple[float, float]] = None,
+    criterion: Literal["d", "a", "accuracy"] = "accuracy",
+    simulate: Optional[int] = None,
+    seed: int = 1,
+    backend: _Backend = "auto",
+    precision: _Precision = "f32",
+) -> Dict[str, Any]:
+    """As ``hsm-gpu calibrate --json``: identifiable, unidentifiable, indices, chosen,
+    three_sigma_before, three_sigma_after, random_median_after, d_bound (and with ``simulate``
+    three_sigma_after_simulated). ``candidates`` (M, 6) poses, or a pool of ``pool`` (1500)
+    drawn within ``tilt`` deg and ``reach`` mm; ``noise`` None: (10 um, 0.001 deg); runs on
+    the CPU whatever ``backend`` says."""
