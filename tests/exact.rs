@@ -114,12 +114,15 @@ fn zero_errors_give_zero_offset() {
                 assert!(v.abs() <= 1e-15, "{:?}", sol.offset);
             }
         }
+        // A Monte Carlo at scale 0 would report 0/0 ratios: it is refused as input.
         let p = Problem::new(d);
         for e in [&ReferenceEngine as &dyn Engine, &FastEngine::new()] {
-            let r = e.montecarlo_exact(&p, 8, 1, 0.0, &|_| {}).unwrap();
-            assert_eq!(r.three_sigma_exact, [0.0; 6], "{}", e.name());
-            assert_eq!(r.linearisation_error, [0.0; 6], "{}", e.name());
-            assert_eq!(r.convergence.failed, 0);
+            let r = e.montecarlo_exact(&p, 8, 1, 0.0, &|_| {});
+            assert!(
+                matches!(r, Err(hsm_model::error::EngineError::Analysis(_))),
+                "{}",
+                e.name()
+            );
         }
     }
 }
@@ -219,28 +222,31 @@ fn bad_arguments_are_input_errors() {
     assert!(montecarlo::run(&p, 10, 1, f64::NAN, &|_| {}).is_err());
 }
 
-/// The README's linearity table: `cargo test --test exact -- --ignored --nocapture`.
+/// The linear model's error is second order: the exact pose error differs from E d_eps by
+/// O(|d_eps|^2), so the relative gap grows in proportion to the error scale. Over scales 1, 10
+/// and 100 it grows by 10 per decade (within a factor 2, for the statistical noise of 400
+/// trials), on both paper designs, with no Newton failure.
 #[test]
-#[ignore]
-fn linearity_table_of_the_paper_designs() {
+fn the_linearisation_gap_grows_in_proportion_to_the_error_scale() {
     let fast = FastEngine::new();
     for (name, d) in [
         ("initial", Design::paper_initial()),
         ("optimum", Design::paper_optimum()),
     ] {
         let p = Problem::new(d);
-        for s in [1.0, 10.0, 100.0, 1000.0] {
-            let r = fast.montecarlo_exact(&p, 1000, 1, s, &|_| {}).unwrap();
-            eprintln!(
-                "{name} x{s}: rel. gap {:.2e} ratio {:.2e} ratios {:?} lin. err x {:.3e} um theta_x {:.3e} deg; iterations {:.2} max {} failed {}",
-                r.max_relative_gap(),
-                r.max_linearisation_ratio(),
-                r.linearisation_ratio,
-                r.linearisation_error[0],
-                r.linearisation_error[3],
-                r.convergence.iterations_mean,
-                r.convergence.iterations_max,
-                r.convergence.failed
+        let gaps: Vec<f64> = [1.0, 10.0, 100.0]
+            .iter()
+            .map(|&s| {
+                let r = fast.montecarlo_exact(&p, 400, 1, s, &|_| {}).unwrap();
+                assert_eq!(r.convergence.failed, 0, "{name} x{s}");
+                r.max_relative_gap()
+            })
+            .collect();
+        for w in gaps.windows(2) {
+            let growth = w[1] / w[0];
+            assert!(
+                (5.0..20.0).contains(&growth),
+                "{name}: gaps {gaps:?} grow by {growth} per decade, not about 10"
             );
         }
     }

@@ -282,41 +282,6 @@ fn fast_and_reference_agree_across_the_threshold() {
     );
 }
 
-/// How many of 10^5 random reachable poses the new verdict classifies differently from the
-/// old Hadamard test (a measurement for the record, run by hand:
-/// `cargo test --test singularity -- --ignored --nocapture`).
-#[test]
-#[ignore]
-fn count_verdict_changes_against_the_old_test() {
-    let pairs = reachable_pairs(25, 100_000);
-    let (mut old_only, mut new_only, mut both) = (0, 0, 0);
-    let mut kappas = Vec::new();
-    for (d, p) in &pairs {
-        let g = Geometry::from_design(d);
-        let sol = inverse(&g, p).unwrap();
-        let gm = plucker_matrix(&sol, &p.position);
-        let old = legacy_hadamard_singular(&sol, &gm, gm.determinant());
-        let new = is_singular(&sol, &gm);
-        match (old, new) {
-            (true, false) => {
-                old_only += 1;
-                kappas.push(kappa(d, p, &sol));
-            }
-            (false, true) => new_only += 1,
-            (true, true) => both += 1,
-            _ => {}
-        }
-    }
-    kappas.sort_by(f64::total_cmp);
-    eprintln!(
-        "of {} reachable poses: old-only singular {old_only}, new-only {new_only}, both {both}; \
-         kappa of the changed ones: {:e} .. {:e}",
-        pairs.len(),
-        kappas.first().unwrap_or(&0.0),
-        kappas.last().unwrap_or(&0.0)
-    );
-}
-
 /// A random orthogonal 6 x 6 matrix (the Q of a uniform random matrix).
 fn random_orthogonal(r: &mut rand_xoshiro::Xoshiro256PlusPlus) -> hsm_model::math::Mat6 {
     hsm_model::math::Mat6::from_fn(|_, _| rand::Rng::random_range(r, -1.0..1.0))

@@ -634,9 +634,19 @@ pub fn check_workspace(e: &dyn Engine, t: &Tol) {
             );
             for (k, grid) in grids.iter().enumerate() {
                 let got = e.position_statuses(&d, &angles, grid).unwrap();
-                let want = ReferenceEngine
-                    .position_statuses(&d, &angles, grid)
-                    .unwrap();
+                // The definition, point by point (f64 SVD status, then the workspace's order of
+                // verdicts), not an engine's path: the reference engine is checked too.
+                let want: Vec<PoseStatus> = (0..grid.len())
+                    .map(|i| {
+                        let pose = Pose {
+                            position: grid.point(i),
+                            angles,
+                        };
+                        hsm_model::accuracy::eaf_svd(&g, &pose)
+                            .status
+                            .at_position_of(&g, &(&pose).into())
+                    })
+                    .collect();
                 assert_eq!(got.len(), grid.len());
                 points += grid.len();
                 if k > 0 {
