@@ -1,6 +1,5 @@
-"""The independent reference vectors (data/reference/vectors.json, a copy of
-../shared/spec/vectors.json) through the package, on the f64 reference engine, to relative
-1e-9 (as tests/reference_vectors.rs)."""
+"""The independent reference vectors (data/reference/vectors.json) through the
+package, on the f64 reference engine, to relative 1e-9 (as tests/reference_vectors.rs)."""
 
 import numpy as np
 import pytest

@@ -80,7 +80,7 @@ pub struct Reduced {
 }
 
 impl Reduced {
-    /// The subspace from the SVD of up to [`BASIS_SAMPLE`] evenly spaced candidates' Phi.
+    /// The subspace from the SVD of up to `BASIS_SAMPLE` evenly spaced candidates' Phi.
     pub fn new(blocks: &[Mat6x48]) -> Reduced {
         let step = blocks.len().div_ceil(BASIS_SAMPLE).max(1);
         let sample: Vec<&Mat6x48> = blocks.iter().step_by(step).collect();
